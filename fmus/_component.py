@@ -1,0 +1,224 @@
+"""The one shared base of the FMU slaves: FMI plumbing around a ``models`` component.
+
+A slave module declares only which model it wraps::
+
+    class Line(ComponentSlave):
+        model_class = models.Line
+
+and this base registers the FMI variables from the model's declarations (parameters from its
+parameter dataclass, inputs, outputs and calculated parameters from its ``Var`` tables),
+checks the parameters when initialisation ends, delegates ``do_step`` to ``model.step`` and
+writes what pythonfmu leaves out of the model description: the unit of every real variable
+(with ``UnitDefinitions``), ``ModelStructure/InitialUnknowns``, and output dependencies (which
+tell any master that no output feeds through from an input except the declared ones).
+
+Errors: pythonfmu turns a Python exception into ``fmi2Fatal``, and a ``do_step`` that returns
+``False`` into ``fmi2Discard``. A non-physical parameter is logged at error level (naming the
+parameter, its value and the rule) and then raised, so ``fmi2ExitInitializationMode`` fails
+before any step; a step the model refuses (wrong step size, non-finite input) is logged at error
+level and ``do_step`` returns ``False``.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+from typing import Any
+from xml.etree.ElementTree import Element, SubElement
+
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+from models.interface import Model, StepError
+from models.parameters import ParameterError
+from models.volume import DEFAULT_STEP
+
+AUTHOR = "servo-line project"
+VERSION = "0.1.0"
+
+# Every unit a model declares, as SI base-unit exponents (FMI 2.0 BaseUnit attributes).
+UNITS: dict[str, dict[str, int]] = {
+    "1": {},
+    "A": {"A": 1},
+    "Hz": {"s": -1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N.s/m": {"kg": 1, "s": -1},
+    "Pa": {"kg": 1, "m": -1, "s": -2},
+    "Pa.s": {"kg": 1, "m": -1, "s": -1},
+    "Pa.s/m3": {"kg": 1, "m": -4, "s": -1},
+    "kg": {"kg": 1},
+    "kg/m3": {"kg": 1, "m": -3},
+    "m": {"m": 1},
+    "m/A": {"m": 1, "A": -1},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "m3": {"m": 3},
+    "m3/(s.Pa)": {"kg": -1, "m": 4, "s": 1},
+    "m3/s": {"m": 3, "s": -1},
+    "rad": {"rad": 1},
+    "s": {"s": 1},
+}
+
+
+def keep_module_alive(namespace: dict) -> None:
+    """Work around pythonfmu 0.7.0 releasing one reference too many to the slave module's globals.
+
+    When it instantiates a slave, pythonfmu's ``findClass`` re-executes the slave module's code
+    in the module's globals and then ``Py_DECREF``s that dictionary, which it only borrowed. A
+    module whose dictionary is referenced by nothing else (a slave that only subclasses this
+    base) is freed after the first instance, and the second ``fmi2Instantiate`` fails with
+    "module has no attribute". Called at the top level of each slave module, this runs on the
+    import and again inside every ``findClass``, just before the faulty decrement, and adds the
+    reference it takes away.
+    """
+    ctypes.pythonapi.Py_IncRef(ctypes.py_object(namespace))
+
+
+_PYTHON_TYPES = {"float": float, "int": int, "str": str, "bool": bool}
+
+
+class ComponentSlave(Fmi2Slave):
+    """FMI 2.0 co-simulation slave around the :class:`~models.interface.Model` ``model_class``."""
+
+    model_class: type[Model]
+    author = AUTHOR
+    version = VERSION
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=0.01, step_size=DEFAULT_STEP)
+
+    def __init__(self, **kwargs: Any):
+        super().__init__(**kwargs)
+        cls = self.model_class
+        self.description = cls.DESCRIPTION
+        self._parameters_type = cls.Parameters
+        self._values = {f.name: f.default for f in cls.Parameters.declarations()}
+        self._units: dict[str, str] = {}
+        self._start_time = 0.0
+        # A model with the default parameters holds the inputs until initialisation ends.
+        self._model = cls(cls.Parameters())
+        self._get: dict[int, Any] = {}
+        self._set: dict[int, Any] = {}
+
+        for f in cls.Parameters.declarations():
+            kind = _PYTHON_TYPES[f.type if isinstance(f.type, str) else f.type.__name__]
+            variable = {float: Real, int: Integer, str: String, bool: Boolean}[kind](
+                f.name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                description=f.metadata["description"],
+                getter=self._value_getter(f.name), setter=self._value_setter(f.name, kind))
+            self._register(variable, f.metadata["unit"] if kind is float else None)
+        for v in cls.CALCULATED:
+            self._register(Real(v.name, causality=Fmi2Causality.calculatedParameter,
+                                variability=Fmi2Variability.fixed, initial=Fmi2Initial.calculated,
+                                description=v.description, getter=self._calculated_getter(v.name)), v.unit)
+        for v in cls.INPUTS:
+            self._register(Real(v.name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                                description=v.description, getter=self._model_getter(v.attr),
+                                setter=self._model_setter(v.attr)), v.unit)
+        for v in cls.OUTPUTS:
+            self._register(Real(v.name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                                description=v.description, getter=self._model_getter(v.attr)), v.unit)
+
+    # --- variable plumbing ------------------------------------------------------------------
+    def _register(self, variable, unit: str | None) -> None:
+        self.register_variable(variable, nested=False)
+        if unit is not None:
+            if unit not in UNITS:
+                raise ValueError(f"{self.model_class.__name__}: variable {variable.name} has unit {unit!r}, "
+                                 f"which fmus/_component.py does not define")
+            self._units[variable.name] = unit
+        self._get[variable.value_reference] = variable.getter
+        if variable.setter is not None:
+            self._set[variable.value_reference] = variable.setter
+
+    def _value_getter(self, name: str):
+        return lambda: self._values[name]
+
+    def _value_setter(self, name: str, kind: type):
+        def setter(value):
+            self._values[name] = kind(value)
+        return setter
+
+    def _calculated_getter(self, name: str):
+        def getter():
+            try:
+                return float(getattr(self._parameters_type(**self._values), name))
+            except (ArithmeticError, ValueError):
+                return math.nan  # the parameters are invalid; exit_initialization_mode says which
+        return getter
+
+    def _model_getter(self, attr: str):
+        return lambda: getattr(self._model, attr)
+
+    def _model_setter(self, attr: str):
+        return lambda value: setattr(self._model, attr, value)
+
+    # Fast paths for the master's per-step traffic (pythonfmu's own loop checks types per call).
+    def get_real(self, vrs):
+        get = self._get
+        return [float(get[vr]()) for vr in vrs]
+
+    def set_real(self, vrs, values):
+        put = self._set
+        for vr, value in zip(vrs, values):
+            put[vr](value)
+
+    # --- life cycle ---------------------------------------------------------------------------
+    def setup_experiment(self, start_time: float, *args: Any) -> None:
+        self._start_time = float(start_time)
+
+    def exit_initialization_mode(self) -> None:
+        params = self._parameters_type(**self._values)
+        problems = params.problems()
+        if problems:
+            for problem in problems:
+                self.log(f"{self.instance_name}: parameter {problem}", Fmi2Status.error)
+            raise ParameterError(self._parameters_type.component, problems)
+        held = {v.attr: getattr(self._model, v.attr) for v in self.model_class.INPUTS}
+        self._model = self.model_class(params)
+        for attr, value in held.items():
+            setattr(self._model, attr, value)
+        self._model.start(self._start_time)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        try:
+            self._model.step(current_time, step_size)
+        except StepError as e:
+            self.log(f"{self.instance_name} at t = {current_time:.9g} s: {e}", Fmi2Status.error)
+            return False
+        except Exception as e:  # the FMI boundary: report, never crash the host
+            self.log(f"{self.instance_name} at t = {current_time:.9g} s: internal error {e!r}", Fmi2Status.error)
+            return False
+        return True
+
+    # --- model description --------------------------------------------------------------------
+    def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
+        root = super().to_xml(model_options)
+        variables = list(self.vars.values())
+        index = {v.name: i + 1 for i, v in enumerate(variables)}  # FMI indices are 1-based
+
+        for element, variable in zip(root.find("ModelVariables"), variables):
+            unit = self._units.get(variable.name)
+            if unit is not None:
+                element.find("Real").set("unit", unit)
+
+        definitions = Element("UnitDefinitions")
+        for name in sorted(set(self._units.values())):
+            unit = SubElement(definitions, "Unit", name=name)
+            SubElement(unit, "BaseUnit", {key: str(value) for key, value in UNITS[name].items()})
+        root.insert(list(root).index(root.find("CoSimulation")) + 1, definitions)
+
+        structure = root.find("ModelStructure")
+        for child in list(structure):
+            structure.remove(child)
+        outputs = [v for v in variables if v.causality == Fmi2Causality.output]
+        if outputs:
+            node = SubElement(structure, "Outputs")
+            for v in outputs:
+                depends = self.model_class.FEEDTHROUGH.get(v.name, ())
+                SubElement(node, "Unknown", index=str(index[v.name]),
+                           dependencies=" ".join(str(i) for i in sorted(index[d] for d in depends)))
+        initial = [v for v in variables if v.causality in (Fmi2Causality.output, Fmi2Causality.calculatedParameter)]
+        if initial:
+            node = SubElement(structure, "InitialUnknowns")
+            for v in initial:
+                SubElement(node, "Unknown", index=str(index[v.name]))
+        return root

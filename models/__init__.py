@@ -1,0 +1,32 @@
+"""Physics of the servo system: plain Python in SI units, no FMI.
+
+Each component is a :class:`~models.interface.Model` with a frozen, checked parameter
+dataclass, declared inputs and outputs, and ``step(t, h)``. ``COMPONENTS`` maps the component
+names (the FMU model names) to the model classes.
+"""
+
+from .cylinder import Cylinder, CylinderParameters
+from .interface import Model, StepError, Var
+from .line import Line, LineParameters
+from .parameters import ParameterError, Parameters
+from .signal import SignalSource, SignalSourceParameters
+from .sources import FlowSource, FlowSourceParameters, PressureSource, PressureSourceParameters
+from .valve import Servovalve, ServovalveParameters
+from .volume import Volume, VolumeParameters
+
+COMPONENTS: dict[str, type[Model]] = {
+    "Line": Line,
+    "Volume": Volume,
+    "Servovalve": Servovalve,
+    "Cylinder": Cylinder,
+    "SignalSource": SignalSource,
+    "PressureSource": PressureSource,
+    "FlowSource": FlowSource,
+}
+
+__all__ = [
+    "COMPONENTS", "Cylinder", "CylinderParameters", "FlowSource", "FlowSourceParameters", "Line",
+    "LineParameters", "Model", "ParameterError", "Parameters", "PressureSource", "PressureSourceParameters",
+    "Servovalve", "ServovalveParameters", "SignalSource", "SignalSourceParameters", "StepError", "Var",
+    "Volume", "VolumeParameters",
+]

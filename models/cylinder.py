@@ -1,0 +1,242 @@
+"""Double-rod cylinder with Coulomb friction, stiction, end stops and leakage; Q-type ports A, B.
+
+State: piston position ``x`` (from mid-stroke, positive towards chamber B), velocity ``v``,
+chamber pressures ``p_A``, ``p_B``. With the flows ``q_X = (c_X - p_X)/Zc_X`` arriving from the
+connected lines (DESIGN section 2) and the chamber volumes ``V_A = V_A0 + A_p x``,
+``V_B = V_B0 - A_p x`` (``V_X0``: oil in the chamber at mid-stroke):
+
+    dp_A/dt = beta/V_A * (q_A - A_p v - C_i (p_A - p_B) - C_e p_A)       (eq 55, 65)
+    dp_B/dt = beta/V_B * (q_B + A_p v + C_i (p_A - p_B) - C_e p_B)       (eq 56, 66)
+    m dv/dt = A_p (p_A - p_B) + F_ext + F_friction                        (eq 57, 63, 68)
+
+``C_i``, ``C_e``: internal (A to B) and external leakage coefficients. Friction (eq 58,
+``Ff = fc * m * g``): while sliding, ``F_friction = -sign(v) F_c - b v``; at rest the piston
+sticks while the driving force ``|A_p (p_A - p_B) + F_ext| <= F_s = stiction_ratio * F_c``
+and breaks away when it exceeds it. At an end stop (``|x| = stroke/2``) the piston stops
+dead (an inelastic stop) and stays until the driving force pulls it away by more than ``F_s``.
+
+The mode changes are located exactly within a step: velocity reversal, arrival at a stop and
+break-away are events of the RK4 substep, found by regula falsi on the substep length, and the
+integration restarts from the event in the new mode. The friction force is therefore never
+integrated across its discontinuity.
+
+Where the thesis is wrong (DESIGN section 6): some of its programs apply ``-Ff`` even at rest,
+which drives a resting piston backwards; and its chamber volumes ``(Va/2 - 0.5) + X*Ap``, with
+``X`` from 0 to 10 in, go negative after about 1.8 in. Here friction opposes motion and holds a
+resting piston, ``x`` is measured from mid-stroke and the parameters are checked so that both
+chambers keep oil at both ends of the stroke.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from . import constants as k
+from .interface import Model, StepError, Var, non_finite_inputs, ports, q_port
+from .numerics import locate_crossing, rk4_step, substeps
+from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, param
+
+EVENT_TOLERANCE = 1e-9
+"""Events are located to this fraction of the substep."""
+MAX_EVENTS_PER_STEP = 64
+"""More mode changes than this within one step means the piston chatters at the friction limit;
+the last mode is then kept to the end of the step."""
+
+
+@dataclass(frozen=True)
+class CylinderParameters(Parameters):
+    """Parameters of the double-rod cylinder and its load (defaults: the thesis's Table II)."""
+
+    component = "Cylinder"
+
+    bore: float = param(k.BORE, "m", "cylinder inner diameter", POSITIVE)
+    rod_diameter: float = param(k.ROD_DIAMETER, "m", "piston-rod diameter (the same on both sides)", NONNEGATIVE)
+    mass: float = param(k.MOVING_MASS, "kg", "moving mass of piston and load", POSITIVE)
+    friction_coefficient: float = param(k.FRICTION_COEFFICIENT, "1",
+                                        "Coulomb friction coefficient fc: F_c = fc*mass*gravity (eq 58)", NONNEGATIVE)
+    stiction_ratio: float = param(1.0, "1", "break-away force over Coulomb force, F_s/F_c", at_least(1.0))
+    viscous_friction: float = param(0.0, "N.s/m", "viscous friction coefficient b", NONNEGATIVE)
+    gravity: float = param(k.STANDARD_GRAVITY, "m/s2", "acceleration of gravity in F_c = fc*mass*gravity",
+                           NONNEGATIVE)
+    stroke: float = param(3 * k.INCH, "m", "stroke; the piston moves between -stroke/2 and +stroke/2", POSITIVE)
+    chamber_volume_A: float = param(k.CHAMBER_VOLUME, "m3", "oil in chamber A with the piston at mid-stroke (x = 0)",
+                                    POSITIVE)
+    chamber_volume_B: float = param(k.CHAMBER_VOLUME, "m3", "oil in chamber B with the piston at mid-stroke (x = 0)",
+                                    POSITIVE)
+    internal_leakage: float = param(0.0, "m3/(s.Pa)", "leakage coefficient from chamber A to B, Cf1 (eq 55-56)",
+                                    NONNEGATIVE)
+    external_leakage: float = param(0.0, "m3/(s.Pa)", "leakage coefficient from each chamber out, Cf2 (eq 55-56)",
+                                    NONNEGATIVE)
+    bulk_modulus: float = param(k.BULK_MODULUS, "Pa", "effective bulk modulus beta of the oil", POSITIVE)
+    initial_position: float = param(0.0, "m", "piston position at the start (0: mid-stroke)", FINITE)
+    initial_pressure_A: float = param(0.0, "Pa", "chamber A pressure at the start", FINITE)
+    initial_pressure_B: float = param(0.0, "Pa", "chamber B pressure at the start", FINITE)
+
+    @property
+    def area(self) -> float:
+        """[m^2] annular piston area ``pi (Dc^2 - Dr^2) / 4``."""
+        return math.pi * (self.bore**2 - self.rod_diameter**2) / 4
+
+    @property
+    def coulomb_force(self) -> float:
+        """[N] ``F_c = fc m g``."""
+        return self.friction_coefficient * self.mass * self.gravity
+
+    @property
+    def breakaway_force(self) -> float:
+        """[N] ``F_s = stiction_ratio * F_c``."""
+        return self.stiction_ratio * self.coulomb_force
+
+    def _cross_checks(self) -> list[Problem]:
+        if self.rod_diameter >= self.bore:
+            return [Problem("rod_diameter", self.rod_diameter, "m", f"must be less than bore = {self.bore:g} m")]
+        found = []
+        swept = self.area * self.stroke / 2
+        for name in ("chamber_volume_A", "chamber_volume_B"):
+            v = getattr(self, name)
+            if v <= swept:
+                found.append(Problem(name, v, "m3", f"must exceed area*stroke/2 = {swept:.6g} m3, or the chamber "
+                                     f"empties before the end of the stroke (stroke = {self.stroke:g} m)"))
+        if abs(self.initial_position) > self.stroke / 2:
+            found.append(Problem("initial_position", self.initial_position, "m",
+                                 f"must lie within +-stroke/2 = +-{self.stroke / 2:g} m"))
+        return found
+
+
+class Cylinder(Model):
+    """Double-rod cylinder (see the module docstring)."""
+
+    Parameters = CylinderParameters
+    DESCRIPTION = "Double-rod cylinder with Coulomb friction, stiction, end stops and leakage (Q-type ports A, B)"
+    INPUTS, OUTPUTS = ports(q_port("A", "chamber A"), q_port("B", "chamber B"))
+    INPUTS = INPUTS + (Var("F_ext", "N", "external force on the piston, positive towards chamber B (+x)"),)
+    OUTPUTS = OUTPUTS + (
+        Var("x", "m", "piston position from mid-stroke, positive towards chamber B"),
+        Var("v", "m/s", "piston velocity"),
+        Var("F_friction", "N", "friction force on the piston (static friction while stuck)"),
+    )
+
+    def __init__(self, params: CylinderParameters):
+        super().__init__(params)
+        p = self.params
+        self.x = float(p.initial_position)
+        self.v = 0.0
+        self.p_A = float(p.initial_pressure_A)
+        self.p_B = float(p.initial_pressure_B)
+        self.q_A = self.q_B = 0.0
+        self.F_friction = 0.0
+        self.stuck = True
+        self.direction = 0.0
+        self.x_max = p.stroke / 2
+        self.x_min = -self.x_max
+
+    def step(self, t: float, h: float) -> None:
+        p = self.params
+        cA, zA, cB, zB, F_ext = self.c_A, self.Zc_A, self.c_B, self.Zc_B, self.F_ext
+        if not math.isfinite(cA + zA + cB + zB + F_ext):
+            raise non_finite_inputs(self, t)
+        for port, z in (("A", zA), ("B", zB)):
+            if not z > 0:
+                raise StepError(f"{port}.Zc = {z:g} Pa.s/m3 at t = {t:.9g} s: port {port} needs a C-type component "
+                                f"(a line or a volume) connected to it")
+        ap, m, beta = p.area, p.mass, p.bulk_modulus
+        fc, fs, b = p.coulomb_force, p.breakaway_force, p.viscous_friction
+        ci, ce = p.internal_leakage, p.external_leakage
+        va0, vb0 = p.chamber_volume_A, p.chamber_volume_B
+        inv_za, inv_zb = 1.0 / zA, 1.0 / zB
+        x_min, x_max = self.x_min, self.x_max
+
+        def pressures(x, v, pa, pb):
+            leak = ci * (pa - pb)
+            return (beta / (va0 + ap * x) * ((cA - pa) * inv_za - ap * v - leak - ce * pa),
+                    beta / (vb0 - ap * x) * ((cB - pb) * inv_zb + ap * v + leak - ce * pb))
+
+        def stuck_rhs(y):
+            dpa, dpb = pressures(y[0], 0.0, y[2], y[3])
+            return [0.0, 0.0, dpa, dpb]
+
+        def sliding_rhs_for(d):
+            friction = d * fc
+
+            def rhs(y):
+                x, v, pa, pb = y
+                dpa, dpb = pressures(x, v, pa, pb)
+                return [v, (ap * (pa - pb) + F_ext - friction - b * v) / m, dpa, dpb]
+            return rhs
+
+        def margin(y):
+            """How far the driving force exceeds break-away (> 0: the piston moves)."""
+            drive = ap * (y[2] - y[3]) + F_ext
+            if y[0] >= x_max:
+                return -drive - fs
+            if y[0] <= x_min:
+                return drive - fs
+            return abs(drive) - fs
+
+        def rate(y):
+            va, vb = va0 + ap * y[0], vb0 - ap * y[0]
+            hydraulic = beta / min(va, vb) * (max(inv_za, inv_zb) + 2 * ci + ce)
+            mechanical = math.sqrt(beta * ap * ap * (1 / va + 1 / vb) / m) + b / m
+            return max(hydraulic, mechanical)
+
+        y = [self.x, self.v, self.p_A, self.p_B]
+        stuck, d = self.stuck, self.direction
+        remaining = h
+        events = 0
+        while remaining > 0.0:
+            if stuck and events < MAX_EVENTS_PER_STEP and margin(y) > 0.0:
+                stuck, d = False, math.copysign(1.0, ap * (y[2] - y[3]) + F_ext)
+            f = stuck_rhs if stuck else sliding_rhs_for(d)
+            n = substeps(remaining, rate(y))
+            tau = remaining if n == 1 else remaining / n
+            y1 = rk4_step(f, y, tau)
+            if events < MAX_EVENTS_PER_STEP:
+                event = self._event(f, y, y1, tau, stuck, d, margin)
+                if event is not None:
+                    s, y, stuck = event
+                    remaining -= s
+                    events += 1
+                    continue
+            y = y1
+            remaining -= tau
+        if not all(math.isfinite(value) for value in y):
+            raise StepError(f"the cylinder state became non-finite at t = {t + h:.9g} s: x = {y[0]}, v = {y[1]}, "
+                            f"A.p = {y[2]}, B.p = {y[3]}")
+        self.x, self.v, self.p_A, self.p_B = y
+        self.stuck, self.direction = stuck, d
+        drive = ap * (y[2] - y[3]) + F_ext
+        self.F_friction = -max(-fs, min(fs, drive)) if stuck else -d * fc - b * y[1]
+        self.q_A = (cA - y[2]) * inv_za
+        self.q_B = (cB - y[3]) * inv_zb
+
+    def _event(self, f, y, y1, tau, stuck, d, margin):
+        """``(s, state after the event, stuck)`` for the first mode change within the substep
+        ``y -> y1`` of length ``tau``, or ``None`` if the mode holds throughout."""
+        tol = EVENT_TOLERANCE * tau
+
+        def at(s):
+            return rk4_step(f, y, s)
+
+        if stuck:
+            g1 = margin(y1)
+            if g1 <= 0.0:
+                return None
+            s = locate_crossing(lambda s: margin(at(s)), 0.0, tau, margin(y), g1, tol)
+            return s, at(s), False       # break-away: slides from the next substep on
+
+        limit = self.x_max if d > 0 else self.x_min
+        candidates = []
+        if d * y1[1] <= 0.0:              # velocity reaches zero
+            candidates.append((locate_crossing(lambda s: d * at(s)[1], 0.0, tau, d * y[1], d * y1[1], tol), False))
+        if d * (limit - y1[0]) <= 0.0:    # end stop reached
+            candidates.append((locate_crossing(lambda s: d * (limit - at(s)[0]), 0.0, tau, d * (limit - y[0]),
+                                               d * (limit - y1[0]), tol), True))
+        if not candidates:
+            return None
+        s, at_stop = min(candidates)
+        state = at(s)
+        state[1] = 0.0
+        if at_stop:
+            state[0] = limit
+        return s, state, True

@@ -1,0 +1,158 @@
+"""The interface a component model offers: its inputs, outputs and wave-coupled ports.
+
+A model is a plain Python object with attributes for its inputs and outputs and a
+``step(t, h)`` that reads the inputs and writes the outputs. :class:`Var` names each attribute
+with the structured name it carries outside (``"A.p"`` for attribute ``p_A``: a TLM port's
+variable ``<port>.<v>`` lives in attribute ``<v>_<port>``), its SI unit and description.
+
+TLM ports (DESIGN section 2): a **C-type** port (line end, volume) publishes the characteristic
+wave ``c`` [Pa] and impedance ``Zc`` [Pa*s/m^3] and takes ``p``, ``q`` in; a **Q-type** port
+(valve, cylinder, source) takes ``c``, ``Zc`` in and publishes ``p`` [Pa] and ``q`` [m^3/s].
+``q`` is always the flow from the C-type side into the Q-type side, so a connection is four
+plain equalities.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterable
+
+from .constants import LINE_IMPEDANCE
+
+PA = "Pa"
+FLOW = "m3/s"
+IMPEDANCE = "Pa.s/m3"
+
+
+@dataclass(frozen=True)
+class Var:
+    """One input or output of a component model."""
+
+    name: str
+    """Structured name, e.g. ``"A.p"`` or ``"x"``."""
+    unit: str
+    """SI unit (FMI/Modelica spelling: ``"m3/s"``, ``"Pa.s/m3"``; ``"1"`` if dimensionless)."""
+    description: str
+    start: float = 0.0
+    """Value of an input before anything is connected to it."""
+
+    @property
+    def attr(self) -> str:
+        """The model attribute holding the value: ``"A.p"`` -> ``"p_A"``."""
+        port, _, var = self.name.rpartition(".")
+        return f"{var}_{port}" if port else var
+
+
+def c_port(port: str, where: str) -> tuple[tuple[Var, ...], tuple[Var, ...]]:
+    """Inputs and outputs of a C-type port ``port`` (``where`` says where it is)."""
+    inputs = (
+        Var(f"{port}.p", PA, f"pressure at {where}, from the connected Q-type component"),
+        Var(f"{port}.q", FLOW, f"flow out of {where} into the connected Q-type component"),
+    )
+    outputs = (
+        Var(f"{port}.c", PA, f"characteristic wave arriving at {where}"),
+        Var(f"{port}.Zc", IMPEDANCE, f"characteristic impedance seen at {where}"),
+    )
+    return inputs, outputs
+
+
+def q_port(port: str, where: str) -> tuple[tuple[Var, ...], tuple[Var, ...]]:
+    """Inputs and outputs of a Q-type port ``port`` (``where`` says where it is)."""
+    inputs = (
+        Var(f"{port}.c", PA, f"characteristic wave arriving at {where}, from the connected C-type component"),
+        Var(f"{port}.Zc", IMPEDANCE, f"characteristic impedance of the C-type component connected at {where} "
+            f"(unconnected: a matched line of the thesis's bore)", LINE_IMPEDANCE),
+    )
+    outputs = (
+        Var(f"{port}.p", PA, f"pressure at {where}"),
+        Var(f"{port}.q", FLOW, f"flow into {where} from the connected C-type component"),
+    )
+    return inputs, outputs
+
+
+def ports(*declared: tuple[tuple[Var, ...], tuple[Var, ...]]) -> tuple[tuple[Var, ...], tuple[Var, ...]]:
+    """Concatenate the inputs and outputs of several port declarations."""
+    inputs: list[Var] = []
+    outputs: list[Var] = []
+    for i, o in declared:
+        inputs.extend(i)
+        outputs.extend(o)
+    return tuple(inputs), tuple(outputs)
+
+
+def port_kinds(inputs: Iterable[Var], outputs: Iterable[Var]) -> dict[str, str]:
+    """``{port: "C" | "Q"}`` from the variables: a port whose ``c`` is an output is C-type."""
+    kinds = {}
+    for v in outputs:
+        port, _, var = v.name.rpartition(".")
+        if port and var == "c":
+            kinds[port] = "C"
+    for v in inputs:
+        port, _, var = v.name.rpartition(".")
+        if port and var == "c":
+            kinds[port] = "Q"
+    return kinds
+
+
+class Model:
+    """Base of the component models: the declared interface and the life cycle.
+
+    Subclasses set ``Parameters`` (a :class:`~models.parameters.Parameters` dataclass),
+    ``INPUTS``, ``OUTPUTS``, optionally ``CALCULATED`` (values computed from the parameters
+    alone, read from the ``Parameters`` object) and ``FEEDTHROUGH`` (outputs that depend on
+    inputs at the same instant), and implement ``step``.
+    """
+
+    Parameters: type
+    INPUTS: tuple[Var, ...] = ()
+    OUTPUTS: tuple[Var, ...] = ()
+    CALCULATED: tuple[Var, ...] = ()
+    FEEDTHROUGH: dict[str, tuple[str, ...]] = {}
+    DESCRIPTION: str = ""
+
+    def __init__(self, params):
+        self.params = params.check()
+        for v in self.INPUTS:
+            setattr(self, v.attr, v.start)
+
+    def start(self, t0: float) -> None:
+        """Set the outputs for the start time ``t0`` [s] (before the first step)."""
+
+    def step(self, t: float, h: float) -> None:  # pragma: no cover - abstract
+        """Advance from ``t`` to ``t + h`` with the inputs held; write the outputs for ``t + h``."""
+        raise NotImplementedError
+
+    @classmethod
+    def ports(cls) -> dict[str, str]:
+        """``{port: "C" | "Q"}`` for the model's TLM ports."""
+        return port_kinds(cls.INPUTS, cls.OUTPUTS)
+
+
+class StepError(RuntimeError):
+    """A ``step`` that cannot be taken (wrong step size, unconnected port, non-finite state).
+
+    The message says which variable, its value, and what to change.
+    """
+
+
+STEP_RELATIVE_TOLERANCE = 1e-6
+"""A ``step`` may differ from a component's fixed step by this fraction ..."""
+STEP_ABSOLUTE_TOLERANCE = 1e-9
+"""... or by this many seconds: masters that count time in whole nanoseconds round the step to
+1 ns (libcosim), an error of at most 0.5 ns."""
+
+
+def require_step(h: float, required: float, why: str, remedy: str) -> None:
+    """Raise :class:`StepError` unless ``h`` [s] is ``required`` [s] within the tolerances;
+    ``why`` says where ``required`` comes from and ``remedy`` how to make them agree."""
+    if not abs(h - required) <= max(STEP_RELATIVE_TOLERANCE * required, STEP_ABSOLUTE_TOLERANCE):
+        raise StepError(f"step {h:.9g} s differs from the step this component needs, {required:.9g} s ({why}); "
+                        f"set the master's step to {required:.9g} s, or {remedy}")
+
+
+def non_finite_inputs(model: "Model", t: float) -> StepError:
+    """The error for a step whose inputs are not all finite, naming each bad one."""
+    bad = [f"{v.name} = {getattr(model, v.attr)!r}" for v in model.INPUTS
+           if not math.isfinite(getattr(model, v.attr))]
+    return StepError(f"non-finite input at t = {t:.9g} s: " + ", ".join(bad))

@@ -1,0 +1,202 @@
+"""Transmission line by the method of characteristics (MOC), a C-type TLM component.
+
+Governing equations (thesis eq 7-10, the "average friction" model): for the pressure ``P`` and
+volume flow ``Q`` (positive from end ``a`` towards end ``b``) in a line of area ``A``,
+
+    dP/dx + (rho/A) dQ/dt + R Q = 0,      dQ/dx + (A/beta) dP/dt = 0,
+
+with the steady laminar resistance per unit length ``R = 128 mu / (pi D^4)`` (eq 9). Along the
+characteristics ``dx/dt = +-c0``, ``c0 = sqrt(beta/rho)`` (eq 26, 96), with the friction term
+integrated by the trapezoidal rule (eq 27-28) and ``B = Zc + R dx/2``, ``Bm = Zc - R dx/2``:
+
+    C+:  P_i + B Q_i = P_{i-1} + Bm Q_{i-1} = CP        (values one step earlier)
+    C-:  P_i - B Q_i = P_{i+1} - Bm Q_{i+1} = CM
+    P_i = (CP + CM) / 2,   Q_i = (CP - CM) / (2 B).
+
+The line has ``N`` sections and ``N + 1`` nodes; its step is ``h = L / (N c0)`` (Courant
+number 1). Both ends are C-type ports (DESIGN section 2): end ``a`` publishes ``c = CM`` of
+node 1 and end ``b`` ``c = CP`` of node ``N-1``, with ``Zc = B``; the Q-type neighbour then
+solves ``p = c - Zc q`` and returns ``p``, ``q`` as the end node's values for the next step.
+A wave therefore needs exactly ``N`` steps, ``L/c0``, from one end to the other.
+
+With one section the end nodes are each other's neighbours: ``c_a`` is computed from the
+inputs at ``b`` at the same communication point (a declared direct feed-through, no delay
+added by the coupling).
+
+When the orchestrator runs a line at a step that is not its natural one (several lines, one
+step), the effective wave speed becomes ``c = L/(N h)``. The line keeps its capacitance
+``A L / beta`` exact and adjusts ``Zc = beta / (A c)`` (Hopsan's hose does the same); the
+deviation ``c/c0 - 1`` is published.
+
+Where the thesis is wrong (DESIGN section 6): its programs set the wave speed from the grid,
+``Co := dx/(dt/2)``, instead of from the fluid, so more sections make the wave slower and the
+delay longer; its "abnormally long delay" above four sections (Figures 37-40) is that artifact.
+Here ``c0`` comes from ``beta`` and ``rho`` and the step from ``c0``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import constants as k
+from .interface import Model, Var, c_port, non_finite_inputs, ports, require_step
+from .parameters import NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, one_of, param
+
+MAX_WAVE_SPEED_DEVIATION = 0.5
+"""Largest |c/c0 - 1| a ``time_step`` may impose before the line refuses it."""
+
+FRICTION_MODELS = ("steady", "none")
+
+
+@dataclass(frozen=True)
+class LineParameters(Parameters):
+    """Parameters of a hydraulic line (defaults: the thesis's Table II, 10-inch line)."""
+
+    component = "Line"
+
+    length: float = param(k.LINE_LENGTH, "m", "length L of the line", POSITIVE)
+    diameter: float = param(k.LINE_DIAMETER, "m", "inner diameter D of the tube", POSITIVE)
+    sections: int = param(k.SECTIONS, "", "number N of MOC sections (the step is L/(N*c0))", at_least(1))
+    bulk_modulus: float = param(k.BULK_MODULUS, "Pa", "effective bulk modulus beta of the oil", POSITIVE)
+    density: float = param(k.DENSITY, "kg/m3", "oil density rho", POSITIVE)
+    viscosity: float = param(k.VISCOSITY, "Pa.s", "absolute viscosity mu of the oil", NONNEGATIVE)
+    friction: str = param("steady", "", "wall friction: 'steady' (laminar, R = 128*mu/(pi*D^4)) or 'none'",
+                          one_of(*FRICTION_MODELS))
+    time_step: float = param(0.0, "s", "communication step h; 0 takes the natural step L/(N*c0)", NONNEGATIVE)
+    initial_pressure: float = param(0.0, "Pa", "pressure in the whole line at the start")
+
+    @property
+    def area(self) -> float:
+        """[m^2] flow area ``pi D^2 / 4``."""
+        return math.pi * self.diameter**2 / 4
+
+    @property
+    def wave_speed(self) -> float:
+        """[m/s] speed of sound in the oil, ``c0 = sqrt(beta/rho)``."""
+        return math.sqrt(self.bulk_modulus / self.density)
+
+    @property
+    def wave_travel_time(self) -> float:
+        """[s] time a wave takes from one end to the other, ``L/c0``."""
+        return self.length / self.wave_speed
+
+    @property
+    def natural_step(self) -> float:
+        """[s] the Courant step ``L/(N c0)``."""
+        return self.wave_travel_time / self.sections
+
+    @property
+    def communication_step(self) -> float:
+        """[s] the step the line runs at: ``time_step`` if set, else the natural step."""
+        return self.time_step if self.time_step > 0 else self.natural_step
+
+    @property
+    def effective_wave_speed(self) -> float:
+        """[m/s] ``L/(N h)``: the wave speed the line has at its communication step."""
+        return self.length / (self.sections * self.communication_step)
+
+    @property
+    def wave_speed_deviation(self) -> float:
+        """[-] ``c/c0 - 1`` caused by running at a step other than the natural one."""
+        return self.effective_wave_speed / self.wave_speed - 1.0
+
+    @property
+    def impedance(self) -> float:
+        """[Pa*s/m^3] characteristic impedance ``beta/(A c)``, which keeps ``A L/beta`` exact."""
+        return self.bulk_modulus / (self.area * self.effective_wave_speed)
+
+    @property
+    def resistance(self) -> float:
+        """[Pa*s/m^4] friction resistance per unit length (0 with ``friction = 'none'``)."""
+        if self.friction == "none":
+            return 0.0
+        return 128.0 * self.viscosity / (math.pi * self.diameter**4)
+
+    @property
+    def volume(self) -> float:
+        """[m^3] oil volume ``A L``."""
+        return self.area * self.length
+
+    def _cross_checks(self) -> list[Problem]:
+        found = []
+        dev = self.wave_speed_deviation
+        if abs(dev) > MAX_WAVE_SPEED_DEVIATION:
+            best = max(1, round(self.wave_travel_time / self.time_step))
+            found.append(Problem("time_step", self.time_step, "s",
+                                 f"with {self.sections} sections this makes the wave speed {100 * dev:+.0f} % off "
+                                 f"c0 = {self.wave_speed:.6g} m/s; use sections = {best} for this step"))
+        half_friction = self.resistance * self.length / self.sections / 2
+        if half_friction >= self.impedance:
+            need = math.ceil(self.resistance * self.length / (2 * self.impedance)) + 1
+            found.append(Problem("sections", self.sections, "",
+                                 f"one section's friction R*dx/2 = {half_friction:.4g} Pa.s/m3 exceeds the "
+                                 f"impedance Zc = {self.impedance:.4g} Pa.s/m3; use at least {need} sections"))
+        return found
+
+
+class Line(Model):
+    """MOC line with C-type ports ``a`` and ``b`` (see the module docstring)."""
+
+    Parameters = LineParameters
+    DESCRIPTION = "Hydraulic line by the method of characteristics (C-type TLM ports a and b)"
+    INPUTS, OUTPUTS = ports(c_port("a", "end a"), c_port("b", "end b"))
+    CALCULATED = (
+        Var("communication_step", "s", "communication step the line needs: time_step, or L/(sections*c0)"),
+        Var("wave_travel_time", "s", "time a wave takes from end to end, L/c0"),
+        Var("wave_speed_deviation", "1", "relative deviation of the effective wave speed L/(N*h) from c0"),
+    )
+    # With one section, c at one end is computed from the other end's p and q of the same
+    # instant; with more it depends on the interior only. The declaration covers both.
+    FEEDTHROUGH = {"a.c": ("b.p", "b.q"), "b.c": ("a.p", "a.q")}
+
+    def __init__(self, params: LineParameters):
+        super().__init__(params)
+        p = self.params
+        n = p.sections
+        self.sections = n
+        self.h = p.communication_step
+        self._why = (f"length/(sections*c0) = {p.length:.6g} m/({n}*{p.wave_speed:.6g} m/s)" if p.time_step == 0
+                     else f"its time_step; {n} sections")
+        zc = p.impedance
+        half_friction = p.resistance * p.length / n / 2
+        self.B = zc + half_friction
+        self.Bm = zc - half_friction
+        self._half_inv_B = 0.5 / self.B
+        self.Zc_a = self.Zc_b = self.B
+        self.P = np.full(n + 1, float(p.initial_pressure))
+        self.Q = np.zeros(n + 1)
+        self.p_a = self.p_b = float(p.initial_pressure)
+
+    # Outputs are read at communication points, from the nodes next to each end.
+    @property
+    def c_a(self) -> float:
+        if self.sections == 1:
+            return self.p_b - self.Bm * self.q_b
+        return float(self.P[1] - self.Bm * self.Q[1])
+
+    @property
+    def c_b(self) -> float:
+        if self.sections == 1:
+            return self.p_a - self.Bm * self.q_a
+        return float(self.P[-2] + self.Bm * self.Q[-2])
+
+    def step(self, t: float, h: float) -> None:
+        require_step(h, self.h, self._why, "set the line's time_step to the master's step (and sections to "
+                     "about wave_travel_time/step)")
+        pa, qa, pb, qb = self.p_a, self.q_a, self.p_b, self.q_b
+        if not math.isfinite(pa + qa + pb + qb):
+            raise non_finite_inputs(self, t)
+        if self.sections == 1:
+            return  # the line is entirely in the waves: c_a, c_b follow from the inputs
+        P, Q, Bm = self.P, self.Q, self.Bm
+        P[0] = pa
+        Q[0] = -qa  # a.q flows out of end a, i.e. in -x
+        P[-1] = pb
+        Q[-1] = qb
+        cp = P[:-2] + Bm * Q[:-2]
+        cm = P[2:] - Bm * Q[2:]
+        P[1:-1] = 0.5 * (cp + cm)
+        Q[1:-1] = (cp - cm) * self._half_inv_B

@@ -1,0 +1,116 @@
+"""Shared numerics: orifice flow, the fixed-step RK4 stage, event location, substep counts.
+
+Every component that needs one of these uses this implementation (CONVENTIONS: shared
+numerics once).
+
+Orifice flow (thesis eq 51-52) is ``q = Cd*w*x*sqrt(2*dp/rho)``. Its conductance
+``dq/d(dp)`` is infinite at ``dp = 0``, which makes the pressure ODEs behind it infinitely stiff
+where a port pressure crosses the supply or tank pressure. It is regularised as
+
+    q = K * dp / (dp^2 + dp_t^2)^(1/4),   K = Cd*w*x*sqrt(2/rho),
+
+which equals ``K*sign(dp)*sqrt(|dp|)`` to a relative ``dp_t^2/(4*dp^2)`` for ``|dp| >> dp_t``,
+is linear with conductance ``K/sqrt(dp_t)`` near zero, smooth, odd and strictly increasing.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Sequence
+
+Vector = list
+
+
+def orifice_flow(k: float, dp: float, dp_t: float) -> float:
+    """Regularised orifice flow [m^3/s] for coefficient ``k`` [m^3/(s*Pa^0.5)], pressure drop
+    ``dp`` [Pa] and transition pressure ``dp_t`` [Pa] (see the module docstring)."""
+    return k * dp / math.sqrt(math.sqrt(dp * dp + dp_t * dp_t))
+
+
+def orifice_conductance(k: float, dp: float, dp_t: float) -> float:
+    """``d(orifice_flow)/d(dp)`` [m^3/(s*Pa)], always > 0 for ``k > 0``."""
+    s = dp * dp + dp_t * dp_t
+    return k * (0.5 * dp * dp + dp_t * dp_t) / (s * math.sqrt(math.sqrt(s)))
+
+
+def rk4_step(f: Callable[[Sequence[float]], Sequence[float]], y: Sequence[float], tau: float) -> Vector:
+    """One classical Runge-Kutta step of length ``tau`` for the autonomous ``dy/dt = f(y)``.
+
+    (The thesis's RK4 routines use a stage before computing it (DESIGN section 6); this one
+    evaluates k1..k4 in order.)
+    """
+    k1 = f(y)
+    half = 0.5 * tau
+    k2 = f([a + half * b for a, b in zip(y, k1)])
+    k3 = f([a + half * b for a, b in zip(y, k2)])
+    k4 = f([a + tau * b for a, b in zip(y, k3)])
+    sixth = tau / 6.0
+    return [a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4)]
+
+
+RK4_STIFFNESS_TARGET = 0.25
+"""Largest ``|lambda|*tau`` a substep may take: RK4 is stable to 2.78 on the real axis and its
+local error there is below 1e-5 of the step's change."""
+
+
+def substeps(h: float, rate: float, limit: int = 1000) -> int:
+    """Number of RK4 substeps for a step ``h`` [s] of an ODE whose fastest rate is ``rate``
+    [1/s] (the largest eigenvalue magnitude): ``ceil(h*rate/RK4_STIFFNESS_TARGET)``, at least
+    one and at most ``limit``."""
+    n = math.ceil(h * rate / RK4_STIFFNESS_TARGET) if rate > 0 and math.isfinite(rate) else 1
+    return max(1, min(limit, n))
+
+
+def integrate(f: Callable[[Sequence[float]], Sequence[float]], rate: Callable[[Sequence[float]], float],
+              y: Sequence[float], h: float) -> Vector:
+    """Integrate ``dy/dt = f(y)`` over ``h`` [s] with RK4 substeps sized from the stiffness.
+
+    Before each substep the count for the rest of the step is ``substeps(remaining,
+    rate(y))``, so the substeps follow the stiffness as it changes within the step (an orifice
+    near zero pressure drop is far stiffer than one at its working point). The last substep
+    ends exactly at ``h``.
+    """
+    remaining = h
+    while True:
+        n = substeps(remaining, rate(y))
+        if n == 1:
+            return rk4_step(f, y, remaining)
+        tau = remaining / n
+        y = rk4_step(f, y, tau)
+        remaining -= tau
+
+
+def locate_crossing(g: Callable[[float], float], lo: float, hi: float, g_lo: float, g_hi: float,
+                    tol: float) -> float:
+    """The first ``s`` in ``(lo, hi]`` past which ``g`` has taken the sign of ``g_hi``.
+
+    ``g_lo = g(lo)`` is on the "before" side (it may be zero: an event that starts exactly at
+    ``lo`` is not taken as having happened there); ``g_hi = g(hi)`` is on the "after" side or zero.
+    Uses the Illinois variant of regula falsi, which converges superlinearly and never leaves the
+    bracket, to a bracket no wider than ``tol`` [unit of s]. Returns the bracket's far end, where
+    the event has happened.
+    """
+    if g_hi == 0.0:
+        return hi
+    after_positive = g_hi > 0
+    side = 0
+    for _ in range(200):
+        if hi - lo <= tol:
+            break
+        s = (lo * g_hi - hi * g_lo) / (g_hi - g_lo) if g_hi != g_lo else 0.5 * (lo + hi)
+        if not lo < s < hi:
+            s = 0.5 * (lo + hi)
+        gs = g(s)
+        if gs == 0.0:
+            return s
+        if (gs > 0) == after_positive:
+            hi, g_hi = s, gs
+            if side == -1:
+                g_lo *= 0.5
+            side = -1
+        else:
+            lo, g_lo = s, gs
+            if side == 1:
+                g_hi *= 0.5
+            side = 1
+    return hi

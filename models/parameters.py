@@ -1,0 +1,118 @@
+"""Declared, checked parameters for the component models.
+
+Each component has a frozen dataclass of parameters. Every field is declared with
+:func:`param`, which records its SI unit, a description and the rule a physical value obeys.
+:meth:`Parameters.problems` lists every rule broken (all of them, not the first one);
+:meth:`Parameters.check` raises :class:`ParameterError` with that list. The FMU slaves and the
+orchestrator both read the declarations, so a parameter's unit and description are written
+once, here beside the physics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, Callable, ClassVar, Sequence
+
+
+@dataclass(frozen=True)
+class Rule:
+    """A condition a parameter value must meet, with the text that explains it."""
+
+    test: Callable[[Any], bool]
+    text: str
+
+    def __call__(self, value: Any) -> bool:
+        return bool(self.test(value))
+
+
+def _finite(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+POSITIVE = Rule(lambda v: _finite(v) and v > 0, "must be > 0")
+NONNEGATIVE = Rule(lambda v: _finite(v) and v >= 0, "must be >= 0")
+FINITE = Rule(_finite, "must be a finite number")
+
+
+def at_least(limit: float) -> Rule:
+    """Rule: the value is a finite number >= ``limit``."""
+    return Rule(lambda v: _finite(v) and v >= limit, f"must be >= {limit:g}")
+
+
+def one_of(*choices: str) -> Rule:
+    """Rule: the value is one of the given strings."""
+    return Rule(lambda v: v in choices, "must be one of " + ", ".join(repr(c) for c in choices))
+
+
+def param(default: Any, unit: str, description: str, rule: Rule = FINITE) -> Any:
+    """Declare a parameter field: SI ``unit`` (``"1"`` if dimensionless, ``""`` for integers and
+    strings), a one-line ``description`` and the ``rule`` a physical value obeys."""
+    return field(default=default, metadata={"unit": unit, "description": description, "rule": rule})
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One broken rule: which parameter, its value and unit, and what is wrong."""
+
+    name: str
+    value: Any
+    unit: str
+    text: str
+
+    def __str__(self) -> str:
+        shown = f"{self.value!r}" if isinstance(self.value, str) else f"{self.value:g}"
+        unit = f" {self.unit}" if self.unit and self.unit != "1" else ""
+        return f"{self.name} = {shown}{unit}: {self.text}"
+
+
+class ParameterError(ValueError):
+    """Raised for non-physical parameters; ``problems`` lists every one found."""
+
+    def __init__(self, component: str, problems: Sequence[Problem]):
+        self.component = component
+        self.problems = list(problems)
+        super().__init__(f"{component}: " + "; ".join(str(p) for p in self.problems))
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """Base of the parameter dataclasses: checking and introspection."""
+
+    component: ClassVar[str] = "component"
+
+    @classmethod
+    def declarations(cls) -> list[dataclasses.Field]:
+        """The parameter fields in declaration order."""
+        return list(fields(cls))
+
+    def problems(self) -> list[Problem]:
+        """Every broken rule, first per field, then the component's cross-field checks."""
+        found = []
+        for f in fields(self):
+            value = getattr(self, f.name)
+            rule: Rule = f.metadata["rule"]
+            kind = f.type if isinstance(f.type, type) else {"int": int, "float": float, "str": str}.get(f.type)
+            if kind is int and not (isinstance(value, int) and not isinstance(value, bool)):
+                found.append(Problem(f.name, value, f.metadata["unit"], "must be an integer"))
+            elif not rule(value):
+                found.append(Problem(f.name, value, f.metadata["unit"], rule.text))
+        if not found:
+            found.extend(self._cross_checks())
+        return found
+
+    def _cross_checks(self) -> list[Problem]:
+        """Checks that involve several fields; run only when every field passes its own rule."""
+        return []
+
+    def check(self) -> "Parameters":
+        """Return ``self`` if every rule holds, else raise :class:`ParameterError`."""
+        found = self.problems()
+        if found:
+            raise ParameterError(self.component, found)
+        return self
+
+    def replace(self, **changes: Any) -> "Parameters":
+        """A copy with some fields changed (not checked)."""
+        return dataclasses.replace(self, **changes)

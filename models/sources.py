@@ -1,0 +1,93 @@
+"""Pressure and flow boundary sources, Q-type components with one TLM port ``port``.
+
+A pressure source imposes ``p``; the flow follows from the connected C-type component's wave,
+``q = (c - p) / Zc`` (DESIGN section 2). A flow source delivers ``Q`` into the connected
+component, so the port flow (from the C-type side into the source) is ``q = -Q`` and the
+pressure ``p = c - Zc q = c + Zc Q``. ``Q = 0`` is a blocked (closed) end.
+
+Each holds ``initial_*`` before ``start_time`` and the set value from then on, so a step at
+``t = 0`` is the default.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from . import constants as k
+from .interface import Model, StepError, non_finite_inputs, ports, q_port
+from .parameters import FINITE, Parameters, param
+
+
+def _check_port(model: Model, t: float) -> tuple[float, float]:
+    c, z = model.c_port, model.Zc_port
+    if not math.isfinite(c + z):
+        raise non_finite_inputs(model, t)
+    if not z > 0:
+        raise StepError(f"port.Zc = {z:g} Pa.s/m3 at t = {t:.9g} s: the source needs a C-type component "
+                        f"(a line or a volume) connected to it")
+    return c, z
+
+
+@dataclass(frozen=True)
+class PressureSourceParameters(Parameters):
+    """Parameters of an ideal pressure source (default: the thesis's supply pressure)."""
+
+    component = "PressureSource"
+
+    pressure: float = param(k.SUPPLY_PRESSURE, "Pa", "pressure imposed from start_time on", FINITE)
+    initial_pressure: float = param(0.0, "Pa", "pressure imposed before start_time", FINITE)
+    start_time: float = param(0.0, "s", "time at which the pressure steps to `pressure`", FINITE)
+
+    def value(self, t: float) -> float:
+        """[Pa] the imposed pressure at time ``t`` [s]."""
+        return self.pressure if t >= self.start_time else self.initial_pressure
+
+
+class PressureSource(Model):
+    """Ideal pressure source (see the module docstring)."""
+
+    Parameters = PressureSourceParameters
+    DESCRIPTION = "Ideal pressure source (Q-type TLM port 'port')"
+    INPUTS, OUTPUTS = ports(q_port("port", "the source"))
+
+    def start(self, t0: float) -> None:
+        self.p_port = self.params.value(t0)
+        self.q_port = 0.0
+
+    def step(self, t: float, h: float) -> None:
+        c, z = _check_port(self, t)
+        self.p_port = self.params.value(t + h)
+        self.q_port = (c - self.p_port) / z
+
+
+@dataclass(frozen=True)
+class FlowSourceParameters(Parameters):
+    """Parameters of an ideal flow source (default: a blocked end, no flow)."""
+
+    component = "FlowSource"
+
+    flow: float = param(0.0, "m3/s", "flow delivered into the connected component from start_time on", FINITE)
+    initial_flow: float = param(0.0, "m3/s", "flow delivered before start_time", FINITE)
+    start_time: float = param(0.0, "s", "time at which the flow steps to `flow`", FINITE)
+
+    def value(self, t: float) -> float:
+        """[m^3/s] the delivered flow at time ``t`` [s]."""
+        return self.flow if t >= self.start_time else self.initial_flow
+
+
+class FlowSource(Model):
+    """Ideal flow source; with zero flow a blocked end (see the module docstring)."""
+
+    Parameters = FlowSourceParameters
+    DESCRIPTION = "Ideal flow source, a blocked end at zero flow (Q-type TLM port 'port')"
+    INPUTS, OUTPUTS = ports(q_port("port", "the source"))
+
+    def start(self, t0: float) -> None:
+        self.q_port = -self.params.value(t0)
+        self.p_port = 0.0
+
+    def step(self, t: float, h: float) -> None:
+        c, z = _check_port(self, t)
+        self.q_port = -self.params.value(t + h)
+        self.p_port = c - z * self.q_port

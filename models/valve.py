@@ -1,0 +1,157 @@
+"""Critical-centre four-way servovalve, a Q-type component with TLM ports ``A`` and ``B``.
+
+Spool (no spool dynamics, as the thesis): ``x_v = Ki * i`` with the current clipped at the
+rated current, ``|i| <= i_rated``.
+
+Metering (thesis eq 51-54, made symmetric in the sign of ``x_v``): a critical-centre spool opens
+P->A and B->T for ``x_v > 0`` and P->B and A->T for ``x_v < 0``, each orifice passing
+
+    q = Cd * w * |x_v| * sqrt(2 dp / rho)          (regularised near dp = 0, see numerics)
+
+so the flow from the valve's internals into port ``X`` is ``Q_X = K f(P_X - p_X)`` where
+``P_X`` is the supply pressure ``Ps`` or the tank pressure ``Pt`` the spool connects ``X`` to.
+
+Ports: the supply P and tank T are ideal pressures (parameters); A and B are Q-type TLM ports.
+With a port volume ``V_X > 0`` (the thesis's 0.5 in^3, Appendix E) the port pressure is a state,
+
+    dp_X/dt = beta / V_X * (Q_X(p_X) + q_X),      q_X = (c_X - p_X) / Zc_X,
+
+where ``q_X`` is the flow arriving from the connected line (DESIGN section 2: ``p = c - Zc q``).
+With ``V_X = 0`` the pressure is algebraic: ``p_X = c_X + Zc_X * Q_X(p_X)``, solved by Newton's
+method (the left side minus the right is strictly increasing in ``p_X``).
+
+Where the thesis is wrong (DESIGN section 6): its negative-current branch,
+``Qd1 := Cd1*sqrt(P5-P1)`` with a ramp in ``time-0.2``, is not a valve; here the valve is
+symmetric, so ``-i`` drives the piston the other way at the same speed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from . import constants as k
+from .interface import Model, StepError, Var, non_finite_inputs, ports, q_port
+from .numerics import integrate, orifice_conductance, orifice_flow
+from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, param
+
+NEWTON_TOLERANCE = 1e-12
+"""Relative tolerance of the algebraic port pressure."""
+
+
+@dataclass(frozen=True)
+class ServovalveParameters(Parameters):
+    """Parameters of the servovalve (defaults: the thesis's Table II and Appendix E)."""
+
+    component = "Servovalve"
+
+    supply_pressure: float = param(k.SUPPLY_PRESSURE, "Pa", "supply pressure Ps at port P", FINITE)
+    tank_pressure: float = param(0.0, "Pa", "tank (return) pressure Pt at port T", FINITE)
+    spool_gain: float = param(k.SPOOL_GAIN, "m/A", "spool displacement per unit current, Ki", POSITIVE)
+    rated_current: float = param(20 * k.MILLIAMPERE, "A", "current at which the spool stops (saturates)", POSITIVE)
+    orifice_width: float = param(k.ORIFICE_WIDTH, "m", "width w of each metering orifice", POSITIVE)
+    discharge_coefficient: float = param(k.DISCHARGE_COEFFICIENT, "1", "orifice discharge coefficient Cd", POSITIVE)
+    density: float = param(k.DENSITY, "kg/m3", "oil density rho", POSITIVE)
+    bulk_modulus: float = param(k.BULK_MODULUS, "Pa", "effective bulk modulus beta of the oil", POSITIVE)
+    port_volume_A: float = param(k.PORT_VOLUME, "m3", "oil volume at port A (0: none, the pressure is algebraic)",
+                                 NONNEGATIVE)
+    port_volume_B: float = param(k.PORT_VOLUME, "m3", "oil volume at port B (0: none, the pressure is algebraic)",
+                                 NONNEGATIVE)
+    transition_pressure: float = param(1e4, "Pa", "pressure drop below which orifice flow turns linear "
+                                       "(regularisation of sqrt(dp))", POSITIVE)
+    initial_pressure_A: float = param(0.0, "Pa", "pressure at port A at the start")
+    initial_pressure_B: float = param(0.0, "Pa", "pressure at port B at the start")
+
+    def flow_coefficient(self, current: float) -> float:
+        """``K = Cd w |x_v| sqrt(2/rho)`` [m^3/(s*Pa^0.5)] at ``current`` [A] (clipped)."""
+        i = min(abs(current), self.rated_current)
+        return self.discharge_coefficient * self.orifice_width * self.spool_gain * i * math.sqrt(2 / self.density)
+
+    def _cross_checks(self) -> list[Problem]:
+        if self.supply_pressure <= self.tank_pressure:
+            return [Problem("supply_pressure", self.supply_pressure, "Pa",
+                            f"must exceed tank_pressure = {self.tank_pressure:g} Pa")]
+        return []
+
+
+class Servovalve(Model):
+    """Four-way servovalve (see the module docstring)."""
+
+    Parameters = ServovalveParameters
+    DESCRIPTION = "Critical-centre four-way servovalve (Q-type TLM ports A and B; P and T ideal)"
+    INPUTS, OUTPUTS = ports(q_port("A", "port A"), q_port("B", "port B"))
+    INPUTS = (Var("i", "A", "valve current (positive opens P->A and B->T)"),) + INPUTS
+    OUTPUTS = OUTPUTS + (Var("x_v", "m", "spool displacement"),)
+
+    def __init__(self, params: ServovalveParameters):
+        super().__init__(params)
+        p = self.params
+        self.p_A = float(p.initial_pressure_A)
+        self.p_B = float(p.initial_pressure_B)
+        self.q_A = self.q_B = 0.0
+        self.x_v = 0.0
+        self._gain_A = p.bulk_modulus / p.port_volume_A if p.port_volume_A > 0 else 0.0
+        self._gain_B = p.bulk_modulus / p.port_volume_B if p.port_volume_B > 0 else 0.0
+
+    def step(self, t: float, h: float) -> None:
+        p = self.params
+        i, cA, zA, cB, zB = self.i, self.c_A, self.Zc_A, self.c_B, self.Zc_B
+        if not math.isfinite(i + cA + zA + cB + zB):
+            raise non_finite_inputs(self, t)
+        for port, z in (("A", zA), ("B", zB)):
+            if not z > 0:
+                raise StepError(f"{port}.Zc = {z:g} Pa.s/m3 at t = {t:.9g} s: port {port} needs a C-type component "
+                                f"(a line or a volume) connected to it")
+        i = max(-p.rated_current, min(p.rated_current, i))
+        self.x_v = p.spool_gain * i
+        kv = p.flow_coefficient(i)
+        # The spool connects A to supply and B to tank for i >= 0, the other way round for i < 0.
+        pa_src, pb_src = (p.supply_pressure, p.tank_pressure) if i >= 0 else (p.tank_pressure, p.supply_pressure)
+        self.p_A = self._port_pressure(self.p_A, cA, zA, pa_src, kv, self._gain_A, h)
+        self.p_B = self._port_pressure(self.p_B, cB, zB, pb_src, kv, self._gain_B, h)
+        self.q_A = (cA - self.p_A) / zA
+        self.q_B = (cB - self.p_B) / zB
+
+    def _port_pressure(self, p0: float, c: float, z: float, source: float, kv: float, gain: float,
+                       h: float) -> float:
+        """Port pressure at the end of the step, from ``p0`` with the wave ``c`` held."""
+        dp_t = self.params.transition_pressure
+        inv_z = 1.0 / z
+        if gain == 0.0:
+            return _solve_port(c, z, kv, source, dp_t, p0)
+
+        def rhs(y):
+            return [gain * (orifice_flow(kv, source - y[0], dp_t) + (c - y[0]) * inv_z)]
+
+        def rate(y):
+            return gain * (orifice_conductance(kv, source - y[0], dp_t) + inv_z)
+
+        return integrate(rhs, rate, [p0], h)[0]
+
+
+def _solve_port(c: float, z: float, kv: float, source: float, dp_t: float, guess: float) -> float:
+    """Solve ``p = c + z * orifice_flow(kv, source - p)`` for ``p`` [Pa] (safeguarded Newton).
+
+    The residual ``p - c - z*Q(p)`` is strictly increasing and changes sign between ``c`` and
+    ``source``, which bracket the root.
+    """
+    if kv == 0.0:
+        return c
+    lo, hi = min(c, source), max(c, source)
+    p = min(hi, max(lo, guess))
+    scale = max(abs(lo), abs(hi), dp_t)
+    for _ in range(100):
+        residual = p - c - z * orifice_flow(kv, source - p, dp_t)
+        if residual == 0.0:
+            return p
+        if residual < 0:
+            lo = p
+        else:
+            hi = p
+        new = p - residual / (1.0 + z * orifice_conductance(kv, source - p, dp_t))
+        if not lo <= new <= hi:
+            new = 0.5 * (lo + hi)
+        if abs(new - p) <= NEWTON_TOLERANCE * scale:
+            return new
+        p = new
+    return p

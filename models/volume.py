@@ -1,0 +1,80 @@
+"""Lumped volume as a one-step TLM element, a C-type component with ports ``a`` and ``b``.
+
+A volume ``V`` of oil with bulk modulus ``beta`` has the capacitance ``V/beta``
+(``dp/dt = beta/V * sum(q_in)``). As a TLM element (DESIGN section 4) it is a lossless line of
+one section whose delay is the communication step ``h`` and whose impedance is
+``Zc = beta h / V``; its capacitance ``h/Zc = V/beta`` is exact, and its parasitic inertance
+``Zc h = beta h^2 / V`` vanishes as ``h^2``. The waves are
+
+    c_a = p_b - Zc q_b,      c_b = p_a - Zc q_a,
+
+evaluated from the Q-type neighbours' ``p``, ``q`` at the same communication point (a declared
+feed-through), so the pressure seen at both ports obeys the volume's ODE with one step of
+delay. This is exactly :class:`~models.line.Line` with one section and no friction, at the
+volume's own ``A L = V``.
+
+Replacing each line by a volume holding the line's oil (Appendix D, the "lumped mass line")
+is this component with ``volume = pi D^2 L / 4``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from . import constants as k
+from .interface import Model, Var, c_port, non_finite_inputs, ports, require_step
+from .line import LineParameters
+from .parameters import POSITIVE, Parameters, param
+
+DEFAULT_STEP = LineParameters().natural_step
+"""[s] the natural step of the default line (10 in, 4 sections): 57.0 us."""
+
+
+@dataclass(frozen=True)
+class VolumeParameters(Parameters):
+    """Parameters of a lumped volume (default: the thesis's valve port volume, 0.5 in^3)."""
+
+    component = "Volume"
+
+    volume: float = param(k.PORT_VOLUME, "m3", "oil volume V", POSITIVE)
+    bulk_modulus: float = param(k.BULK_MODULUS, "Pa", "effective bulk modulus beta of the oil", POSITIVE)
+    time_step: float = param(DEFAULT_STEP, "s", "communication step h of the master (Zc = beta*h/V)", POSITIVE)
+
+    @property
+    def impedance(self) -> float:
+        """[Pa*s/m^3] ``beta h / V``."""
+        return self.bulk_modulus * self.time_step / self.volume
+
+    @property
+    def communication_step(self) -> float:
+        """[s] the step the volume was set up for."""
+        return self.time_step
+
+
+class Volume(Model):
+    """Two-port lumped volume (see the module docstring)."""
+
+    Parameters = VolumeParameters
+    DESCRIPTION = "Lumped oil volume as a one-step TLM element (C-type TLM ports a and b)"
+    INPUTS, OUTPUTS = ports(c_port("a", "port a"), c_port("b", "port b"))
+    CALCULATED = (Var("communication_step", "s", "communication step the volume needs (its time_step)"),)
+    FEEDTHROUGH = {"a.c": ("b.p", "b.q"), "b.c": ("a.p", "a.q")}
+
+    def __init__(self, params: VolumeParameters):
+        super().__init__(params)
+        self.h = self.params.time_step
+        self.Zc_a = self.Zc_b = self.params.impedance
+
+    @property
+    def c_a(self) -> float:
+        return self.p_b - self.Zc_b * self.q_b
+
+    @property
+    def c_b(self) -> float:
+        return self.p_a - self.Zc_a * self.q_a
+
+    def step(self, t: float, h: float) -> None:
+        require_step(h, self.h, "its time_step; Zc = beta*h/V depends on it", "set time_step to the master's step")
+        if not math.isfinite(self.p_a + self.q_a + self.p_b + self.q_b):
+            raise non_finite_inputs(self, t)

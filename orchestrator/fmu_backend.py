@@ -1,0 +1,167 @@
+"""Running component instances as FMUs through FMPy.
+
+The master talks to an instance through a small interface (``set_parameters``, ``calculated``,
+``initialize``, ``handles``, ``get``, ``set``, ``do_step``, ``close``), which
+:mod:`orchestrator.inprocess` implements as well. Here each call is one FMI call; the per-step
+ones (``get``, ``set``, ``do_step``) go straight to FMPy's ctypes functions with buffers made
+once, because the master makes about fifteen of them per step.
+
+Each instance logs into its own list (FMI logging on, every category), which failures quote.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from .errors import InitializationFailed, SimulationError
+from .system import Instance
+
+LOG_LINES_KEPT = 200
+STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
+
+
+class FmuBackend:
+    """Creates :class:`FmuInstance` objects; unzips each FMU once per run."""
+
+    name = "fmu"
+
+    def __init__(self):
+        self._tmp = Path(tempfile.mkdtemp(prefix="servo_run_"))
+        self._unzipped: dict[Path, tuple[Any, Path]] = {}
+
+    def instantiate(self, instance: Instance) -> "FmuInstance":
+        from fmpy import extract, read_model_description
+
+        fmu = instance.type.fmu
+        if fmu not in self._unzipped:
+            md = read_model_description(str(fmu))
+            folder = extract(str(fmu), unzipdir=str(self._tmp / fmu.stem))
+            self._unzipped[fmu] = (md, Path(folder))
+        md, folder = self._unzipped[fmu]
+        return FmuInstance(instance, md, folder)
+
+    def close(self) -> None:
+        shutil.rmtree(self._tmp, ignore_errors=True)
+
+
+class FmuInstance:
+    """One FMU instance (FMI 2.0 co-simulation) driven through FMPy."""
+
+    def __init__(self, instance: Instance, md, folder: Path):
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
+        from fmpy.logging import addLoggerProxy
+
+        self.name = instance.name
+        self.log: list[str] = []
+        self._variables = {v.name: v for v in md.modelVariables}
+
+        def logger(component, instance_name, status, category, message):
+            text = message.decode("utf-8", "replace") if message else ""
+            self.log.append(f"[{STATUS[status] if 0 <= status < len(STATUS) else status}] {text}")
+            del self.log[:-LOG_LINES_KEPT]
+
+        self._logger = fmi2CallbackLoggerTYPE(logger)  # keep a reference for the C side
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = self._logger
+        self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        self._callbacks.freeMemory = defaultCallbacks.freeMemory
+        addLoggerProxy(ctypes.byref(self._callbacks))
+        self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(folder),
+                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance.name)
+        try:
+            self._fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        except Exception as e:
+            raise SimulationError(self.name, None, f"cannot instantiate {instance.type.fmu.name}: {e}",
+                                  self.log) from None
+        self._component = self._fmu.component
+        functions = self._fmu._functions
+        self._get_real = functions["fmi2GetReal"]
+        self._set_real = functions["fmi2SetReal"]
+        self._do_step = functions["fmi2DoStep"]
+        self._instantiated = True
+        self._in_init = False
+
+    # --- set-up ---------------------------------------------------------------------------
+    def set_parameters(self, values: dict[str, Any]) -> None:
+        for name, value in values.items():
+            v = self._variables[name]
+            vr = [v.valueReference]
+            if v.type == "Real":
+                self._fmu.setReal(vr, [float(value)])
+            elif v.type == "Integer":
+                self._fmu.setInteger(vr, [int(value)])
+            elif v.type == "Boolean":
+                self._fmu.setBoolean(vr, [bool(value)])
+            elif v.type == "String":
+                self._fmu.setString(vr, [str(value)])
+
+    def enter_initialization(self, start_time: float, stop_time: float) -> None:
+        self._fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
+        self._fmu.enterInitializationMode()
+        self._in_init = True
+
+    def calculated(self, name: str) -> float:
+        return self._fmu.getReal([self._variables[name].valueReference])[0]
+
+    def initialize(self) -> None:
+        """Leave initialisation mode; raise :class:`InitializationFailed` with the FMU's reasons."""
+        from fmpy.fmi1 import FMICallException
+
+        start = len(self.log)
+        try:
+            self._fmu.exitInitializationMode()
+        except FMICallException:
+            lines = [line.split("] ", 1)[-1] for line in self.log[start:] if line.startswith("[ERROR]")]
+            problems = []
+            prefix = f"{self.name}: parameter "
+            for line in lines:
+                if line.startswith(prefix):
+                    rest = line[len(prefix):]
+                    problems.append((rest.split(" = ", 1)[0], rest))
+            if not problems:
+                problems = [(None, "; ".join(lines) or "the FMU refused to initialise (no reason logged)")]
+            self._instantiated = False  # after fmi2Fatal the instance must not be called again
+            raise InitializationFailed(problems) from None
+        self._in_init = False
+
+    # --- per step ---------------------------------------------------------------------------
+    def handles(self, names: list[str]):
+        n = len(names)
+        vrs = (ctypes.c_uint * n)(*(self._variables[name].valueReference for name in names))
+        return vrs, n, (ctypes.c_double * n)()
+
+    def get(self, handles) -> list[float]:
+        vrs, n, buffer = handles
+        if self._get_real(self._component, vrs, n, buffer) > 1:
+            raise SimulationError(self.name, None, "fmi2GetReal failed", self.log)
+        return buffer[:]
+
+    def set(self, handles, values) -> None:
+        vrs, n, buffer = handles
+        buffer[:] = values
+        if self._set_real(self._component, vrs, n, buffer) > 1:
+            raise SimulationError(self.name, None, "fmi2SetReal failed", self.log)
+
+    def do_step(self, t: float, h: float) -> None:
+        status = self._do_step(self._component, t, h, 1)
+        if status > 1:
+            errors = [line.split("] ", 1)[-1] for line in self.log if line.startswith(("[ERROR]", "[FATAL]"))]
+            message = errors[-1] if errors else f"fmi2DoStep returned {STATUS[status]}"
+            prefix = f"{self.name} at t = "
+            if message.startswith(prefix):
+                message = message.split(": ", 1)[-1]
+            raise SimulationError(self.name, t, message, self.log[-10:])
+
+    def close(self) -> None:
+        if self._instantiated:
+            try:
+                if not self._in_init:
+                    self._fmu.terminate()
+            except Exception:  # noqa: BLE001 - terminating a failed instance may fail; free it anyway
+                pass
+            self._fmu.freeInstance()
+            self._instantiated = False

@@ -1,0 +1,273 @@
+"""The scenario file: its schema, in one place, and loading with every problem located.
+
+A scenario is YAML (read with PyYAML's safe loader only)::
+
+    description: Appendix H pulse test, 10-inch lines      # optional
+    stop_time: 1 s                                         # required, > 0
+    start_time: 0 s                                        # optional (default 0)
+    step: auto                                             # or a time, e.g. "57 us"
+    components:                                            # instance name -> component
+      valve:
+        type: Servovalve                                   # an FMU in build/fmus
+        parameters: {supply_pressure: 500 psi}             # values with units, or SI numbers
+      line_a: {type: Line, parameters: {length: 10 in}}
+      ...
+    connections:                                           # pairs of ports or signals
+      - [signal.y, valve.i]                                # output -> input
+      - [valve.A, line_a.a]                                # a Q-type and a C-type port
+    record: [valve.i, cylinder.v, cylinder.x]              # optional; default: see system.py
+
+Unknown keys are errors (with the valid ones and a guess), so a typo never passes silently.
+This module checks structure and types; :mod:`orchestrator.system` checks the contents against
+the component types (names, ports, units, connectivity). Both report through
+:class:`~orchestrator.errors.ScenarioError`, all problems at once.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .errors import Location, Problem, ScenarioError
+
+TOP_LEVEL_KEYS = ("description", "start_time", "stop_time", "step", "components", "connections", "record")
+COMPONENT_KEYS = ("type", "parameters", "description")
+
+
+class _Mapping(dict):
+    """A dict that remembers the line of each key."""
+
+    lines: dict
+
+
+class _Sequence(list):
+    """A list that remembers the line of each item."""
+
+    lines: list
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, keeping line numbers and rejecting duplicate keys."""
+
+    duplicates: list
+
+
+def _mapping(loader: _Loader, node: yaml.MappingNode) -> _Mapping:
+    loader.flatten_mapping(node)
+    result = _Mapping()
+    result.lines = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        if isinstance(key, (dict, list)):
+            raise yaml.constructor.ConstructorError(None, None, "a mapping key must be a plain value",
+                                                    key_node.start_mark)
+        if key in result:
+            loader.duplicates.append((key, key_node.start_mark.line + 1))
+        result[key] = loader.construct_object(value_node, deep=True)
+        result.lines[key] = key_node.start_mark.line + 1
+    return result
+
+
+def _sequence(loader: _Loader, node: yaml.SequenceNode) -> _Sequence:
+    result = _Sequence(loader.construct_object(item, deep=True) for item in node.value)
+    result.lines = [item.start_mark.line + 1 for item in node.value]
+    return result
+
+
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _sequence)
+
+
+@dataclass(frozen=True)
+class Value:
+    """A value as written (a number, or a string such as ``"10 in"``), with where it was."""
+
+    raw: Any
+    where: Location
+
+
+@dataclass(frozen=True)
+class ComponentSpec:
+    name: str
+    type: str
+    parameters: dict[str, Value]
+    where: Location
+    type_where: Location
+
+
+@dataclass(frozen=True)
+class ConnectionSpec:
+    ends: tuple[str, str]
+    where: Location
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A scenario as written, checked for structure (not yet against the components)."""
+
+    path: Path
+    description: str
+    start_time: Value
+    stop_time: Value
+    step: Value
+    components: dict[str, ComponentSpec]
+    connections: tuple[ConnectionSpec, ...]
+    record: tuple[Value, ...] | None
+    text: str = field(repr=False, default="")
+
+
+def suggest(word: str, choices: list[str] | tuple[str, ...]) -> str:
+    """``" (did you mean 'x'?)"`` for a close match among ``choices``, else ``""``."""
+    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def choices_text(choices) -> str:
+    return ", ".join(str(c) for c in choices) if choices else "none"
+
+
+def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
+    """Read and structurally check the scenario at ``path``, with ``--set`` ``overrides``
+    (``"INSTANCE.PARAM=VALUE"``); raise :class:`ScenarioError` listing every problem."""
+    path = Path(path)
+    source = str(path)
+    problems: list[Problem] = []
+
+    def at(line, key_path):
+        return Location(source, line, key_path)
+
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise ScenarioError([Problem(at(None, ""), f"cannot read the scenario: {e.strerror or e}")]) from None
+    loader = _Loader(text)
+    loader.duplicates = []
+    try:
+        data = loader.get_single_data()
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
+        line = mark.line + 1 if mark is not None else None
+        what = getattr(e, "problem", None) or str(e)
+        raise ScenarioError([Problem(at(line, ""), f"not valid YAML: {what}")]) from None
+    finally:
+        loader.dispose()
+    for key, line in loader.duplicates:
+        problems.append(Problem(at(line, str(key)), f"the key {key!r} appears more than once"))
+    if not isinstance(data, _Mapping):
+        raise ScenarioError(problems + [Problem(at(1, ""), "a scenario is a mapping with the keys "
+                                                          + choices_text(TOP_LEVEL_KEYS))])
+
+    def line_of(mapping, key):
+        return mapping.lines.get(key) if isinstance(mapping, _Mapping) else None
+
+    for key in data:
+        if key not in TOP_LEVEL_KEYS:
+            problems.append(Problem(at(line_of(data, key), str(key)),
+                                    f"unknown key{suggest(key, TOP_LEVEL_KEYS)}; valid keys: "
+                                    + choices_text(TOP_LEVEL_KEYS)))
+
+    def required(key):
+        if key not in data or data[key] is None:
+            problems.append(Problem(at(line_of(data, key) or 1, key), "missing: the scenario must give " + key))
+            return None
+        return data[key]
+
+    description = data.get("description") or ""
+    if not isinstance(description, str):
+        problems.append(Problem(at(line_of(data, "description"), "description"), "must be text"))
+        description = str(description)
+
+    stop = Value(required("stop_time"), at(line_of(data, "stop_time"), "stop_time"))
+    start = Value(data.get("start_time", 0.0), at(line_of(data, "start_time"), "start_time"))
+    step = Value(data.get("step", "auto"), at(line_of(data, "step"), "step"))
+
+    components: dict[str, ComponentSpec] = {}
+    raw_components = required("components")
+    if raw_components is not None and not isinstance(raw_components, _Mapping):
+        problems.append(Problem(at(line_of(data, "components"), "components"),
+                                "must map instance names to components, e.g. 'valve: {type: Servovalve}'"))
+    elif raw_components is not None:
+        for name, spec in raw_components.items():
+            key_path = f"components.{name}"
+            line = line_of(raw_components, name)
+            if not isinstance(name, str) or not name.isidentifier():
+                problems.append(Problem(at(line, key_path), "an instance name must be an identifier "
+                                                            "(letters, digits, underscores)"))
+                continue
+            if not isinstance(spec, _Mapping):
+                problems.append(Problem(at(line, key_path), "must be a mapping with 'type' and optional 'parameters'"))
+                continue
+            for key in spec:
+                if key not in COMPONENT_KEYS:
+                    problems.append(Problem(at(line_of(spec, key), f"{key_path}.{key}"),
+                                            f"unknown key{suggest(key, COMPONENT_KEYS)}; valid keys: "
+                                            + choices_text(COMPONENT_KEYS)))
+            type_name = spec.get("type")
+            if not isinstance(type_name, str) or not type_name:
+                problems.append(Problem(at(line_of(spec, "type") or line, f"{key_path}.type"),
+                                        "missing: every component needs a 'type' (an FMU model name)"))
+                type_name = ""
+            params: dict[str, Value] = {}
+            raw_params = spec.get("parameters") or {}
+            if not isinstance(raw_params, _Mapping) and raw_params != {}:
+                problems.append(Problem(at(line_of(spec, "parameters"), f"{key_path}.parameters"),
+                                        "must map parameter names to values"))
+            else:
+                for pname, value in raw_params.items():
+                    where = at(line_of(raw_params, pname), f"{key_path}.parameters.{pname}")
+                    if value is None:
+                        problems.append(Problem(where, "missing value: give the parameter a value or remove it"))
+                        continue
+                    params[str(pname)] = Value(value, where)
+            components[name] = ComponentSpec(name, type_name, params, at(line, key_path),
+                                             at(line_of(spec, "type") or line, f"{key_path}.type"))
+
+    connections: list[ConnectionSpec] = []
+    raw_connections = required("connections")
+    if raw_connections is not None and not isinstance(raw_connections, _Sequence):
+        problems.append(Problem(at(line_of(data, "connections"), "connections"),
+                                "must be a list of pairs, e.g. '- [valve.A, line_a.a]'"))
+    elif raw_connections is not None:
+        for i, item in enumerate(raw_connections):
+            where = at(raw_connections.lines[i], f"connections[{i}]")
+            if (not isinstance(item, list) or len(item) != 2
+                    or not all(isinstance(e, str) and e.count(".") >= 1 for e in item)):
+                problems.append(Problem(where, f"{item!r} is not a pair of 'instance.port' or 'instance.variable' "
+                                               "names, e.g. [valve.A, line_a.a]"))
+                continue
+            connections.append(ConnectionSpec((item[0].strip(), item[1].strip()), where))
+
+    record = None
+    if "record" in data:
+        raw_record = data["record"]
+        if not isinstance(raw_record, _Sequence) or not all(isinstance(r, str) for r in raw_record):
+            problems.append(Problem(at(line_of(data, "record"), "record"),
+                                    "must be a list of 'instance.variable' names"))
+        else:
+            record = tuple(Value(r.strip(), at(raw_record.lines[i], f"record[{i}]")) for i, r in enumerate(raw_record))
+
+    for text_override in overrides:
+        where = Location("--set", None, text_override)
+        target, sep, value_text = text_override.partition("=")
+        instance, dot, pname = target.strip().partition(".")
+        if not sep or not dot or not instance or not pname or not value_text.strip():
+            problems.append(Problem(where, "expected INSTANCE.PARAMETER=VALUE, e.g. line_a.length='100 in'"))
+            continue
+        if instance not in components:
+            problems.append(Problem(where, f"no component {instance!r} in the scenario{suggest(instance, components)}; "
+                                           f"components: {choices_text(components)}"))
+            continue
+        try:
+            value = yaml.safe_load(value_text)
+        except yaml.YAMLError:
+            value = value_text.strip()
+        spec = components[instance]
+        spec.parameters[pname] = Value(value, where)
+
+    if problems:
+        raise ScenarioError(problems)
+    return Scenario(path, description, start, stop, step, components, tuple(connections), record, text)
