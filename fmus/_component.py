@@ -93,8 +93,9 @@ class ComponentSlave(Fmi2Slave):
         self._values = {f.name: f.default for f in cls.Parameters.declarations()}
         self._units: dict[str, str] = {}
         self._start_time = 0.0
-        # A model with the default parameters holds the inputs until initialisation ends.
+        # A model with the default parameters holds the inputs set until initialisation ends.
         self._model = cls(cls.Parameters())
+        self._inputs_set: set[str] = set()
         self._get: dict[int, Any] = {}
         self._set: dict[int, Any] = {}
 
@@ -149,7 +150,10 @@ class ComponentSlave(Fmi2Slave):
         return lambda: getattr(self._model, attr)
 
     def _model_setter(self, attr: str):
-        return lambda value: setattr(self._model, attr, value)
+        def setter(value):
+            setattr(self._model, attr, value)
+            self._inputs_set.add(attr)
+        return setter
 
     # Fast paths for the master's per-step traffic (pythonfmu's own loop checks types per call).
     def get_real(self, vrs):
@@ -172,7 +176,7 @@ class ComponentSlave(Fmi2Slave):
             for problem in problems:
                 self.log(f"{self.instance_name}: parameter {problem}", Fmi2Status.error)
             raise ParameterError(self._parameters_type.component, problems)
-        held = {v.attr: getattr(self._model, v.attr) for v in self.model_class.INPUTS}
+        held = {attr: getattr(self._model, attr) for attr in self._inputs_set}
         self._model = self.model_class(params)
         for attr, value in held.items():
             setattr(self._model, attr, value)

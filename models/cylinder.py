@@ -131,6 +131,11 @@ class Cylinder(Model):
         self.x_max = p.stroke / 2
         self.x_min = -self.x_max
 
+    def start(self, t0: float) -> None:
+        """Port flows from the waves at ``t0`` and the initial chamber pressures."""
+        self.q_A = (self.c_A - self.p_A) / self.Zc_A
+        self.q_B = (self.c_B - self.p_B) / self.Zc_B
+
     def step(self, t: float, h: float) -> None:
         p = self.params
         cA, zA, cB, zB, F_ext = self.c_A, self.Zc_A, self.c_B, self.Zc_B, self.F_ext
@@ -147,22 +152,17 @@ class Cylinder(Model):
         inv_za, inv_zb = 1.0 / zA, 1.0 / zB
         x_min, x_max = self.x_min, self.x_max
 
-        def pressures(x, v, pa, pb):
-            leak = ci * (pa - pb)
-            return (beta / (va0 + ap * x) * ((cA - pa) * inv_za - ap * v - leak - ce * pa),
-                    beta / (vb0 - ap * x) * ((cB - pb) * inv_zb + ap * v + leak - ce * pb))
+        inv_m = 1.0 / m
 
-        def stuck_rhs(y):
-            dpa, dpb = pressures(y[0], 0.0, y[2], y[3])
-            return [0.0, 0.0, dpa, dpb]
-
-        def sliding_rhs_for(d):
-            friction = d * fc
-
+        def rhs_for(moving, friction):
+            """The state derivative while sliding against ``friction`` [N], or stuck (v = 0)."""
             def rhs(y):
                 x, v, pa, pb = y
-                dpa, dpb = pressures(x, v, pa, pb)
-                return [v, (ap * (pa - pb) + F_ext - friction - b * v) / m, dpa, dpb]
+                leak = ci * (pa - pb)
+                dpa = beta / (va0 + ap * x) * ((cA - pa) * inv_za - ap * v - leak - ce * pa)
+                dpb = beta / (vb0 - ap * x) * ((cB - pb) * inv_zb + ap * v + leak - ce * pb)
+                acc = (ap * (pa - pb) + F_ext - friction - b * v) * inv_m if moving else 0.0
+                return [v, acc, dpa, dpb]
             return rhs
 
         def margin(y):
@@ -187,7 +187,7 @@ class Cylinder(Model):
         while remaining > 0.0:
             if stuck and events < MAX_EVENTS_PER_STEP and margin(y) > 0.0:
                 stuck, d = False, math.copysign(1.0, ap * (y[2] - y[3]) + F_ext)
-            f = stuck_rhs if stuck else sliding_rhs_for(d)
+            f = rhs_for(not stuck, d * fc)
             n = substeps(remaining, rate(y))
             tau = remaining if n == 1 else remaining / n
             y1 = rk4_step(f, y, tau)

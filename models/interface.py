@@ -117,7 +117,9 @@ class Model:
             setattr(self, v.attr, v.start)
 
     def start(self, t0: float) -> None:
-        """Set the outputs for the start time ``t0`` [s] (before the first step)."""
+        """Set the outputs for the start time ``t0`` [s], from the inputs held then: a master
+        sets a Q-type port's ``c`` and ``Zc`` before the component's initialisation ends, so its
+        initial ``q = (c - p)/Zc`` is consistent with the connected component."""
 
     def step(self, t: float, h: float) -> None:  # pragma: no cover - abstract
         """Advance from ``t`` to ``t + h`` with the inputs held; write the outputs for ``t + h``."""

@@ -138,7 +138,14 @@ class LineParameters(Parameters):
 
 
 class Line(Model):
-    """MOC line with C-type ports ``a`` and ``b`` (see the module docstring)."""
+    """MOC line with C-type ports ``a`` and ``b`` (see the module docstring).
+
+    The interior nodes ``1..N-1`` are stored as the two characteristic values that arrived at
+    them, ``u = CP`` and ``w = CM``; then ``P = (u + w)/2``, ``Q = (u - w)/(2B)``, and the values
+    a node sends on are ``P + Bm Q = w + alpha (u - w)`` to the right and ``P - Bm Q =
+    u - alpha (u - w)`` to the left, with ``alpha = Zc / B``. One step is four array operations
+    whatever ``N``.
+    """
 
     Parameters = LineParameters
     DESCRIPTION = "Hydraulic line by the method of characteristics (C-type TLM ports a and b)"
@@ -164,24 +171,30 @@ class Line(Model):
         half_friction = p.resistance * p.length / n / 2
         self.B = zc + half_friction
         self.Bm = zc - half_friction
-        self._half_inv_B = 0.5 / self.B
+        self.alpha = zc / self.B
         self.Zc_a = self.Zc_b = self.B
-        self.P = np.full(n + 1, float(p.initial_pressure))
-        self.Q = np.zeros(n + 1)
-        self.p_a = self.p_b = float(p.initial_pressure)
+        p0 = float(p.initial_pressure)
+        self.u = np.full(n - 1, p0)
+        self.w = np.full(n - 1, p0)
+        self.p_a = self.p_b = p0
+        self._c_a = self._c_b = p0
 
-    # Outputs are read at communication points, from the nodes next to each end.
+    # Outputs are read at communication points: the waves leaving the nodes next to the ends.
     @property
     def c_a(self) -> float:
-        if self.sections == 1:
-            return self.p_b - self.Bm * self.q_b
-        return float(self.P[1] - self.Bm * self.Q[1])
+        return self.p_b - self.Bm * self.q_b if self.sections == 1 else self._c_a
 
     @property
     def c_b(self) -> float:
-        if self.sections == 1:
-            return self.p_a - self.Bm * self.q_a
-        return float(self.P[-2] + self.Bm * self.Q[-2])
+        return self.p_a - self.Bm * self.q_a if self.sections == 1 else self._c_b
+
+    def pressures(self) -> np.ndarray:
+        """[Pa] pressures at the interior nodes 1..N-1."""
+        return 0.5 * (self.u + self.w)
+
+    def flows(self) -> np.ndarray:
+        """[m^3/s] flows (from a towards b) at the interior nodes 1..N-1."""
+        return (self.u - self.w) / (2 * self.B)
 
     def step(self, t: float, h: float) -> None:
         require_step(h, self.h, self._why, "set the line's time_step to the master's step (and sections to "
@@ -191,12 +204,14 @@ class Line(Model):
             raise non_finite_inputs(self, t)
         if self.sections == 1:
             return  # the line is entirely in the waves: c_a, c_b follow from the inputs
-        P, Q, Bm = self.P, self.Q, self.Bm
-        P[0] = pa
-        Q[0] = -qa  # a.q flows out of end a, i.e. in -x
-        P[-1] = pb
-        Q[-1] = qb
-        cp = P[:-2] + Bm * Q[:-2]
-        cm = P[2:] - Bm * Q[2:]
-        P[1:-1] = 0.5 * (cp + cm)
-        Q[1:-1] = (cp - cm) * self._half_inv_B
+        u, w, alpha, bm = self.u, self.w, self.alpha, self.Bm
+        d = alpha * (u - w)
+        right = w + d                  # P + Bm Q, sent to the next node towards b
+        left = u - d                   # P - Bm Q, sent to the next node towards a
+        u[1:] = right[:-1]
+        u[0] = pa - bm * qa            # end a: P0 + Bm Qx0 with Qx0 = -a.q
+        w[:-1] = left[1:]
+        w[-1] = pb - bm * qb           # end b: PN - Bm QxN with QxN = b.q
+        u0, w0, un, wn = float(u[0]), float(w[0]), float(u[-1]), float(w[-1])
+        self._c_a = u0 - alpha * (u0 - w0)
+        self._c_b = wn + alpha * (un - wn)

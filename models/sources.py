@@ -6,7 +6,9 @@ component, so the port flow (from the C-type side into the source) is ``q = -Q``
 pressure ``p = c - Zc q = c + Zc Q``. ``Q = 0`` is a blocked (closed) end.
 
 Each holds ``initial_*`` before ``start_time`` and the set value from then on, so a step at
-``t = 0`` is the default.
+``t = 0`` is the default. The outputs at the start time are computed from the wave the
+connected component publishes then (the master sets it before initialisation ends), so a step
+at ``t = 0`` sends the full wave into the line from the first step.
 """
 
 from __future__ import annotations
@@ -53,7 +55,7 @@ class PressureSource(Model):
 
     def start(self, t0: float) -> None:
         self.p_port = self.params.value(t0)
-        self.q_port = 0.0
+        self.q_port = (self.c_port - self.p_port) / self.Zc_port
 
     def step(self, t: float, h: float) -> None:
         c, z = _check_port(self, t)
@@ -85,7 +87,7 @@ class FlowSource(Model):
 
     def start(self, t0: float) -> None:
         self.q_port = -self.params.value(t0)
-        self.p_port = 0.0
+        self.p_port = self.c_port - self.Zc_port * self.q_port
 
     def step(self, t: float, h: float) -> None:
         c, z = _check_port(self, t)

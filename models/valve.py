@@ -93,6 +93,18 @@ class Servovalve(Model):
         self._gain_A = p.bulk_modulus / p.port_volume_A if p.port_volume_A > 0 else 0.0
         self._gain_B = p.bulk_modulus / p.port_volume_B if p.port_volume_B > 0 else 0.0
 
+    def start(self, t0: float) -> None:
+        """Port flows (and pressures of ports without volume) from the waves at ``t0``."""
+        p = self.params
+        kv = p.flow_coefficient(self.i)
+        sa, sb = (p.supply_pressure, p.tank_pressure) if self.i >= 0 else (p.tank_pressure, p.supply_pressure)
+        if not self._gain_A:
+            self.p_A = _solve_port(self.c_A, self.Zc_A, kv, sa, p.transition_pressure, self.p_A)
+        if not self._gain_B:
+            self.p_B = _solve_port(self.c_B, self.Zc_B, kv, sb, p.transition_pressure, self.p_B)
+        self.q_A = (self.c_A - self.p_A) / self.Zc_A
+        self.q_B = (self.c_B - self.p_B) / self.Zc_B
+
     def step(self, t: float, h: float) -> None:
         p = self.params
         i, cA, zA, cB, zB = self.i, self.c_A, self.Zc_A, self.c_B, self.Zc_B
@@ -106,15 +118,30 @@ class Servovalve(Model):
         self.x_v = p.spool_gain * i
         kv = p.flow_coefficient(i)
         # The spool connects A to supply and B to tank for i >= 0, the other way round for i < 0.
-        pa_src, pb_src = (p.supply_pressure, p.tank_pressure) if i >= 0 else (p.tank_pressure, p.supply_pressure)
-        self.p_A = self._port_pressure(self.p_A, cA, zA, pa_src, kv, self._gain_A, h)
-        self.p_B = self._port_pressure(self.p_B, cB, zB, pb_src, kv, self._gain_B, h)
-        self.q_A = (cA - self.p_A) / zA
-        self.q_B = (cB - self.p_B) / zB
+        sa, sb = (p.supply_pressure, p.tank_pressure) if i >= 0 else (p.tank_pressure, p.supply_pressure)
+        dp_t = p.transition_pressure
+        ga, gb = self._gain_A, self._gain_B
+        iza, izb = 1.0 / zA, 1.0 / zB
+        if ga and gb:
+            def rhs(y):
+                pa, pb = y
+                return [ga * (orifice_flow(kv, sa - pa, dp_t) + (cA - pa) * iza),
+                        gb * (orifice_flow(kv, sb - pb, dp_t) + (cB - pb) * izb)]
+
+            def rate(y):
+                return max(ga * (orifice_conductance(kv, sa - y[0], dp_t) + iza),
+                           gb * (orifice_conductance(kv, sb - y[1], dp_t) + izb))
+
+            self.p_A, self.p_B = integrate(rhs, rate, [self.p_A, self.p_B], h)
+        else:
+            self.p_A = self._port_pressure(self.p_A, cA, zA, sa, kv, ga, h)
+            self.p_B = self._port_pressure(self.p_B, cB, zB, sb, kv, gb, h)
+        self.q_A = (cA - self.p_A) * iza
+        self.q_B = (cB - self.p_B) * izb
 
     def _port_pressure(self, p0: float, c: float, z: float, source: float, kv: float, gain: float,
                        h: float) -> float:
-        """Port pressure at the end of the step, from ``p0`` with the wave ``c`` held."""
+        """One port's pressure at the end of the step, from ``p0`` with the wave ``c`` held."""
         dp_t = self.params.transition_pressure
         inv_z = 1.0 / z
         if gain == 0.0:

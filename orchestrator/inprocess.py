@@ -40,6 +40,7 @@ class InProcessInstance:
         self._cls = COMPONENTS[instance.type.name]
         self._values: dict[str, Any] = {}
         self._attrs = {v.name: v.attr for v in self._cls.INPUTS + self._cls.OUTPUTS}
+        self._held: dict[str, float] = {}  # inputs set before initialisation ends
         self._model = None
         self._start_time = 0.0
 
@@ -57,6 +58,8 @@ class InProcessInstance:
             self._model = self._cls(self._cls.Parameters(**self._values))
         except ParameterError as e:
             raise InitializationFailed([(p.name, str(p)) for p in e.problems]) from None
+        for attr, value in self._held.items():
+            setattr(self._model, attr, value)
         self._model.start(self._start_time)
 
     def handles(self, names: list[str]) -> list[str]:
@@ -68,6 +71,9 @@ class InProcessInstance:
 
     def set(self, attrs: list[str], values) -> None:
         model = self._model
+        if model is None:
+            self._held.update(zip(attrs, values))
+            return
         for a, value in zip(attrs, values):
             setattr(model, a, value)
 

@@ -28,7 +28,7 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import InitializationFailed, Location, Problem, ScenarioError, SimulationError
+from .errors import InitializationFailed, Problem, ScenarioError, SimulationError
 from .system import System
 
 DEFAULT_SECTIONS = 4
@@ -149,9 +149,17 @@ def _initialise(system: System, backend, instances: dict) -> Prepared:
     if problems:
         raise ScenarioError(problems)
 
-    for name, inst in system.instances.items():
+    done: set[str] = set()
+    for name in _initialisation_order(system):
+        inst = system.instances[name]
+        # Inputs from components already initialised, so that the start outputs agree with them.
+        for link in system.links:
+            if link.dst[0] == name and link.src[0] in done:
+                source = instances[link.src[0]]
+                instances[name].set(instances[name].handles([link.dst[1]]), source.get(source.handles([link.src[1]])))
         try:
             instances[name].initialize()
+            done.add(name)
         except InitializationFailed as e:
             for pname, message in e.problems:
                 where = inst.location_of(pname) if pname else inst.where
@@ -172,51 +180,93 @@ def _initialise(system: System, backend, instances: dict) -> Prepared:
     return Prepared(system, backend, instances, step, n_steps, setups, parameters)
 
 
+def _initialisation_order(system: System) -> list[str]:
+    """C-type components first (their start waves depend on their own state only), then the
+    others, each after the components that feed its inputs where that order exists."""
+    order = [n for n, i in system.instances.items() if "C" in i.type.ports.values()]
+    rest = [n for n in system.instances if n not in order]
+    feeds = {n: {l.src[0] for l in system.links if l.dst[0] == n} for n in rest}
+    while rest:
+        ready = [n for n in rest if feeds[n] <= set(order) | {n}] or rest[:1]
+        order += ready
+        rest = [n for n in rest if n not in ready]
+    return order
+
+
+def _exchange_plan(system: System, inst: dict):
+    """Per stage: the reads (one per instance), the writes (one per instance) and which read
+    values are recorded; then the reads for recorded values no stage read. A recorded output
+    without feed-through is taken from any read of its instance; a recorded input is read after
+    the stage that writes it."""
+    record_at = {ref: 1 + k for k, ref in enumerate(system.record)}
+    written_in = {link.dst: k for k, links in enumerate(system.stages) for link in links}
+    pending = dict(record_at)
+    plan = []
+    for k, links in enumerate(system.stages):
+        names: dict[str, list[str]] = {}
+        for link in links:
+            names.setdefault(link.src[0], [])
+            if link.src[1] not in names[link.src[0]]:
+                names[link.src[0]].append(link.src[1])
+        for ref in list(pending):
+            instance, variable = ref
+            if instance not in names:
+                continue
+            t = system.instances[instance].type
+            deps = [ref] if variable in t.inputs else [(instance, d) for d in t.feedthrough.get(variable, ())]
+            if all(written_in.get(dep, -1) < k for dep in deps) and variable not in names[instance]:
+                names[instance].append(variable)
+        order = list(names)
+        reads = [(inst[i], inst[i].handles(names[i])) for i in order]
+        targets: dict[str, list] = {}
+        for link in links:
+            targets.setdefault(link.dst[0], []).append(
+                (link.dst[1], order.index(link.src[0]), names[link.src[0]].index(link.src[1])))
+        writes = [(inst[d], inst[d].handles([v for v, _, _ in picks]), [(a, b) for _, a, b in picks])
+                  for d, picks in targets.items()]
+        recorded = []
+        for ref in list(pending):
+            instance, variable = ref
+            if instance in names and variable in names[instance]:
+                recorded.append((pending.pop(ref), order.index(instance), names[instance].index(variable)))
+        plan.append((reads, writes, recorded))
+    final: dict[str, list[tuple[int, str]]] = {}
+    for (instance, variable), column in pending.items():
+        final.setdefault(instance, []).append((column, variable))
+    final_reads = [(inst[i], inst[i].handles([v for _, v in cols]), [(c, b) for b, (c, _) in enumerate(cols)])
+                   for i, cols in final.items()]
+    columns = ["time"] + [f"{i}.{v}" for i, v in system.record]
+    units = ["s"] + [system.instances[i].unit_of(v) for i, v in system.record]
+    return plan, final_reads, columns, units
+
+
 def run(prepared: Prepared, progress: Callable[[float], None] | None = None) -> Result:
     """Co-simulate ``prepared`` from its start to its stop time; raise :class:`SimulationError`."""
     system = prepared.system
     inst = prepared.instances
     h, n_steps, t0 = prepared.step, prepared.n_steps, system.start_time
 
-    # Each stage: one read per source instance, one write per destination instance.
-    stages = []
-    for links in system.stages:
-        sources: dict[str, list[str]] = {}
-        for link in links:
-            sources.setdefault(link.src[0], [])
-            if link.src[1] not in sources[link.src[0]]:
-                sources[link.src[0]].append(link.src[1])
-        order = list(sources)
-        reads = [(inst[s], inst[s].handles(sources[s])) for s in order]
-        targets: dict[str, list] = {}
-        for link in links:
-            targets.setdefault(link.dst[0], []).append(
-                (link.dst[1], order.index(link.src[0]), sources[link.src[0]].index(link.src[1])))
-        writes = [(inst[d], inst[d].handles([v for v, _, _ in picks]), [(i, j) for _, i, j in picks])
-                  for d, picks in targets.items()]
-        stages.append((reads, writes))
-
-    by_instance: dict[str, list[str]] = {}
-    for i, v in system.record:
-        by_instance.setdefault(i, []).append(v)
-    record = [(inst[i], inst[i].handles(vs)) for i, vs in by_instance.items()]
-    columns = ["time"] + [f"{i}.{v}" for i, vs in by_instance.items() for v in vs]
-    units = ["s"] + [system.instances[i].unit_of(v) for i, vs in by_instance.items() for v in vs]
+    plan, final_reads, columns, units = _exchange_plan(system, inst)
     data = np.empty((n_steps + 1, len(columns)))
     stepping = list(inst.items())
 
     report_every = max(1, n_steps // 100)
     started = time.perf_counter()
     t = t0
+    row = [0.0] * len(columns)
     for n in range(n_steps + 1):
         t = t0 + n * h
-        for reads, writes in stages:
+        row[0] = t
+        for reads, writes, recorded in plan:
             values = [i.get(handles) for i, handles in reads]
             for i, handles, picks in writes:
                 i.set(handles, [values[a][b] for a, b in picks])
-        row = [t]
-        for i, handles in record:
-            row += i.get(handles)
+            for column, a, b in recorded:
+                row[column] = values[a][b]
+        for i, handles, recorded in final_reads:
+            values = i.get(handles)
+            for column, b in recorded:
+                row[column] = values[b]
         data[n] = row
         if n == n_steps:
             break
@@ -235,13 +285,4 @@ def run(prepared: Prepared, progress: Callable[[float], None] | None = None) -> 
     return Result(columns, units, data, wall, n_steps)
 
 
-def simulate(system: System, backend) -> tuple[Prepared, Result]:
-    """Prepare, run and close: the whole co-simulation of ``system``."""
-    prepared = prepare(system, backend)
-    try:
-        return prepared, run(prepared)
-    finally:
-        prepared.close()
-
-
-__all__ = ["Location", "LineSetup", "Prepared", "Result", "prepare", "run", "simulate"]
+__all__ = ["LineSetup", "Prepared", "Result", "prepare", "run"]

@@ -324,33 +324,46 @@ def _record(scenario: Scenario, types: dict[str, ComponentType], problems: list[
 
 
 def _stages(links: list[Link], types: dict[str, ComponentType], problems: list[Problem]):
-    feeding = {link.dst: link for link in links}
-    level: dict[tuple[str, str], int] = {}
+    """Group the links into exchange stages (see the module docstring).
 
-    def output_level(ref, trail):
-        if ref in level:
-            return level[ref]
+    An output's earliest stage is 0 without feed-through, else one after the latest link that
+    feeds an input it depends on. Each output is then moved to the latest stage that still
+    precedes every output depending on it, so that every instance is read and written as few
+    times per step as possible (a line's ``Zc`` travels with its ``c``).
+    """
+    feeding = {link.dst: link for link in links}
+    earliest: dict[tuple[str, str], int] = {}
+
+    def depends_on(ref):
+        instance, variable = ref
+        return [(instance, d) for d in types[instance].feedthrough.get(variable, ()) if (instance, d) in feeding]
+
+    def level(ref, trail):
+        if ref in earliest:
+            return earliest[ref]
         if ref in trail:
             loop = " -> ".join(f"{i}.{v}" for i, v in trail[trail.index(ref):] + [ref])
             raise _Loop(loop)
-        instance, variable = ref
-        deps = [(instance, d) for d in types[instance].feedthrough.get(variable, ())]
-        lvl = 0
-        for dep in deps:
-            if dep in feeding:
-                lvl = max(lvl, 1 + output_level(feeding[dep].src, trail + [ref]))
-        level[ref] = lvl
-        return lvl
+        earliest[ref] = max((1 + level(feeding[dep].src, trail + [ref]) for dep in depends_on(ref)), default=0)
+        return earliest[ref]
 
     try:
-        for link in links:
-            output_level(link.src, [])
+        sources = list(dict.fromkeys(link.src for link in links))
+        for ref in sources:
+            level(ref, [])
     except _Loop as loop:
         problems.append(Problem(links[0].where, f"algebraic loop through direct feed-through: {loop}; put a "
                                                 f"component with a delay (a line) in the loop"))
         return ()
-    depth = max((level[link.src] for link in links), default=-1) + 1
-    return tuple(tuple(link for link in links if level[link.src] == k) for k in range(depth))
+    last = max(earliest.values(), default=-1)
+    dependents: dict[tuple[str, str], list[tuple[str, str]]] = {}
+    for ref in sources:
+        for dep in depends_on(ref):
+            dependents.setdefault(feeding[dep].src, []).append(ref)
+    stage: dict[tuple[str, str], int] = {}
+    for ref in sorted(sources, key=lambda r: -earliest[r]):
+        stage[ref] = min([last] + [stage[d] - 1 for d in dependents.get(ref, ())])
+    return tuple(tuple(link for link in links if stage[link.src] == k) for k in range(last + 1))
 
 
 class _Loop(Exception):

@@ -1,0 +1,80 @@
+"""Shared fixtures: the built FMUs, scenario files, and a seed-system scenario generator."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import pytest
+
+import build_fmus
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios"
+INCH = 0.0254
+PSI = 6894.757293168361
+
+
+@pytest.fixture(scope="session")
+def fmu_dir() -> Path:
+    """``build/fmus``, built (once) if missing or older than the sources."""
+    build_fmus.ensure_built(build_fmus.DEFAULT_DEST, say=lambda message: None)
+    return build_fmus.DEFAULT_DEST
+
+
+@pytest.fixture
+def write_scenario(tmp_path):
+    """Write a scenario text (dedented) to a file and return its path."""
+    def write(text: str, name: str = "scenario.yaml") -> Path:
+        path = tmp_path / name
+        path.write_text(textwrap.dedent(text).lstrip())
+        return path
+    return write
+
+
+def seed_system(stop_time="0.3 s", signal="kind: step\n      amplitude: 5 mA", length="10 in", sections=4,
+                step="auto", extra_record="") -> str:
+    """The thesis's servo system as a scenario (Appendix E configuration, component defaults)."""
+    return f"""\
+description: seed system
+stop_time: {stop_time}
+step: {step}
+components:
+  signal:
+    type: SignalSource
+    parameters:
+      {signal}
+  valve: {{type: Servovalve}}
+  line_a:
+    type: Line
+    parameters: {{length: {length}, sections: {sections}}}
+  line_b:
+    type: Line
+    parameters: {{length: {length}, sections: {sections}}}
+  cylinder: {{type: Cylinder}}
+connections:
+  - [signal.y, valve.i]
+  - [valve.A, line_a.a]
+  - [line_a.b, cylinder.A]
+  - [cylinder.B, line_b.a]
+  - [line_b.b, valve.B]
+record: [valve.i, cylinder.v, cylinder.x, valve.A.p, cylinder.A.p, cylinder.B.p, valve.B.p{extra_record}]
+"""
+
+
+def line_alone(source: str, far_end: str, length="10 in", sections=4, stop_time="5 ms", friction="steady") -> str:
+    """A line between two boundary sources (``source`` and ``far_end`` are component blocks)."""
+    return f"""\
+description: line alone
+stop_time: {stop_time}
+components:
+  source: {source}
+  line:
+    type: Line
+    parameters: {{length: {length}, sections: {sections}, friction: {friction}}}
+  end: {far_end}
+connections:
+  - [source.port, line.a]
+  - [line.b, end.port]
+record: [source.port.p, source.port.q, end.port.p, end.port.q]
+"""
