@@ -174,7 +174,7 @@ class ComponentSlave(Fmi2Slave):
         problems = params.problems()
         if problems:
             for problem in problems:
-                self.log(f"{self.instance_name}: parameter {problem}", Fmi2Status.error)
+                self._error(f"{self.instance_name}: parameter {problem}")
             raise ParameterError(self._parameters_type.component, problems)
         held = {attr: getattr(self._model, attr) for attr in self._inputs_set}
         self._model = self.model_class(params)
@@ -186,12 +186,17 @@ class ComponentSlave(Fmi2Slave):
         try:
             self._model.step(current_time, step_size)
         except StepError as e:
-            self.log(f"{self.instance_name} at t = {current_time:.9g} s: {e}", Fmi2Status.error)
+            self._error(f"{self.instance_name} at t = {current_time:.9g} s: {e}")
             return False
         except Exception as e:  # the FMI boundary: report, never crash the host
-            self.log(f"{self.instance_name} at t = {current_time:.9g} s: internal error {e!r}", Fmi2Status.error)
+            self._error(f"{self.instance_name} at t = {current_time:.9g} s: internal error {e!r}")
             return False
         return True
+
+    def _error(self, message: str) -> None:
+        """Log at error level. FMI log messages are printf formats (hosts format them), so a
+        literal '%' is written '%%'."""
+        self.log(message.replace("%", "%%"), Fmi2Status.error)
 
     # --- model description --------------------------------------------------------------------
     def to_xml(self, model_options: dict[str, str] = dict()) -> Element:

@@ -15,6 +15,9 @@ sticks while the driving force ``|A_p (p_A - p_B) + F_ext| <= F_s = stiction_rat
 and breaks away when it exceeds it. At an end stop (``|x| = stroke/2``) the piston stops
 dead (an inelastic stop) and stays until the driving force pulls it away by more than ``F_s``.
 
+Within a step the arriving waves are interpolated linearly between the values received at the
+previous and at this communication point (see :mod:`models.interface`).
+
 The mode changes are located exactly within a step: velocity reversal, arrival at a stop and
 break-away are events of the RK4 substep, found by regula falsi on the substep length, and the
 integration restarts from the event in the new mode. The friction force is therefore never
@@ -130,11 +133,13 @@ class Cylinder(Model):
         self.direction = 0.0
         self.x_max = p.stroke / 2
         self.x_min = -self.x_max
+        self._c0_A = self._c0_B = 0.0  # the waves received at the previous communication point
 
     def start(self, t0: float) -> None:
         """Port flows from the waves at ``t0`` and the initial chamber pressures."""
         self.q_A = (self.c_A - self.p_A) / self.Zc_A
         self.q_B = (self.c_B - self.p_B) / self.Zc_B
+        self._c0_A, self._c0_B = self.c_A, self.c_B
 
     def step(self, t: float, h: float) -> None:
         p = self.params
@@ -153,14 +158,17 @@ class Cylinder(Model):
         x_min, x_max = self.x_min, self.x_max
 
         inv_m = 1.0 / m
+        ca0, cb0 = self._c0_A, self._c0_B
+        dca, dcb = (cA - ca0) / h, (cB - cb0) / h
+        self._c0_A, self._c0_B = cA, cB
 
         def rhs_for(moving, friction):
             """The state derivative while sliding against ``friction`` [N], or stuck (v = 0)."""
-            def rhs(y):
+            def rhs(s, y):
                 x, v, pa, pb = y
                 leak = ci * (pa - pb)
-                dpa = beta / (va0 + ap * x) * ((cA - pa) * inv_za - ap * v - leak - ce * pa)
-                dpb = beta / (vb0 - ap * x) * ((cB - pb) * inv_zb + ap * v + leak - ce * pb)
+                dpa = beta / (va0 + ap * x) * ((ca0 + dca * s - pa) * inv_za - ap * v - leak - ce * pa)
+                dpb = beta / (vb0 - ap * x) * ((cb0 + dcb * s - pb) * inv_zb + ap * v + leak - ce * pb)
                 acc = (ap * (pa - pb) + F_ext - friction - b * v) * inv_m if moving else 0.0
                 return [v, acc, dpa, dpb]
             return rhs
@@ -182,7 +190,7 @@ class Cylinder(Model):
 
         y = [self.x, self.v, self.p_A, self.p_B]
         stuck, d = self.stuck, self.direction
-        remaining = h
+        elapsed, remaining = 0.0, h
         events = 0
         while remaining > 0.0:
             if stuck and events < MAX_EVENTS_PER_STEP and margin(y) > 0.0:
@@ -190,16 +198,18 @@ class Cylinder(Model):
             f = rhs_for(not stuck, d * fc)
             n = substeps(remaining, rate(y))
             tau = remaining if n == 1 else remaining / n
-            y1 = rk4_step(f, y, tau)
+            y1 = rk4_step(f, elapsed, y, tau)
             if events < MAX_EVENTS_PER_STEP:
-                event = self._event(f, y, y1, tau, stuck, d, margin)
+                event = self._event(f, elapsed, y, y1, tau, stuck, d, margin)
                 if event is not None:
                     s, y, stuck = event
-                    remaining -= s
+                    elapsed += s
+                    remaining = h - elapsed
                     events += 1
                     continue
             y = y1
-            remaining -= tau
+            elapsed += tau
+            remaining = h - elapsed if n > 1 else 0.0
         if not all(math.isfinite(value) for value in y):
             raise StepError(f"the cylinder state became non-finite at t = {t + h:.9g} s: x = {y[0]}, v = {y[1]}, "
                             f"A.p = {y[2]}, B.p = {y[3]}")
@@ -210,13 +220,13 @@ class Cylinder(Model):
         self.q_A = (cA - y[2]) * inv_za
         self.q_B = (cB - y[3]) * inv_zb
 
-    def _event(self, f, y, y1, tau, stuck, d, margin):
+    def _event(self, f, s0, y, y1, tau, stuck, d, margin):
         """``(s, state after the event, stuck)`` for the first mode change within the substep
-        ``y -> y1`` of length ``tau``, or ``None`` if the mode holds throughout."""
+        ``y -> y1`` from ``s0`` of length ``tau``, or ``None`` if the mode holds throughout."""
         tol = EVENT_TOLERANCE * tau
 
         def at(s):
-            return rk4_step(f, y, s)
+            return rk4_step(f, s0, y, s)
 
         if stuck:
             g1 = margin(y1)

@@ -10,6 +10,14 @@ wave ``c`` [Pa] and impedance ``Zc`` [Pa*s/m^3] and takes ``p``, ``q`` in; a **Q
 (valve, cylinder, source) takes ``c``, ``Zc`` in and publishes ``p`` [Pa] and ``q`` [m^3/s].
 ``q`` is always the flow from the C-type side into the Q-type side, so a connection is four
 plain equalities.
+
+Timing: the wave ``c`` a C-type port publishes at communication point ``t_n`` is the one that
+arrives at the port at ``t_{n+1}`` (it left the neighbouring node at ``t_n``); the one published
+at ``t_{n-1}`` arrived at ``t_n``. A Q-type component therefore integrates its step with the
+wave interpolated linearly between the two, and meets ``p = c - Zc q`` with the new wave exactly
+at the end of the step. (Holding the new wave over the whole step, as DESIGN section 2 first
+describes it, applies it up to one step early; on a coarse step, e.g. a 100-inch line in 8
+sections, that makes the response visibly early.)
 """
 
 from __future__ import annotations

@@ -33,17 +33,18 @@ def orifice_conductance(k: float, dp: float, dp_t: float) -> float:
     return k * (0.5 * dp * dp + dp_t * dp_t) / (s * math.sqrt(math.sqrt(s)))
 
 
-def rk4_step(f: Callable[[Sequence[float]], Sequence[float]], y: Sequence[float], tau: float) -> Vector:
-    """One classical Runge-Kutta step of length ``tau`` for the autonomous ``dy/dt = f(y)``.
+def rk4_step(f: Callable[[float, Sequence[float]], Sequence[float]], s: float, y: Sequence[float],
+             tau: float) -> Vector:
+    """One classical Runge-Kutta step of length ``tau`` for ``dy/ds = f(s, y)`` from ``(s, y)``.
 
     (The thesis's RK4 routines use a stage before computing it (DESIGN section 6); this one
     evaluates k1..k4 in order.)
     """
-    k1 = f(y)
+    k1 = f(s, y)
     half = 0.5 * tau
-    k2 = f([a + half * b for a, b in zip(y, k1)])
-    k3 = f([a + half * b for a, b in zip(y, k2)])
-    k4 = f([a + tau * b for a, b in zip(y, k3)])
+    k2 = f(s + half, [a + half * b for a, b in zip(y, k1)])
+    k3 = f(s + half, [a + half * b for a, b in zip(y, k2)])
+    k4 = f(s + tau, [a + tau * b for a, b in zip(y, k3)])
     sixth = tau / 6.0
     return [a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4)]
 
@@ -61,23 +62,25 @@ def substeps(h: float, rate: float, limit: int = 1000) -> int:
     return max(1, min(limit, n))
 
 
-def integrate(f: Callable[[Sequence[float]], Sequence[float]], rate: Callable[[Sequence[float]], float],
+def integrate(f: Callable[[float, Sequence[float]], Sequence[float]], rate: Callable[[Sequence[float]], float],
               y: Sequence[float], h: float) -> Vector:
-    """Integrate ``dy/dt = f(y)`` over ``h`` [s] with RK4 substeps sized from the stiffness.
+    """Integrate ``dy/ds = f(s, y)`` over ``s`` from 0 to ``h`` [s] with RK4 substeps sized from
+    the stiffness.
 
     Before each substep the count for the rest of the step is ``substeps(remaining,
     rate(y))``, so the substeps follow the stiffness as it changes within the step (an orifice
     near zero pressure drop is far stiffer than one at its working point). The last substep
     ends exactly at ``h``.
     """
-    remaining = h
+    s, remaining = 0.0, h
     while True:
         n = substeps(remaining, rate(y))
         if n == 1:
-            return rk4_step(f, y, remaining)
+            return rk4_step(f, s, y, remaining)
         tau = remaining / n
-        y = rk4_step(f, y, tau)
-        remaining -= tau
+        y = rk4_step(f, s, y, tau)
+        s += tau
+        remaining = h - s
 
 
 def locate_crossing(g: Callable[[float], float], lo: float, hi: float, g_lo: float, g_hi: float,

@@ -20,6 +20,11 @@ where ``q_X`` is the flow arriving from the connected line (DESIGN section 2: ``
 With ``V_X = 0`` the pressure is algebraic: ``p_X = c_X + Zc_X * Q_X(p_X)``, solved by Newton's
 method (the left side minus the right is strictly increasing in ``p_X``).
 
+Within a step the arriving wave is interpolated linearly between the value received at the
+previous communication point, which arrives at the step's start, and the new one, which arrives
+at its end (see :mod:`models.interface`); at the end of the step ``p = c - Zc q`` holds exactly
+with the new wave, as the MOC boundary condition requires.
+
 Where the thesis is wrong (DESIGN section 6): its negative-current branch,
 ``Qd1 := Cd1*sqrt(P5-P1)`` with a ramp in ``time-0.2``, is not a valve; here the valve is
 symmetric, so ``-i`` drives the piston the other way at the same speed.
@@ -92,6 +97,7 @@ class Servovalve(Model):
         self.x_v = 0.0
         self._gain_A = p.bulk_modulus / p.port_volume_A if p.port_volume_A > 0 else 0.0
         self._gain_B = p.bulk_modulus / p.port_volume_B if p.port_volume_B > 0 else 0.0
+        self._c0_A = self._c0_B = 0.0  # the waves received at the previous communication point
 
     def start(self, t0: float) -> None:
         """Port flows (and pressures of ports without volume) from the waves at ``t0``."""
@@ -104,6 +110,7 @@ class Servovalve(Model):
             self.p_B = _solve_port(self.c_B, self.Zc_B, kv, sb, p.transition_pressure, self.p_B)
         self.q_A = (self.c_A - self.p_A) / self.Zc_A
         self.q_B = (self.c_B - self.p_B) / self.Zc_B
+        self._c0_A, self._c0_B = self.c_A, self.c_B
 
     def step(self, t: float, h: float) -> None:
         p = self.params
@@ -122,11 +129,14 @@ class Servovalve(Model):
         dp_t = p.transition_pressure
         ga, gb = self._gain_A, self._gain_B
         iza, izb = 1.0 / zA, 1.0 / zB
+        ca0, cb0 = self._c0_A, self._c0_B
+        dca, dcb = (cA - ca0) / h, (cB - cb0) / h
+        self._c0_A, self._c0_B = cA, cB
         if ga and gb:
-            def rhs(y):
+            def rhs(s, y):
                 pa, pb = y
-                return [ga * (orifice_flow(kv, sa - pa, dp_t) + (cA - pa) * iza),
-                        gb * (orifice_flow(kv, sb - pb, dp_t) + (cB - pb) * izb)]
+                return [ga * (orifice_flow(kv, sa - pa, dp_t) + (ca0 + dca * s - pa) * iza),
+                        gb * (orifice_flow(kv, sb - pb, dp_t) + (cb0 + dcb * s - pb) * izb)]
 
             def rate(y):
                 return max(ga * (orifice_conductance(kv, sa - y[0], dp_t) + iza),
@@ -134,21 +144,22 @@ class Servovalve(Model):
 
             self.p_A, self.p_B = integrate(rhs, rate, [self.p_A, self.p_B], h)
         else:
-            self.p_A = self._port_pressure(self.p_A, cA, zA, sa, kv, ga, h)
-            self.p_B = self._port_pressure(self.p_B, cB, zB, sb, kv, gb, h)
+            self.p_A = self._port_pressure(self.p_A, ca0, cA, zA, sa, kv, ga, h)
+            self.p_B = self._port_pressure(self.p_B, cb0, cB, zB, sb, kv, gb, h)
         self.q_A = (cA - self.p_A) * iza
         self.q_B = (cB - self.p_B) * izb
 
-    def _port_pressure(self, p0: float, c: float, z: float, source: float, kv: float, gain: float,
+    def _port_pressure(self, p0: float, c0: float, c: float, z: float, source: float, kv: float, gain: float,
                        h: float) -> float:
-        """One port's pressure at the end of the step, from ``p0`` with the wave ``c`` held."""
+        """One port's pressure at the end of the step, from ``p0``, the wave going from ``c0`` to ``c``."""
         dp_t = self.params.transition_pressure
         inv_z = 1.0 / z
         if gain == 0.0:
             return _solve_port(c, z, kv, source, dp_t, p0)
+        dc = (c - c0) / h
 
-        def rhs(y):
-            return [gain * (orifice_flow(kv, source - y[0], dp_t) + (c - y[0]) * inv_z)]
+        def rhs(s, y):
+            return [gain * (orifice_flow(kv, source - y[0], dp_t) + (c0 + dc * s - y[0]) * inv_z)]
 
         def rate(y):
             return gain * (orifice_conductance(kv, source - y[0], dp_t) + inv_z)

@@ -23,6 +23,38 @@ from .system import Instance
 LOG_LINES_KEPT = 200
 STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
 
+# FMPy's C logger proxy (which formats the printf-style messages) keeps one Python logger for
+# the whole process, so there is one logger, and each instance's callbacks carry a key in
+# componentEnvironment that says whose log a message belongs to.
+_LOGS: dict[int, list[str]] = {}
+_next_key = iter(range(1, 1 << 62))
+_logger_function = None
+
+
+def _log_message(environment, instance_name, status, category, message):
+    log = _LOGS.get(environment or 0)
+    if log is None:
+        return
+    text = message.decode("utf-8", "replace") if message else ""
+    log.append(f"[{STATUS[status] if 0 <= status < len(STATUS) else status}] {text}")
+    del log[:-LOG_LINES_KEPT]
+
+
+def _callbacks(key: int):
+    from fmpy.fmi2 import defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+    from fmpy.logging import addLoggerProxy
+
+    global _logger_function
+    if _logger_function is None:
+        _logger_function = fmi2CallbackLoggerTYPE(_log_message)
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _logger_function
+    callbacks.allocateMemory = defaultCallbacks.allocateMemory
+    callbacks.freeMemory = defaultCallbacks.freeMemory
+    callbacks.componentEnvironment = key
+    addLoggerProxy(ctypes.byref(callbacks))
+    return callbacks
+
 
 class FmuBackend:
     """Creates :class:`FmuInstance` objects; unzips each FMU once per run."""
@@ -52,24 +84,14 @@ class FmuInstance:
     """One FMU instance (FMI 2.0 co-simulation) driven through FMPy."""
 
     def __init__(self, instance: Instance, md, folder: Path):
-        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
-        from fmpy.logging import addLoggerProxy
+        from fmpy.fmi2 import FMU2Slave
 
         self.name = instance.name
         self.log: list[str] = []
         self._variables = {v.name: v for v in md.modelVariables}
-
-        def logger(component, instance_name, status, category, message):
-            text = message.decode("utf-8", "replace") if message else ""
-            self.log.append(f"[{STATUS[status] if 0 <= status < len(STATUS) else status}] {text}")
-            del self.log[:-LOG_LINES_KEPT]
-
-        self._logger = fmi2CallbackLoggerTYPE(logger)  # keep a reference for the C side
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = self._logger
-        self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
-        self._callbacks.freeMemory = defaultCallbacks.freeMemory
-        addLoggerProxy(ctypes.byref(self._callbacks))
+        self._key = next(_next_key)
+        _LOGS[self._key] = self.log
+        self._callbacks = _callbacks(self._key)  # kept: the FMU holds a pointer to it
         self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(folder),
                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance.name)
         try:
@@ -157,6 +179,7 @@ class FmuInstance:
             raise SimulationError(self.name, t, message, self.log[-10:])
 
     def close(self) -> None:
+        _LOGS.pop(self._key, None)
         if self._instantiated:
             try:
                 if not self._in_init:

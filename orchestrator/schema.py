@@ -51,9 +51,10 @@ class _Sequence(list):
 
 
 class _Loader(yaml.SafeLoader):
-    """PyYAML's safe loader, keeping line numbers and rejecting duplicate keys."""
+    """PyYAML's safe loader, keeping line numbers and noting duplicate keys with their path."""
 
     duplicates: list
+    path: list
 
 
 def _mapping(loader: _Loader, node: yaml.MappingNode) -> _Mapping:
@@ -66,14 +67,20 @@ def _mapping(loader: _Loader, node: yaml.MappingNode) -> _Mapping:
             raise yaml.constructor.ConstructorError(None, None, "a mapping key must be a plain value",
                                                     key_node.start_mark)
         if key in result:
-            loader.duplicates.append((key, key_node.start_mark.line + 1))
+            loader.duplicates.append((".".join(loader.path + [str(key)]), key, key_node.start_mark.line + 1))
+        loader.path.append(str(key))
         result[key] = loader.construct_object(value_node, deep=True)
+        loader.path.pop()
         result.lines[key] = key_node.start_mark.line + 1
     return result
 
 
 def _sequence(loader: _Loader, node: yaml.SequenceNode) -> _Sequence:
-    result = _Sequence(loader.construct_object(item, deep=True) for item in node.value)
+    result = _Sequence()
+    for i, item in enumerate(node.value):
+        loader.path.append(f"[{i}]")
+        result.append(loader.construct_object(item, deep=True))
+        loader.path.pop()
     result.lines = [item.start_mark.line + 1 for item in node.value]
     return result
 
@@ -146,6 +153,7 @@ def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
         raise ScenarioError([Problem(at(None, ""), f"cannot read the scenario: {e.strerror or e}")]) from None
     loader = _Loader(text)
     loader.duplicates = []
+    loader.path = []
     try:
         data = loader.get_single_data()
     except yaml.YAMLError as e:
@@ -155,8 +163,8 @@ def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
         raise ScenarioError([Problem(at(line, ""), f"not valid YAML: {what}")]) from None
     finally:
         loader.dispose()
-    for key, line in loader.duplicates:
-        problems.append(Problem(at(line, str(key)), f"the key {key!r} appears more than once"))
+    for key_path, key, line in loader.duplicates:
+        problems.append(Problem(at(line, key_path.replace(".[", "[")), f"the key {key!r} appears more than once"))
     if not isinstance(data, _Mapping):
         raise ScenarioError(problems + [Problem(at(1, ""), "a scenario is a mapping with the keys "
                                                           + choices_text(TOP_LEVEL_KEYS))])

@@ -181,6 +181,9 @@ def _connections(scenario: Scenario, types: dict[str, ComponentType], problems: 
                                                     f"signals: {choices_text(t.signal_inputs + t.signal_outputs)}"))
                 ends.append(None)
         if None in ends:
+            for end in ends:  # the connection is reported; its valid port is not "unconnected" too
+                if end is not None and end[0] == "port":
+                    port_uses.setdefault((end[1], end[2]), conn.where)
             continue
         (kind1, i1, n1, t1), (kind2, i2, n2, t2) = ends
         a, b = conn.ends

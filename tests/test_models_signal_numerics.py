@@ -65,7 +65,7 @@ def test_rk4_is_fourth_order():
     def error(n):
         y = [1.0]
         for _ in range(n):
-            y = rk4_step(lambda v: [-v[0]], y, 1.0 / n)
+            y = rk4_step(lambda s, v: [-v[0]], 0.0, y, 1.0 / n)
         return abs(y[0] - math.exp(-1.0))
     assert error(10) / error(20) == pytest.approx(16.0, rel=0.05)
 
