@@ -199,8 +199,8 @@ class ComponentSlave(Fmi2Slave):
         self.log(message.replace("%", "%%"), Fmi2Status.error)
 
     # --- model description --------------------------------------------------------------------
-    def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
-        root = super().to_xml(model_options)
+    def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
+        root = super().to_xml(model_options or {})
         variables = list(self.vars.values())
         index = {v.name: i + 1 for i, v in enumerate(variables)}  # FMI indices are 1-based
 

@@ -44,7 +44,6 @@ class ComponentType:
     variables: dict[str, Variable]
     ports: dict[str, str]
     feedthrough: dict[str, tuple[str, ...]]
-    default_step: float | None = None
 
     def names(self, causality: str) -> list[str]:
         return [v.name for v in self.variables.values() if v.causality == causality]
@@ -141,7 +140,7 @@ def read_component_type(fmu: Path) -> ComponentType:
             start = int(start)
         variables[v.name] = Variable(v.name, v.causality, v.type, unit, start, v.description or "")
     ports = {}
-    for name, v in variables.items():
+    for name in variables:
         port, _, var = name.rpartition(".")
         if not port or var != "c":
             continue
@@ -159,6 +158,4 @@ def read_component_type(fmu: Path) -> ComponentType:
         deps = unknown.dependencies
         feedthrough[unknown.variable.name] = tuple(inputs) if deps is None else tuple(
             d.name for d in deps if d.causality == "input")
-    step = md.defaultExperiment.stepSize if md.defaultExperiment is not None else None
-    return ComponentType(md.modelName, Path(fmu), md.description or "", variables, ports, feedthrough,
-                         float(step) if step else None)
+    return ComponentType(md.modelName, Path(fmu), md.description or "", variables, ports, feedthrough)

@@ -8,6 +8,7 @@ compares), and as the reference the benchmark measures the FMI cost against.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from models import COMPONENTS, ParameterError, StepError
@@ -51,7 +52,10 @@ class InProcessInstance:
         self._start_time = start_time
 
     def calculated(self, name: str) -> float:
-        return float(getattr(self._cls.Parameters(**self._values), name))
+        try:
+            return float(getattr(self._cls.Parameters(**self._values), name))
+        except (ArithmeticError, ValueError):
+            return math.nan  # non-physical parameters: initialize() says which
 
     def initialize(self) -> None:
         try:

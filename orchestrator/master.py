@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -75,7 +75,6 @@ class Result:
     data: np.ndarray
     wall_time: float
     n_steps: int
-    extra: dict = field(default_factory=dict)
 
     def __getitem__(self, column: str) -> np.ndarray:
         return self.data[:, self.columns.index(column)]
@@ -100,55 +99,25 @@ def prepare(system: System, backend) -> Prepared:
 
 
 def _initialise(system: System, backend, instances: dict) -> Prepared:
-    problems: list[Problem] = []
-    set_later = {"sections", "time_step"}
     parameters = {}
     for name, inst in system.instances.items():
         values = dict(inst.parameters)
         if inst.type.fixed_step:
-            values = {k: v for k, v in values.items() if k not in set_later}
+            values = {k: v for k, v in values.items() if k not in ("sections", "time_step")}
         instances[name].set_parameters(values)
         instances[name].enter_initialization(system.start_time, system.stop_time)
         parameters[name] = dict(inst.parameters)
 
-    lines = {name: inst for name, inst in system.instances.items() if inst.type.is_line}
-    fixed = {name: inst for name, inst in system.instances.items() if inst.type.fixed_step}
-    travel = {name: instances[name].calculated("wave_travel_time") for name in lines}
-    for name, value in travel.items():
-        if not (math.isfinite(value) and value > 0):
-            problems.append(Problem(lines[name].where, f"the line's wave travel time is {value!r} s: its length, "
-                                                       "bulk_modulus and density must be positive"))
-    if problems:
-        raise ScenarioError(problems)
-
-    step = system.step
-    if step is None:
-        if not lines:
-            where = system.scenario.step.where
-            raise ScenarioError([Problem(where, "step: auto takes the step from the lines, and this scenario has "
-                                                "none; give the step, e.g. 'step: 57 us'")])
-        step = min(travel[n] / (system.instances[n].parameters["sections"] or DEFAULT_SECTIONS) for n in lines)
-
-    setups = {}
-    for name, inst in lines.items():
-        given = inst.parameters["sections"]
-        n = given or max(0 if system.step is not None else 1, round(travel[name] / step))
-        if n == 0:
-            problems.append(Problem(system.scenario.step.where,
-                                    f"step = {step:.6g} s is longer than twice the wave travel time of {name} "
-                                    f"({travel[name]:.6g} s), which would leave it no section; use a step of at most "
-                                    f"{travel[name]:.6g} s or 'step: auto'"))
-            continue
-        setups[name] = LineSetup(n, travel[name], step, travel[name] / (n * step) - 1.0, not given)
-        instances[name].set_parameters({"sections": n, "time_step": step})
-        parameters[name].update(sections=n, time_step=step)
-    for name in fixed:
-        if name not in lines:
+    step, setups = _choose_step(system, instances)
+    for name, setup in setups.items():
+        instances[name].set_parameters({"sections": setup.sections, "time_step": step})
+        parameters[name].update(sections=setup.sections, time_step=step)
+    for name, inst in system.instances.items():
+        if inst.type.fixed_step and not inst.type.is_line:
             instances[name].set_parameters({"time_step": step})
             parameters[name]["time_step"] = step
-    if problems:
-        raise ScenarioError(problems)
 
+    problems: list[Problem] = []
     done: set[str] = set()
     for name in _initialisation_order(system):
         inst = system.instances[name]
@@ -169,15 +138,51 @@ def _initialise(system: System, backend, instances: dict) -> Prepared:
     if problems:
         raise ScenarioError(problems)
 
-    for name in fixed:
-        needed = instances[name].calculated("communication_step")
-        if not abs(needed - step) <= STEP_CHECK_TOLERANCE * step:
-            raise ScenarioError([Problem(system.instances[name].where,
-                                         f"{name} needs a step of {needed:.9g} s, the master uses {step:.9g} s")])
+    for name, inst in system.instances.items():
+        if inst.type.fixed_step:
+            needed = instances[name].calculated("communication_step")
+            if not abs(needed - step) <= STEP_CHECK_TOLERANCE * step:
+                raise ScenarioError([Problem(inst.where, f"{name} needs a step of {needed:.9g} s, the master uses "
+                                                         f"{step:.9g} s")])
 
     span = system.stop_time - system.start_time
     n_steps = max(1, math.ceil(span / step - 1e-9))
     return Prepared(system, backend, instances, step, n_steps, setups, parameters)
+
+
+def _choose_step(system: System, instances: dict) -> tuple[float, dict[str, LineSetup]]:
+    """The master's step and each line's sections (see the module docstring).
+
+    A line whose wave travel time is not a positive number has non-physical parameters; it is
+    left to its own initialisation to say which, so it gets one section here.
+    """
+    lines = {name: inst for name, inst in system.instances.items() if inst.type.is_line}
+    travel = {name: instances[name].calculated("wave_travel_time") for name in lines}
+    valid = [n for n in lines if math.isfinite(travel[n]) and travel[n] > 0]
+    step = system.step
+    if step is None:
+        if not lines:
+            raise ScenarioError([Problem(system.scenario.step.where, "step: auto takes the step from the lines, and "
+                                                                     "this scenario has none; give the step, e.g. "
+                                                                     "'step: 57 us'")])
+        step = min((travel[n] / (lines[n].parameters["sections"] or DEFAULT_SECTIONS) for n in valid), default=1.0)
+    problems, setups = [], {}
+    for name, inst in lines.items():
+        given = inst.parameters["sections"]
+        if name not in valid:
+            setups[name] = LineSetup(given or 1, travel[name], step, math.nan, not given)
+            continue
+        n = given or max(0 if system.step is not None else 1, round(travel[name] / step))
+        if n == 0:
+            problems.append(Problem(system.scenario.step.where,
+                                    f"step = {step:.6g} s is longer than twice the wave travel time of {name} "
+                                    f"({travel[name]:.6g} s), which would leave it no section; use a step of at most "
+                                    f"{travel[name]:.6g} s or 'step: auto'"))
+            continue
+        setups[name] = LineSetup(n, travel[name], step, travel[name] / (n * step) - 1.0, not given)
+    if problems:
+        raise ScenarioError(problems)
+    return step, setups
 
 
 def _initialisation_order(system: System) -> list[str]:
@@ -248,7 +253,7 @@ def run(prepared: Prepared, progress: Callable[[float], None] | None = None) -> 
 
     plan, final_reads, columns, units = _exchange_plan(system, inst)
     data = np.empty((n_steps + 1, len(columns)))
-    stepping = list(inst.items())
+    stepping = list(inst.values())
 
     report_every = max(1, n_steps // 100)
     started = time.perf_counter()
@@ -270,7 +275,7 @@ def run(prepared: Prepared, progress: Callable[[float], None] | None = None) -> 
         data[n] = row
         if n == n_steps:
             break
-        for name, i in stepping:
+        for i in stepping:
             i.do_step(t, h)
         if progress is not None and n % report_every == 0:
             progress(n / n_steps)

@@ -93,7 +93,6 @@ def run_metadata(prepared: Prepared, result: Result, backend: str) -> dict:
         "columns": dict(zip(result.columns, result.units)),
         "versions": versions(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        **result.extra,
     }
 
 

@@ -78,9 +78,6 @@ class System:
     step: float | None
     """The step the scenario asks for, or ``None`` for ``auto``."""
 
-    def column(self, ref: tuple[str, str]) -> str:
-        return f"{ref[0]}.{ref[1]}"
-
 
 def _split(ref: str) -> tuple[str, str]:
     instance, _, rest = ref.partition(".")

@@ -75,7 +75,9 @@ def to_si(value: Any, unit: Unit) -> float:
         return float(quantity)
     target = unit.pint_unit()
     try:
-        return float(quantity.to(target).magnitude) / unit.factor
+        # 15 significant digits drop the binary noise of the decimal factors ("57 us" is 5.7e-05,
+        # not 5.6999999999999996e-05); they change a value by less than 1e-15 of itself.
+        return float(f"{float(quantity.to(target).magnitude) / unit.factor:.15g}")
     except pint.errors.DimensionalityError:
         expected = f"{unit.name}" if unit.name not in ("", "1") else "no unit"
         raise UnitProblem(f"{value!r} has the dimension {quantity.dimensionality}, but {expected} "

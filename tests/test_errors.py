@@ -77,6 +77,9 @@ BAD_CASES = {
     "non-physical value": (("{length: 10 in, sections: 4}", "{length: 10 in, sections: 4, diameter: -0.25 in}"),
                            r"components\.line_a\.parameters\.diameter: line_a \(Line\) rejects diameter = -0\.00635 m: "
                            r"must be > 0", "diameter: -0.25 in"),
+    "negative length": (("{length: 10 in, sections: 4}", "{length: -10 in, sections: 4}"),
+                        r"components\.line_a\.parameters\.length: line_a \(Line\) rejects length = -0\.254 m: "
+                        r"must be > 0", "length: -10 in"),
     "sections negative": (("{length: 10 in, sections: 4}", "{length: 10 in, sections: -2}"),
                           r"sections = -2 must be >= 0", "sections: -2"),
     "bad step": (("step: auto", "step: soon"), r"step: 'soon' is not a quantity", "step:"),

@@ -145,3 +145,33 @@ def test_pulse_test_scenario_records_what_the_issue_names():
     amplitude = system.instances["signal"].parameters["amplitude"]
     assert amplitude == pytest.approx(0.010)
     assert set(system.instances) == {"signal", "valve", "line_a", "line_b", "cylinder"}
+
+
+def test_auto_step_takes_the_shortest_line_and_gives_the_others_sections(write_scenario):
+    """step: auto: h from the 10-inch line at 4 sections; the 27-inch line gets
+    N = round(27/10 * 4) = 11 sections and reports its wave-speed deviation 10.8/11 - 1."""
+    text = seed_system(stop_time="0.01 s").replace("  line_b:\n    type: Line\n    parameters: {length: 10 in, sections: 4}",
+                                                   "  line_b:\n    type: Line\n    parameters: {length: 27 in, sections: 0}")
+    prepared, result = simulate(write_scenario(text))
+    assert prepared.step == pytest.approx(10 * INCH / (4 * math.sqrt(BETA / RHO)), rel=1e-12)
+    assert prepared.lines["line_a"].sections == 4 and prepared.lines["line_a"].wave_speed_deviation == 0.0
+    assert prepared.lines["line_b"].sections == 11 and prepared.lines["line_b"].sections_chosen
+    assert prepared.lines["line_b"].wave_speed_deviation == pytest.approx(10.8 / 11 - 1, rel=1e-9)
+    assert prepared.parameters["line_b"]["time_step"] == prepared.step
+
+
+def test_explicit_step_chooses_sections_for_every_line(write_scenario):
+    prepared, _ = simulate(write_scenario(seed_system(stop_time="0.01 s", step="20 us", sections=0)))
+    assert prepared.step == 20e-6
+    assert prepared.lines["line_a"].sections == round(10 * INCH / math.sqrt(BETA / RHO) / 20e-6) == 11
+
+
+def test_lumped_line_system_with_volume_fmus(write_scenario):
+    """Appendix D's lumped-mass line: each line replaced by a Volume holding its oil; the
+    steady speed is the same as with the MOC lines (line friction aside, 0.3 %)."""
+    volume = math.pi * (0.25 * INCH) ** 2 / 4 * 10 * INCH
+    text = seed_system(step="57 us").replace(
+        "type: Line\n    parameters: {length: 10 in, sections: 4}", f"type: Volume\n    parameters: {{volume: {volume}}}")
+    prepared, result = simulate(write_scenario(text))
+    assert prepared.parameters["line_a"]["time_step"] == 57e-6
+    assert result["cylinder.v"][-1] / INCH == pytest.approx(0.8272, rel=0.003)
