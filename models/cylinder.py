@@ -203,6 +203,8 @@ class Cylinder(Model):
                 event = self._event(f, elapsed, y, y1, tau, stuck, d, margin)
                 if event is not None:
                     s, y, stuck = event
+                    if not stuck:  # break-away: in the direction of the driving force
+                        d = math.copysign(1.0, ap * (y[2] - y[3]) + F_ext)
                     elapsed += s
                     remaining = h - elapsed
                     events += 1

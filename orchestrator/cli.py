@@ -92,10 +92,18 @@ def _run(args) -> int:
     from . import runner
     from .results import write_run
 
-    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=_say)
+    from .errors import Location, Problem, ScenarioError
+
     out = args.out if args.out is not None else Path("results") / args.scenario.stem
+    if out.exists() and not out.is_dir():
+        raise ScenarioError([Problem(Location("--out", None, str(out)), "exists and is not a folder")])
+    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=_say)
     prepared, result = runner.simulate(system, args.backend, _progress())
-    write_run(out, prepared, result, args.backend)
+    try:
+        write_run(out, prepared, result, args.backend)
+    except OSError as e:
+        _say(f"error: cannot write the results to {out}: {e.strerror or e}")
+        return EXIT_SIMULATION
     lines = ", ".join(f"{n}: {s.sections} sections" + (f" (wave speed {100 * s.wave_speed_deviation:+.2f} %)"
                                                        if s.wave_speed_deviation else "")
                       for n, s in prepared.lines.items())

@@ -77,6 +77,8 @@ def run_metadata(prepared: Prepared, result: Result, backend: str) -> dict:
     return {
         "scenario": str(scenario.path),
         "description": scenario.description,
+        "overrides": list(scenario.overrides),
+        "scenario_text": scenario.text,
         "backend": backend,
         "start_time": system.start_time,
         "stop_time": system.stop_time,

@@ -125,6 +125,7 @@ class Scenario:
     connections: tuple[ConnectionSpec, ...]
     record: tuple[Value, ...] | None
     text: str = field(repr=False, default="")
+    overrides: tuple[str, ...] = ()
 
 
 def suggest(word: str, choices: list[str] | tuple[str, ...]) -> str:
@@ -278,4 +279,5 @@ def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
 
     if problems:
         raise ScenarioError(problems)
-    return Scenario(path, description, start, stop, step, components, tuple(connections), record, text)
+    return Scenario(path, description, start, stop, step, components, tuple(connections), record, text,
+                    tuple(overrides))

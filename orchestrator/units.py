@@ -73,6 +73,8 @@ def to_si(value: Any, unit: Unit) -> float:
         raise UnitProblem(f"{value!r} is not a quantity pint understands ({type(e).__name__}: {e})") from None
     if not isinstance(quantity, ureg.Quantity):
         return float(quantity)
+    if quantity.unitless:  # "1e-3": a number YAML read as text (it wants "1.0e-3"), in SI
+        return float(quantity.magnitude)
     target = unit.pint_unit()
     try:
         # 15 significant digits drop the binary noise of the decimal factors ("57 us" is 5.7e-05,

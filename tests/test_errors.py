@@ -194,3 +194,21 @@ def test_a_failed_run_leaves_no_result_and_keeps_an_earlier_one(write_scenario, 
     assert re.search(r"the simulation failed: cylinder at t = 0\.02\d* s: chamber A pressure exploded", err), err
     assert (out / "results.csv").read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "scenario.yaml"]
+
+
+def test_out_must_be_a_folder(write_scenario, tmp_path, capsys):
+    path = write_scenario(seed_system())
+    (tmp_path / "taken").write_text("not a folder")
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "taken")]) == 2
+    assert "exists and is not a folder" in capsys.readouterr().err
+    assert (tmp_path / "taken").read_text() == "not a folder"
+
+
+def test_a_missing_scenario_file_is_a_clear_error(tmp_path, capsys):
+    assert cli.main(["validate", str(tmp_path / "nowhere.yaml")]) == 2
+    assert "nowhere.yaml: cannot read the scenario" in capsys.readouterr().err
+
+
+def test_numbers_yaml_reads_as_text_are_numbers_in_si(write_scenario):
+    system = runner.load(write_scenario(seed_system(stop_time="1e-3")), say=lambda message: None)
+    assert system.stop_time == 1e-3

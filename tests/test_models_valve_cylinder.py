@@ -121,6 +121,24 @@ def test_stiction_holds_a_resting_piston_below_the_breakaway_force():
     assert cyl.F_friction == pytest.approx(-0.99 * fs)
 
 
+def test_break_away_within_a_step_slides_against_coulomb_friction():
+    """Chamber A pressurised through its line until the force passes F_s within a substep: from
+    the break-away on the piston slides forward against F_c (no frictionless interval, no
+    spurious stop)."""
+    cyl = Cylinder(CylinderParameters())
+    cyl.c_A = cyl.c_B = 0.0
+    cyl.start(0.0)
+    moving = []
+    for n in range(400):
+        cyl.c_A = 2e5 * min(1.0, n / 100)
+        cyl.step(n * H, H)
+        moving.append(not cyl.stuck)
+        if not cyl.stuck:
+            assert cyl.v > 0.0 and cyl.F_friction == -cyl.params.coulomb_force
+    first = moving.index(True)
+    assert all(moving[first:])
+
+
 def test_coulomb_friction_sliding_then_sticking_without_reversal():
     """F_ext = 100 N > F_s: v = (F - F_c)/m t; then F_ext = 0: the piston decelerates at F_c/m,
     stops at the computed time and position, and stays (tolerance 1e-6 relative; the chambers'
