@@ -128,15 +128,13 @@ def test_break_away_within_a_step_slides_against_coulomb_friction():
     cyl = Cylinder(CylinderParameters())
     cyl.c_A = cyl.c_B = 0.0
     cyl.start(0.0)
-    moving = []
     for n in range(400):
         cyl.c_A = 2e5 * min(1.0, n / 100)
         cyl.step(n * H, H)
-        moving.append(not cyl.stuck)
-        if not cyl.stuck:
-            assert cyl.v > 0.0 and cyl.F_friction == -cyl.params.coulomb_force
-    first = moving.index(True)
-    assert all(moving[first:])
+        if cyl.x != 0.0:  # it has broken away (within this step or before)
+            assert not cyl.stuck and cyl.v > 0.0
+            assert cyl.F_friction == -cyl.params.coulomb_force
+    assert cyl.x > 0.0
 
 
 def test_coulomb_friction_sliding_then_sticking_without_reversal():
