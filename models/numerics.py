@@ -49,9 +49,10 @@ def rk4_step(f: Callable[[float, Sequence[float]], Sequence[float]], s: float, y
     return [a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4)]
 
 
-RK4_STIFFNESS_TARGET = 0.25
-"""Largest ``|lambda|*tau`` a substep may take: RK4 is stable to 2.78 on the real axis and its
-local error there is below 1e-5 of the step's change."""
+RK4_STIFFNESS_TARGET = 0.5
+"""Largest ``|lambda|*tau`` a substep may take. RK4 is stable to 2.78 on the real axis; at 0.5
+its one-step growth factor for the fastest mode is within 5e-4 of ``exp(-0.5)``. On the pulse
+test, 0.5 and 0.25 differ from 0.02 by the same 2e-5 of the peak velocity."""
 
 
 def substeps(h: float, rate: float, limit: int = 1000) -> int:

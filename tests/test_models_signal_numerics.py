@@ -81,8 +81,8 @@ def test_locate_crossing_finds_the_root_within_the_tolerance():
 
 def test_substeps_follow_the_stiffness():
     assert substeps(1e-4, 0.0) == 1
-    assert substeps(1e-4, 2.5e3) == 1
-    assert substeps(1e-4, 1e4) == 4
+    assert substeps(1e-4, 5e3) == 1
+    assert substeps(1e-4, 1e4) == 2
     assert substeps(1e-4, 1e12) == 1000
 
 
