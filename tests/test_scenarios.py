@@ -95,7 +95,7 @@ def peak_with_32_sections(tmp_path_factory):
 def test_100_inch_first_velocity_peak_converges_with_sections(write_scenario, sections, peak_with_32_sections):
     """100-inch lines, 5 mA step: the first velocity peak with 8 and 16 sections agrees with 32
     sections within 3 % in time and 2 % in speed (the thesis's grid-speed artifact is gone).
-    Measured: 0.3 % in time and speed for 8 sections."""
+    Measured for 8 sections: 0.4 % in time, 0.2 % in speed."""
     path = write_scenario(seed_system(stop_time="0.03 s", length="100 in", sections=sections))
     _, result = simulate(path)
     t_peak, v_peak = first_peak(result.time, result["cylinder.v"])
