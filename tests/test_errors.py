@@ -212,3 +212,18 @@ def test_a_missing_scenario_file_is_a_clear_error(tmp_path, capsys):
 def test_numbers_yaml_reads_as_text_are_numbers_in_si(write_scenario):
     system = runner.load(write_scenario(seed_system(stop_time="1e-3")), say=lambda message: None)
     assert system.stop_time == 1e-3
+
+
+def test_auto_step_needs_a_line(write_scenario):
+    path = write_scenario("""\
+        stop_time: 1 ms
+        components:
+          source: {type: PressureSource}
+          volume: {type: Volume}
+          end: {type: FlowSource}
+        connections:
+          - [source.port, volume.a]
+          - [volume.b, end.port]
+        """)
+    found = problems_of(path)
+    assert any("step: auto takes the step from the lines, and this scenario has none" in p for p in found), found
