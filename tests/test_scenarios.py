@@ -175,3 +175,18 @@ def test_lumped_line_system_with_volume_fmus(write_scenario):
     prepared, result = simulate(write_scenario(text))
     assert prepared.parameters["line_a"]["time_step"] == 57e-6
     assert result["cylinder.v"][-1] / INCH == pytest.approx(0.8272, rel=0.003)
+
+
+def test_a_pressurised_start_at_rest_stays_at_rest(write_scenario):
+    """Every pressure 1 MPa at the start, valve closed: nothing moves and every pressure stays
+    1 MPa to round-off (the initial outputs are consistent across every connection)."""
+    text = seed_system(stop_time="0.02 s", signal="kind: constant\n      amplitude: 0 mA")
+    text = text.replace("  valve: {type: Servovalve}",
+                        "  valve: {type: Servovalve, parameters: {initial_pressure_A: 1 MPa, initial_pressure_B: 1 MPa}}")
+    text = text.replace("  cylinder: {type: Cylinder}",
+                        "  cylinder: {type: Cylinder, parameters: {initial_pressure_A: 1 MPa, initial_pressure_B: 1 MPa}}")
+    text = text.replace("{length: 10 in, sections: 4}", "{length: 10 in, sections: 4, initial_pressure: 1 MPa}")
+    _, result = simulate(write_scenario(text))
+    for column in ("valve.A.p", "valve.B.p", "cylinder.A.p", "cylinder.B.p"):
+        np.testing.assert_allclose(result[column], 1e6, rtol=1e-12)
+    assert np.all(result["cylinder.v"] == 0.0) and np.all(result["cylinder.x"] == 0.0)
