@@ -1,6 +1,7 @@
 """``orchestrate``: the command line.
 
     orchestrate run SCENARIO [--out DIR] [--set INSTANCE.PARAM=VALUE ...]
+    orchestrate identify SCENARIO [--input valve.i --output cylinder.v] [--out DIR] [--set ...]
     orchestrate validate SCENARIO [--set ...]
     orchestrate list
 
@@ -54,6 +55,22 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("fmu", "in-process"), default="fmu",
                    help="run the FMUs (default) or the same models in-process, for comparison")
 
+    p = sub.add_parser("identify", help="run a scenario, pulse-test it, estimate a second-order model and "
+                                        "compare the linear models")
+    _add_common(p)
+    p.add_argument("--out", type=Path, default=None, help="result folder (default: results/<scenario name>-identify)")
+    p.add_argument("--input", default="valve.i", help="input variable (default: valve.i)")
+    p.add_argument("--output", default="cylinder.v", help="output variable (default: cylinder.v)")
+    p.add_argument("--band-db", type=float, default=20.0,
+                   help="trust the response where the input's spectrum is within this many dB of its value at "
+                        "zero frequency (default: 20)")
+    p.add_argument("--fmax", default=None, help="top of the frequency grid, e.g. '500 Hz' (default: 1 kHz)")
+    p.add_argument("--estimation-step", default="1 ms", help="sampling step of the estimation (default: 1 ms)")
+    p.add_argument("--estimation-start", default="0 s", help="where the estimation data begin (default: 0 s)")
+    p.add_argument("--current", default=None,
+                   help="operating current of the linear models, e.g. '10 mA' (default: the input's peak)")
+    p.add_argument("--backend", choices=("fmu", "in-process"), default="fmu", help=argparse.SUPPRESS)
+
     p = sub.add_parser("validate", help="check a scenario (and its parameters in the FMUs) without running it")
     _add_common(p)
 
@@ -69,6 +86,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "run":
             return _run(args)
+        if args.command == "identify":
+            return _identify(args)
         if args.command == "validate":
             return _validate(args)
         return _list(args)
@@ -111,6 +130,66 @@ def _run(args) -> int:
           f"in {result.wall_time:.2f} s ({result.n_steps / result.wall_time:.0f} steps/s)"
           + (f"; {lines}" if lines else ""))
     print(f"results: {out}/results.csv, {out}/run.json, {out}/plot.png")
+    return 0
+
+
+def _quantities(args, options: dict[str, str]) -> dict:
+    """Command-line values with units (``--fmax '500 Hz'``) in SI, every problem at once."""
+    from .errors import Location, Problem, ScenarioError
+    from .units import Unit, UnitProblem, to_si
+
+    units = {"s": Unit("s", (("s", 1),)), "Hz": Unit("Hz", (("s", -1),)), "A": Unit("A", (("A", 1),))}
+    values, problems = {}, []
+    for option, unit in options.items():
+        raw = getattr(args, option.lstrip("-").replace("-", "_"))
+        if raw is None:
+            values[option] = None
+            continue
+        try:
+            values[option] = to_si(raw, units[unit])
+        except UnitProblem as e:
+            problems.append(Problem(Location(option, None, str(raw)), str(e)))
+    if problems:
+        raise ScenarioError(problems)
+    return values
+
+
+def _identify(args) -> int:
+    from . import runner
+    from .errors import Location, Problem, ScenarioError
+    from .identify import Settings, identify
+
+    q = _quantities(args, {"--fmax": "Hz", "--estimation-step": "s", "--estimation-start": "s", "--current": "A"})
+    problems = []
+    if q["--estimation-step"] is not None and not q["--estimation-step"] > 0:
+        problems.append(Problem(Location("--estimation-step", None, args.estimation_step), "must be > 0"))
+    if q["--fmax"] is not None and not q["--fmax"] > 0:
+        problems.append(Problem(Location("--fmax", None, args.fmax), "must be > 0"))
+    if not args.band_db > 0:
+        problems.append(Problem(Location("--band-db", None, str(args.band_db)), "must be > 0"))
+    if problems:
+        raise ScenarioError(problems)
+    settings = Settings(input=args.input, output=args.output, band_db=args.band_db, f_max=q["--fmax"],
+                        estimation_step=q["--estimation-step"], estimation_start=q["--estimation-start"],
+                        current=q["--current"])
+    out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-identify"
+    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=_say)
+    summary = identify(system, settings, out, args.backend, _progress())
+    band = summary["pulse_test"]["band_end_hz"]
+    print(f"{args.scenario}: {summary['output']} / {summary['input']}: trusted band up to "
+          f"{f'{band:.0f} Hz' if band is not None else 'the top of the grid'}")
+    for r in summary["pulse_test"]["resonances"]:
+        zeta = f", damping {r['damping_ratio']:.3f}" if r["damping_ratio"] is not None else ""
+        print(f"  resonance at {r['frequency_hz']:.1f} Hz{zeta}")
+    if summary.get("natural_frequency_hz"):
+        print(f"  estimated model: natural frequency {summary['natural_frequency_hz']:.1f} Hz, damping "
+              f"{summary['damping_ratio']:.3f}")
+    lumped = summary["linear_models"].get("lumped_mass")
+    if lumped:
+        print(f"  lumped-mass linear model at {summary['linear_models']['current'] * 1e3:g} mA: "
+              f"{lumped['natural_frequency_hz']:.1f} Hz, damping {lumped['damping_ratio']:.3f}")
+    print(f"results: {out}/ (frequency_response.csv, identified.json, bode.png, estimation.png, "
+          f"linear_vs_cosim.png, results.csv, run.json, plot.png)")
     return 0
 
 

@@ -21,7 +21,7 @@ import platform
 import shutil
 from importlib import metadata
 from pathlib import Path
-from typing import Iterator
+from typing import Callable, Iterator
 
 import numpy as np
 
@@ -102,12 +102,24 @@ def write_csv(path: Path, result: Result) -> None:
     np.savetxt(path, result.data, delimiter=",", header=",".join(result.columns), comments="", fmt="%.15g")
 
 
-def plot(path: Path, result: Result, title: str) -> None:
-    """One panel per unit, engineering display units, time in ms for short runs."""
+def pyplot():
+    """matplotlib's pyplot on the file-only Agg backend (no screen needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    return plt
+
+
+def display(unit: str) -> tuple[str, float]:
+    """The engineering unit a quantity in SI ``unit`` is shown in, and the factor to it."""
+    return DISPLAY_UNITS.get(unit, (unit, 1.0))
+
+
+def plot(path: Path, result: Result, title: str) -> None:
+    """One panel per unit, engineering display units, time in ms for short runs."""
+    plt = pyplot()
 
     groups: dict[str, list[int]] = {}
     for j, unit in enumerate(result.units[1:], start=1):
@@ -116,7 +128,7 @@ def plot(path: Path, result: Result, title: str) -> None:
     t_scale, t_unit = (1e3, "ms") if t[-1] - t[0] <= 1.0 else (1.0, "s")
     fig, axes = plt.subplots(len(groups), 1, sharex=True, figsize=(9, 2.3 * len(groups) + 0.8), squeeze=False)
     for ax, (unit, cols) in zip(axes[:, 0], groups.items()):
-        shown, scale = DISPLAY_UNITS.get(unit, (unit, 1.0))
+        shown, scale = display(unit)
         for j in cols:
             ax.plot(t * t_scale, result.data[:, j] * scale, label=result.columns[j], linewidth=1.1)
         quantity = QUANTITIES.get(unit, "value")
@@ -130,11 +142,15 @@ def plot(path: Path, result: Result, title: str) -> None:
     plt.close(fig)
 
 
-def write_run(target: Path, prepared: Prepared, result: Result, backend: str) -> Path:
-    """Write the three result files into ``target`` atomically; return ``target``."""
+def write_run(target: Path, prepared: Prepared, result: Result, backend: str,
+              extra: Callable[[Path], None] | None = None) -> Path:
+    """Write the three result files into ``target`` atomically, and whatever ``extra`` writes
+    into the same folder (an analysis's files); return ``target``."""
     with atomic_folder(target) as work:
         write_csv(work / "results.csv", result)
         (work / "run.json").write_text(json.dumps(run_metadata(prepared, result, backend), indent=2) + "\n")
         system = prepared.system
         plot(work / "plot.png", result, system.scenario.description or system.scenario.path.stem)
+        if extra is not None:
+            extra(work)
     return Path(target)
