@@ -1,11 +1,13 @@
-"""Benchmark of the master loop: the FMUs against the same models in-process, side by side.
+"""Benchmarks, each a ratio measured side by side in one run, so that machine speed cancels out.
 
     python -m orchestrator.benchmark [SCENARIO ...] [--repeat N]
+    python -m orchestrator.benchmark --sweep [--workers 2]
 
-For each scenario (default: the pulse test and the step response) it runs both backends,
-alternating, ``N`` times each, and reports the best wall time of the loop, the steps per wall
-second, the steps per second of simulated time the scenario needs, and the ratio FMU/in-process
-measured in the same run, so that machine speed cancels out of the ratio.
+The first runs each scenario (default: the pulse test and the step response) through both
+backends, alternating, ``N`` times each, and reports the best wall time of the loop, the steps
+per wall second and the ratio FMU/in-process. ``--sweep`` runs the same 8-point sweep (the pulse
+test at 3 to 10 mA) on one worker and on ``--workers`` workers, reports the wall times and their
+ratio, and checks that every point's ``results.csv`` is the same both times.
 """
 
 from __future__ import annotations
@@ -33,11 +35,37 @@ def measure(path: Path, repeat: int) -> dict:
             "steps_per_simulated_second": steps / span, **{f"wall_{k}": v for k, v in best.items()}}
 
 
+def sweep_ratio(workers: int) -> int:
+    import tempfile
+    import time
+
+    from .sweep import Sweep, parse_grid, run_sweep
+
+    sweep = Sweep(DEFAULT[0].resolve(), parse_grid(["signal.amplitude=" + ",".join(f"{i} mA" for i in range(3, 11))]))
+    times, outs = {}, {}
+    with tempfile.TemporaryDirectory(prefix="servo_bench_") as tmp:
+        for n in (1, workers):
+            outs[n] = Path(tmp) / f"w{n}"
+            started = time.perf_counter()
+            run_sweep(sweep, outs[n], workers=n, say=lambda message: None)
+            times[n] = time.perf_counter() - started
+        same = all((outs[1] / f"point-{k:03d}" / "results.csv").read_bytes()
+                   == (outs[workers] / f"point-{k:03d}" / "results.csv").read_bytes() for k in range(8))
+    print(f"8-point sweep of {sweep.scenario.name}: 1 worker {times[1]:.1f} s, {workers} workers "
+          f"{times[workers]:.1f} s, ratio {times[workers] / times[1]:.2f} (cluster start-up included); "
+          f"per-point results identical: {same}")
+    return 0 if same else 1
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenarios", nargs="*", type=Path, default=DEFAULT)
     parser.add_argument("--repeat", type=int, default=3, help="runs per backend (the best counts)")
+    parser.add_argument("--sweep", action="store_true", help="measure the sweep's parallel speed-up instead")
+    parser.add_argument("--workers", type=int, default=2, help="workers of the parallel sweep (default: 2)")
     args = parser.parse_args(argv)
+    if args.sweep:
+        return sweep_ratio(args.workers)
     print(f"{'scenario':34} {'steps':>7} {'step':>9} {'FMU':>15} {'in-process':>15} {'FMU/in-proc':>11} "
           f"{'FMU realtime':>12}")
     for path in args.scenarios:

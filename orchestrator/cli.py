@@ -2,6 +2,7 @@
 
     orchestrate run SCENARIO [--out DIR] [--set INSTANCE.PARAM=VALUE ...]
     orchestrate identify SCENARIO [--input valve.i --output cylinder.v] [--out DIR] [--set ...]
+    orchestrate sweep SCENARIO --grid INSTANCE.PARAM[,...]=V1,V2,... [--workers N | --scheduler ADDRESS]
     orchestrate validate SCENARIO [--set ...]
     orchestrate list
 
@@ -71,6 +72,17 @@ def parser() -> argparse.ArgumentParser:
                    help="operating current of the linear models, e.g. '10 mA' (default: the input's peak)")
     p.add_argument("--backend", choices=("fmu", "in-process"), default="fmu", help=argparse.SUPPRESS)
 
+    p = sub.add_parser("sweep", help="run a scenario over a grid of parameters, in parallel (Dask)")
+    _add_common(p)
+    p.add_argument("--grid", action="append", default=[], metavar="INSTANCE.PARAM[,...]=V1,V2,...",
+                   help="an axis of the grid; parameters before '=' take each value together")
+    workers = p.add_mutually_exclusive_group()
+    workers.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
+    workers.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--out", type=Path, default=None, help="result folder (default: results/<name>-sweep)")
+    p.add_argument("--input", default=None, help="input variable for the figures (default: valve.i)")
+    p.add_argument("--output", default=None, help="output variable for the figures (default: cylinder.v)")
+
     p = sub.add_parser("validate", help="check a scenario (and its parameters in the FMUs) without running it")
     _add_common(p)
 
@@ -88,6 +100,8 @@ def main(argv: list[str] | None = None) -> int:
             return _run(args)
         if args.command == "identify":
             return _identify(args)
+        if args.command == "sweep":
+            return _sweep(args)
         if args.command == "validate":
             return _validate(args)
         return _list(args)
@@ -191,6 +205,41 @@ def _identify(args) -> int:
     print(f"results: {out}/ (frequency_response.csv, identified.json, bode.png, estimation.png, "
           f"linear_vs_cosim.png, results.csv, run.json, plot.png)")
     return 0
+
+
+def _sweep(args) -> int:
+    import dataclasses
+
+    import yaml
+
+    from .errors import Location, Problem, ScenarioError
+    from .sweep import Sweep, load_sweep_file, parse_grid, run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise ScenarioError([Problem(Location("--workers", None, str(args.workers)), "must be at least 1")])
+    try:
+        text = yaml.safe_load(args.scenario.read_text())
+    except (OSError, yaml.YAMLError):
+        text = None  # the scenario loader says what is wrong with it
+    axes = parse_grid(args.grid)
+    if isinstance(text, dict) and "grid" in text:
+        sweep = load_sweep_file(args.scenario)
+        sweep = dataclasses.replace(sweep, axes=sweep.axes + axes)
+    else:
+        if not axes:
+            raise ScenarioError([Problem(Location("--grid", None, ""), "a sweep of a scenario needs at least one "
+                                                                       "--grid axis (or give a sweep file)")])
+        sweep = Sweep(args.scenario.resolve(), axes)
+    sweep = dataclasses.replace(sweep, fixed=tuple(args.overrides), input=args.input or sweep.input,
+                                output=args.output or sweep.output)
+    out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-sweep"
+    records = run_sweep(sweep, out, args.workers, args.scheduler, args.fmu_dir, _progress(), say=_say)
+    failed = [r for r in records if r["status"] != "ok"]
+    print(f"{args.scenario}: {len(records)} points, {len(records) - len(failed)} ok, {len(failed)} failed; "
+          f"table: {out}/sweep.csv, plot: {out}/sweep.png, runs: {out}/point-NNN/")
+    for r in failed:
+        print(f"  failed: {' '.join(r['overrides'])}: {r['error']}")
+    return EXIT_SIMULATION if failed else 0
 
 
 def _validate(args) -> int:

@@ -1,0 +1,355 @@
+"""``orchestrate sweep``: a scenario over a grid of parameters, in parallel on Dask.
+
+    orchestrate sweep SCENARIO --grid line_a.length,line_b.length=10 in,100 in,200 in \\
+                               --grid signal.amplitude=5 mA,10 mA,15 mA,20 mA [--workers N | --scheduler ADDRESS]
+
+Each ``--grid`` is one axis: the parameters before ``=`` take each value together; the grid is
+every combination of the axes' values. A sweep file (YAML with ``scenario:`` and ``grid:``, see
+``scenarios/sweep_lines.yaml``) says the same. Every point runs as ``orchestrate run`` would, into
+``OUT/point-NNN/``, on a Dask cluster: a local one with ``N`` worker processes (default: one per
+core), or the one at ``ADDRESS`` (whose workers must see this repository and the scenario at the
+same paths). ``OUT/sweep.csv`` tabulates the grid with figures per point: the output's steady
+value, first-peak time and overshoot (step-like inputs), the pulse test's strongest resonance
+and its damping (pulse inputs), the lumped-mass linear theory's natural frequency and damping
+at the point's parameters, and the resonance of the network with laminar four-pole lines. A point that fails is recorded as failed, with its error;
+the others finish. ``OUT/sweep.png`` plots the figures against the last axis.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+import math
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import yaml
+
+from .errors import Location, Problem, ScenarioError
+from .schema import suggest
+
+SWEEP_KEYS = ("description", "scenario", "grid", "input", "output")
+COLUMNS = ("steady_output", "first_peak_time_s", "overshoot", "identified_frequency_hz", "identified_damping_ratio",
+           "linear_natural_frequency_hz", "linear_damping_ratio", "network_peak_frequency_hz", "steps", "wall_time_s")
+
+
+@dataclass(frozen=True)
+class Axis:
+    """Parameters that take each of ``values`` together."""
+
+    parameters: tuple[str, ...]
+    values: tuple[object, ...]
+    where: Location
+
+
+@dataclass(frozen=True)
+class Sweep:
+    scenario: Path
+    axes: tuple[Axis, ...]
+    input: str = "valve.i"
+    output: str = "cylinder.v"
+    description: str = ""
+    fixed: tuple[str, ...] = ()
+    """``--set`` overrides applied to every point."""
+
+    def points(self) -> list[list[str]]:
+        """Each point's ``--set`` overrides, in grid order (the last axis varies fastest)."""
+        combos = itertools.product(*[axis.values for axis in self.axes])
+        return [list(self.fixed) + [f"{p}={_text(v)}" for axis, v in zip(self.axes, combo) for p in axis.parameters]
+                for combo in combos]
+
+    @property
+    def parameters(self) -> list[str]:
+        return [p for axis in self.axes for p in axis.parameters]
+
+
+def _text(value) -> str:
+    return value if isinstance(value, str) else repr(value)
+
+
+def parse_grid(texts: list[str]) -> tuple[Axis, ...]:
+    """``--grid`` options into axes; every malformed one reported at once."""
+    axes, problems = [], []
+    for text in texts:
+        where = Location("--grid", None, text)
+        names, sep, values = text.partition("=")
+        parameters = tuple(n.strip() for n in names.split(",") if n.strip())
+        items = tuple(v.strip() for v in values.split(",") if v.strip())
+        if not sep or not parameters or not items or not all(p.count(".") == 1 for p in parameters):
+            problems.append(Problem(where, "expected INSTANCE.PARAM[,INSTANCE.PARAM...]=V1,V2,..., e.g. "
+                                           "line_a.length,line_b.length=10 in,100 in"))
+            continue
+        axes.append(Axis(parameters, tuple(yaml.safe_load(v) if _number(v) else v for v in items), where))
+    if problems:
+        raise ScenarioError(problems)
+    return tuple(axes)
+
+
+def _number(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def load_sweep_file(path: Path) -> Sweep:
+    """A sweep file: ``scenario`` (relative to the file), ``grid`` (a list of one-key mappings
+    ``"a.p,b.q": [values]``), optional ``input``, ``output``, ``description``."""
+    from .schema import _Loader, _Mapping, _Sequence
+
+    source = str(path)
+    try:
+        loader = _Loader(path.read_text())
+        loader.duplicates, loader.path = [], []
+        data = loader.get_single_data()
+    except (OSError, yaml.YAMLError) as e:
+        raise ScenarioError([Problem(Location(source, None, ""), f"cannot read the sweep: {e}")]) from None
+    problems = []
+
+    def at(key):
+        return Location(source, data.lines.get(key) if isinstance(data, _Mapping) else None, key)
+
+    if not isinstance(data, _Mapping):
+        raise ScenarioError([Problem(Location(source, 1, ""), "a sweep file is a mapping with 'scenario' and 'grid'")])
+    for key in data:
+        if key not in SWEEP_KEYS:
+            problems.append(Problem(at(key), f"unknown key{suggest(key, SWEEP_KEYS)}; valid keys: "
+                                             + ", ".join(SWEEP_KEYS)))
+    scenario = data.get("scenario")
+    if not isinstance(scenario, str):
+        problems.append(Problem(at("scenario"), "missing: the sweep must name its scenario file"))
+    grid = data.get("grid")
+    axes = []
+    if not isinstance(grid, _Sequence) or not grid:
+        problems.append(Problem(at("grid"), "missing: a list of axes, e.g. '- line_a.length: [10 in, 100 in]'"))
+    else:
+        for i, item in enumerate(grid):
+            where = Location(source, grid.lines[i], f"grid[{i}]")
+            if not isinstance(item, dict) or len(item) != 1:
+                problems.append(Problem(where, "each axis is one mapping 'a.p[,b.q]: [values]'"))
+                continue
+            (names, values), = item.items()
+            parameters = tuple(n.strip() for n in str(names).split(",") if n.strip())
+            if not isinstance(values, list) or not values or not all(p.count(".") == 1 for p in parameters):
+                problems.append(Problem(where, "each axis is one mapping 'a.p[,b.q]: [values]'"))
+                continue
+            axes.append(Axis(parameters, tuple(values), where))
+    if problems:
+        raise ScenarioError(problems)
+    return Sweep((path.parent / scenario).resolve(), tuple(axes), data.get("input", "valve.i"),
+                 data.get("output", "cylinder.v"), data.get("description", ""))
+
+
+def check(sweep: Sweep, fmu_dir: Path | None, say: Callable[[str], None]) -> dict[str, str]:
+    """Load every point before running any, so that a wrong name or unit stops the sweep at once
+    (a value the FMU itself rejects fails only its point, when it runs); return the SI unit of
+    each grid parameter and of the output."""
+    from . import runner
+
+    runner.catalog(fmu_dir, say=say)  # builds the FMUs once, before the workers start
+    problems: list[Problem] = []
+    units: dict[str, str] = {}
+    for overrides in sweep.points():
+        try:
+            system = runner.load(sweep.scenario, overrides, fmu_dir, build=False, say=say)
+        except ScenarioError as e:
+            problems.extend(p for p in e.problems if p not in problems)
+            continue
+        for ref in sweep.parameters + [sweep.output]:
+            instance, _, name = ref.partition(".")
+            if instance in system.instances and name in system.instances[instance].type.variables:
+                units[ref] = system.instances[instance].unit_of(name)
+            elif ref == sweep.output:
+                problems.append(Problem(Location("--output", None, ref), f"no variable {ref!r} in the scenario"))
+    if problems:
+        raise ScenarioError(list(dict.fromkeys(problems)))
+    return units
+
+
+def run_point(scenario: str, overrides: list[str], out: str, fmu_dir: str | None, input_ref: str,
+              output_ref: str) -> dict:
+    """Run one point into ``out`` and summarise it; never raises (a failure is a result)."""
+    from . import runner
+    from .results import write_run
+
+    started = time.perf_counter()
+    record = {"overrides": overrides, "out": out, "status": "ok", "error": ""}
+    try:
+        system = runner.load(scenario, overrides, Path(fmu_dir) if fmu_dir else None, build=False,
+                             say=lambda message: None)
+        refs = [tuple(r.split(".", 1)) for r in (input_ref, output_ref)]
+        missing = tuple(r for r in refs if r not in system.record)
+        if missing:
+            import dataclasses
+            system = dataclasses.replace(system, record=tuple(system.record) + missing)
+        prepared, result = runner.simulate(system, "fmu")
+        write_run(Path(out), prepared, result, "fmu")
+        record["values"] = {f"{i}.{p}": system.instances[i].parameters[p]
+                            for i, p in (o.split("=", 1)[0].split(".", 1) for o in overrides)}
+        record.update(summarise(system, result, input_ref, output_ref))
+        record["steps"] = result.n_steps
+    except Exception as e:  # noqa: BLE001 - a failed point is recorded, the sweep goes on
+        record["status"] = "failed"
+        record["error"] = " | ".join(str(e).splitlines())
+    record["wall_time_s"] = round(time.perf_counter() - started, 3)
+    return record
+
+
+def summarise(system, result, input_ref: str, output_ref: str) -> dict:
+    """Figures of one run: steady value, first peak and overshoot for a step-like input; the
+    strongest pulse-test resonance for a pulse; the linear theory's figures at the point."""
+    from . import identification
+    from .analysis import NotAServoSystem, servo_parts
+
+    t, u, y = result.time, result[input_ref], result[output_ref]
+    figures = {}
+    peak_u = float(np.max(np.abs(u)))
+    pulse = peak_u > 0 and abs(u[-1]) <= 1e-6 * peak_u
+    if pulse:
+        response = identification.pulse_test(t, u, y)
+        resonances = response.resonances()
+        if resonances:
+            strongest = max(resonances, key=lambda r: r.peak_db)
+            figures["identified_frequency_hz"] = strongest.frequency_hz
+            figures["identified_damping_ratio"] = strongest.damping_ratio
+    else:
+        tail = y[-max(1, len(y) // 20):]
+        steady = float(np.mean(tail))
+        figures["steady_output"] = steady
+        if steady != 0:
+            z = y * math.copysign(1.0, steady)
+            peaks = np.nonzero((z[1:-1] >= z[:-2]) & (z[1:-1] > z[2:]) & (z[1:-1] > 0.5 * abs(steady)))[0]
+            if len(peaks):
+                k = peaks[0] + 1
+                figures["first_peak_time_s"] = float(t[k])
+                figures["overshoot"] = float(z[k] / abs(steady) - 1)
+    try:
+        parts = servo_parts(system)
+        lumped = parts.lumped_mass(peak_u)
+    except (NotAServoSystem, ValueError):
+        return figures
+    figures["linear_natural_frequency_hz"] = lumped.natural_frequency_hz
+    figures["linear_damping_ratio"] = lumped.damping_ratio
+    f = np.linspace(1.0, 3 * lumped.natural_frequency_hz, 3000)
+    figures["network_peak_frequency_hz"] = float(f[np.argmax(np.abs(parts.network(peak_u, f, "laminar")))])
+    return figures
+
+
+def run_sweep(sweep: Sweep, out: Path, workers: int | None = None, scheduler: str | None = None,
+              fmu_dir: Path | None = None, progress: Callable[[float], None] | None = None,
+              say: Callable[[str], None] = print) -> list[dict]:
+    """Run every point on Dask, write ``sweep.csv`` and ``sweep.png``; return the point records."""
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    units = check(sweep, fmu_dir, say)
+    points = sweep.points()
+    out = Path(out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    fmu = str(Path(fmu_dir).resolve()) if fmu_dir else os.environ.get("SERVO_FMU_DIR")
+    if scheduler:
+        client, cluster = Client(scheduler), None
+    else:
+        workers = workers or os.cpu_count() or 1
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        client = Client(cluster)
+    try:
+        say(f"sweep: {len(points)} points on {len(client.scheduler_info()['workers'])} workers "
+            f"({'cluster at ' + scheduler if scheduler else 'local'})")
+        futures = {client.submit(run_point, str(sweep.scenario), overrides, str(out / f"point-{k:03d}"), fmu,
+                                 sweep.input, sweep.output, pure=False, key=f"servo-point-{k}-{time.time_ns()}"): k
+                   for k, overrides in enumerate(points)}
+        records: list[dict | None] = [None] * len(points)
+        for done, future in enumerate(as_completed(futures), start=1):
+            k = futures[future]
+            try:
+                records[k] = future.result()
+            except Exception as e:  # noqa: BLE001 - the worker itself died: the point failed
+                records[k] = {"overrides": points[k], "out": str(out / f"point-{k:03d}"), "status": "failed",
+                              "error": f"worker failed: {e!r}"}
+            if progress is not None:
+                progress(done / len(points))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    write_table(out / "sweep.csv", sweep, records)
+    (out / "sweep.json").write_text(json.dumps({"scenario": str(sweep.scenario), "description": sweep.description,
+                                                "input": sweep.input, "output": sweep.output,
+                                                "axes": [list(a.parameters) for a in sweep.axes],
+                                                "units": units, "points": records}, indent=2, default=float) + "\n")
+    plot_sweep(out / "sweep.png", sweep, records, units)
+    return records
+
+
+def write_table(path: Path, sweep: Sweep, records: list[dict]) -> None:
+    """``sweep.csv``: one row per point; grid values and figures in SI."""
+    parameters = sweep.parameters
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["point", "status"] + parameters + list(COLUMNS) + ["error"])
+        for k, r in enumerate(records):
+            given = dict(o.split("=", 1) for o in r["overrides"])
+            values = r.get("values", {})
+            cells = [values.get(p, given[p]) for p in parameters]
+            figures = [r.get(c, "") for c in COLUMNS]
+            writer.writerow([k, r["status"]] + [_cell(v) for v in cells + figures] + [r["error"]])
+
+
+def _cell(value) -> str:
+    if value is None or value == "":
+        return ""
+    return f"{value:.10g}" if isinstance(value, float) else str(value)
+
+
+def plot_sweep(path: Path, sweep: Sweep, records: list[dict], units: dict[str, str]) -> None:
+    """The summary figures against the last axis, one curve per combination of the others
+    (Figures 16-17 for a length x current grid): linear theory solid, co-simulation markers."""
+    from .results import display, pyplot
+
+    plt = pyplot()
+    last = sweep.axes[-1]
+    key = last.parameters[0]
+    groups: dict[tuple, list[dict]] = {}
+    for r in records:
+        if r["status"] != "ok":
+            continue
+        label = tuple(o for o in r["overrides"] if o.split("=", 1)[0] not in last.parameters)
+        groups.setdefault(label, []).append(r)
+    pulse = any("identified_frequency_hz" in r for r in records)
+    x_unit, x_scale = display(units.get(key, ""))
+    y_unit, y_scale = display(units.get(sweep.output, ""))
+    scale = {"steady_output": y_scale, "first_peak_time_s": 1e3}
+    panels = ([("natural frequency [Hz]", "linear_natural_frequency_hz", "identified_frequency_hz"),
+               ("damping ratio [-]", "linear_damping_ratio", "identified_damping_ratio")] if pulse else
+              [(f"steady {sweep.output} [{y_unit}]", None, "steady_output"), ("overshoot [-]", None, "overshoot"),
+               ("first peak [ms]", None, "first_peak_time_s")])
+    fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(8, 3 * len(panels) + 0.6), squeeze=False)
+    for ax, (label, theory, measured) in zip(axes[:, 0], panels):
+        for (group, rows), color in zip(groups.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"] * 10):
+            rows = sorted(rows, key=lambda r: r["values"][key])
+            x = [r["values"][key] * x_scale for r in rows]
+            name = ", ".join(o.split("=", 1)[0] + " = " + o.split("=", 1)[1] for o in group
+                             if o not in sweep.fixed) or "all"
+            if theory:
+                ax.plot(x, [r.get(theory, np.nan) for r in rows], "-", color=color,
+                        label=f"{name}: linear theory, lumped-mass lines")
+            if theory == "linear_natural_frequency_hz":
+                ax.plot(x, [r.get("network_peak_frequency_hz", np.nan) for r in rows], ":", color=color,
+                        label=f"{name}: linear theory, laminar four-pole lines")
+            values = [r.get(measured) for r in rows]
+            ax.plot(x, [np.nan if v is None else v * scale.get(measured, 1.0) for v in values], "o--", color=color,
+                    label=f"{name}: co-simulation" + (" (pulse test)" if pulse else ""))
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=7)
+    axes[-1, 0].set_xlabel(f"{key} [{x_unit}]")
+    fig.suptitle(sweep.description or f"sweep of {sweep.scenario.name}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
