@@ -11,6 +11,9 @@ there). Resonances are the peaks of ``|G|`` (of ``|jw G|`` for an integrating sy
 band; for each, the half-power frequencies ``f1 < f_r < f2`` give the damping exactly for a
 second-order system: with ``q = (f2^2 - f1^2)/(f1^2 + f2^2)``,
 ``zeta = sqrt((1 - 1/sqrt(1 + q^2))/2)`` and ``f_n^2 = (f1^2 + f2^2)/(2 (1 - 2 zeta^2))``.
+An input that does not return to zero (a step) has no Fourier integral over the record; then
+input and output are differentiated first, ``G = (jw Y)/(jw U)``, which turns the step into a
+pulse (and the output's final value into zero).
 
 **Parameter estimation** (eq 77-78, 112-116, Appendix J). The second-order discrete model
 (eq 113, 115) ``y(k) = -a1 y(k-1) - a2 y(k-2) + b u(k-1)``, i.e. ``b z/(z^2 + a1 z + a2)``, is
@@ -89,6 +92,8 @@ class FrequencyResponse:
     """First grid frequency outside the trusted band (``None``: the whole grid is trusted)."""
     integrating: bool
     integrator_gain: float = 0.0
+    step_input: bool = False
+    """The input was a step (input and output were differentiated)."""
 
     @property
     def magnitude_db(self) -> np.ndarray:
@@ -103,7 +108,8 @@ class FrequencyResponse:
         """The response restricted to the trusted band."""
         keep = self.trusted
         return FrequencyResponse(self.frequency_hz[keep], self.response[keep], self.input_level_db[keep],
-                                 self.trusted[keep], self.band_end_hz, self.integrating, self.integrator_gain)
+                                 self.trusted[keep], self.band_end_hz, self.integrating, self.integrator_gain,
+                                 self.step_input)
 
     def resonances(self, min_prominence_db: float = 3.0) -> list[Resonance]:
         """Peaks of ``|G|`` (``|jw G|`` if integrating) in the trusted band, with half-power damping."""
@@ -159,8 +165,9 @@ def pulse_test(t: np.ndarray, u: np.ndarray, y: np.ndarray, frequency_hz: np.nda
     """The frequency response ``Y/U`` of a pulse test (see the module docstring).
 
     ``frequency_hz`` defaults to 1000 points up to a quarter of the sampling rate or 1 kHz;
-    ``integrating=None`` decides from the record: the output ends away from zero
-    (more than 1e-3 of its peak) while the input has returned to it.
+    ``integrating=None`` decides from the record: the output ends away from zero (more than
+    1e-3 of its peak) while the input has returned to it. An input that ends away from zero is a
+    step (see the module docstring).
     """
     t, u, y = (np.asarray(a, dtype=float) for a in (t, u, y))
     if frequency_hz is None:
@@ -169,9 +176,17 @@ def pulse_test(t: np.ndarray, u: np.ndarray, y: np.ndarray, frequency_hz: np.nda
     f = np.asarray(frequency_hz, dtype=float)
     if np.any(f <= 0):
         raise ValueError("pulse-test frequencies must be positive")
+    if u[0] != 0:  # the record starts on the input's jump: the system was at rest before it
+        t = np.concatenate([[2 * t[0] - t[1]], t])
+        u = np.concatenate([[0.0], u])
+        y = np.concatenate([[y[0]], y])
+    stepped = abs(u[-1]) > 1e-3 * np.max(np.abs(u))
+    if stepped:  # a step: its derivative is a pulse, and the ratio of derivatives is G
+        u, y = np.gradient(u, t), np.gradient(y, t)
+        integrating = False
     u_area = float(cumulative_integral(t, u)[-1])
     if integrating is None:
-        integrating = (abs(y[-1]) > 1e-3 * np.max(np.abs(y))) and abs(u[-1]) <= 1e-3 * np.max(np.abs(u))
+        integrating = bool(abs(y[-1]) > 1e-3 * np.max(np.abs(y)))
     gain = 0.0
     if integrating:
         if u_area == 0:
@@ -190,7 +205,7 @@ def pulse_test(t: np.ndarray, u: np.ndarray, y: np.ndarray, frequency_hz: np.nda
     band_end = float(f[outside[0]]) if len(outside) else None
     if len(outside):
         trusted[outside[0]:] = False  # the band is contiguous from the low end
-    return FrequencyResponse(f, g, level, trusted, band_end, bool(integrating), float(gain))
+    return FrequencyResponse(f, g, level, trusted, band_end, bool(integrating), float(gain), bool(stepped))
 
 
 # --- parameter estimation ----------------------------------------------------------------------

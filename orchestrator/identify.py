@@ -107,6 +107,7 @@ def identify(system: System, settings: Settings, out: Path, backend: str = "fmu"
                        "method": "orthogonal projection, eq 77-78, P(0) = 1e6 I on data scaled to unit peak"},
         "pulse_test": {
             "band_db": settings.band_db, "band_end_hz": response.band_end_hz,
+            "step_input": response.step_input,
             "integrating": response.integrating, "integrator_gain": response.integrator_gain,
             "resonances": [dataclasses.asdict(r) for r in resonances],
         },
@@ -178,7 +179,8 @@ def _bode(path, response, curves, resonances, summary):
     fig, (mag, phase) = plt.subplots(2, 1, sharex=True, figsize=(9, 7))
     band = response.band()
     unit = f"{summary['units']['output']}/{summary['units']['input']}"
-    mag.semilogx(band.frequency_hz, band.magnitude_db, "k", linewidth=1.6, label="pulse test (co-simulation)")
+    test = "step test" if response.step_input else "pulse test"
+    mag.semilogx(band.frequency_hz, band.magnitude_db, "k", linewidth=1.6, label=f"{test} (co-simulation)")
     phase.semilogx(band.frequency_hz, band.phase_deg, "k", linewidth=1.6)
     for (name, g), style in zip(curves.items(), ("--", "-.", ":")):
         f = response.frequency_hz
@@ -199,7 +201,7 @@ def _bode(path, response, curves, resonances, summary):
     for ax in (mag, phase):
         ax.grid(True, which="both", alpha=0.3)
     mag.legend(fontsize=8)
-    fig.suptitle(f"{summary['output']} / {summary['input']}: pulse test and linear models", fontsize=10)
+    fig.suptitle(f"{summary['output']} / {summary['input']}: {test} and linear models", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -65,6 +65,18 @@ def test_pulse_test_of_an_integrating_output(pulse_record):
     assert peak.natural_frequency_hz == pytest.approx(FN, rel=0.02)
 
 
+def test_a_step_test_is_differentiated_into_a_pulse_test():
+    """A unit step into the second-order system: same 0.5 dB / 3 degree agreement (the band is
+    wide: the step's derivative is an impulse)."""
+    t = np.arange(0.0, 1.0, 2e-5)
+    u = (t >= 0.01).astype(float)
+    _, y, _ = signal.lsim(SECOND_ORDER, u, t)
+    response = pulse_test(t, u, y, np.linspace(0.5, 400, 800))
+    _, exact = SECOND_ORDER.freqresp(2 * np.pi * response.frequency_hz)
+    magnitude, phase = _compare(response, exact, 2 * FN)
+    assert magnitude < 0.5 and phase < 3.0
+
+
 def test_trusted_band_ends_where_the_input_spectrum_falls_20_db(pulse_record):
     t, u, y = pulse_record
     response = pulse_test(t, u, y, np.linspace(1, 1000, 1000))
@@ -192,3 +204,17 @@ def test_identify_rejects_unknown_variables(tmp_path, capsys, fmu_dir):
                      "--output", "cylinder.speed"]) == 2
     assert "--output cylinder.speed: cylinder (Cylinder) has no input or output 'speed'" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_step_test_of_the_co_simulation_gives_the_linear_theory(tmp_path, fmu_dir):
+    """5 mA step, 10-inch lines: the step test's resonance has the lumped-mass theory's natural
+    frequency (within 2 %; measured 108.7 against 110.0 Hz) and damping (within 15 %; measured
+    0.074 against 0.068): in a step the valve stays open at the current the theory linearises at."""
+    out = tmp_path / "step"
+    assert cli.main(["identify", str(SCENARIOS / "step_response.yaml"), "--out", str(out)]) == 0
+    found = json.loads((out / "identified.json").read_text())
+    assert found["pulse_test"]["step_input"]
+    strongest = max(found["pulse_test"]["resonances"], key=lambda r: r["peak_db"])
+    lumped = found["linear_models"]["lumped_mass"]
+    assert strongest["frequency_hz"] == pytest.approx(lumped["natural_frequency_hz"], rel=0.02)
+    assert strongest["damping_ratio"] == pytest.approx(lumped["damping_ratio"], rel=0.15)
