@@ -9,8 +9,8 @@ every combination of the axes' values. A sweep file (YAML with ``scenario:`` and
 ``OUT/point-NNN/``, on a Dask cluster: a local one with ``N`` worker processes (default: one per
 core), or the one at ``ADDRESS`` (whose workers must see this repository and the scenario at the
 same paths). ``OUT/sweep.csv`` tabulates the grid with figures per point: the output's steady
-value, first-peak time and overshoot (step-like inputs), the pulse test's strongest resonance
-and its damping (pulse inputs), the lumped-mass linear theory's natural frequency and damping
+value, first-peak time and overshoot (step-like inputs), the lowest resonance of the pulse or
+step test (the hydraulic mode) and its damping, the lumped-mass linear theory's natural frequency and damping
 at the point's parameters, and the resonance of the network with laminar four-pole lines. A point that fails is recorded as failed, with its error;
 the others finish. ``OUT/sweep.png`` plots the figures against the last axis.
 """
@@ -210,15 +210,14 @@ def summarise(system, result, input_ref: str, output_ref: str) -> dict:
     t, u, y = result.time, result[input_ref], result[output_ref]
     figures = {}
     peak_u = float(np.max(np.abs(u)))
-    pulse = peak_u > 0 and abs(u[-1]) <= 1e-6 * peak_u
-    if pulse:
-        response = identification.pulse_test(t, u, y)
-        resonances = response.resonances()
-        if resonances:
-            strongest = max(resonances, key=lambda r: r.peak_db)
-            figures["identified_frequency_hz"] = strongest.frequency_hz
-            figures["identified_damping_ratio"] = strongest.damping_ratio
-    else:
+    if peak_u == 0 or not np.any(y):
+        return figures
+    resonances = identification.pulse_test(t, u, y).resonances()  # a step input is a step test
+    if resonances:  # the lowest is the hydraulic mode; the lines' own modes lie above it
+        first = min(resonances, key=lambda r: r.frequency_hz)
+        figures["identified_frequency_hz"] = first.frequency_hz
+        figures["identified_damping_ratio"] = first.damping_ratio
+    if abs(u[-1]) > 1e-6 * peak_u:  # a step-like input: its steady output and first peak
         tail = y[-max(1, len(y) // 20):]
         steady = float(np.mean(tail))
         figures["steady_output"] = steady
@@ -321,14 +320,19 @@ def plot_sweep(path: Path, sweep: Sweep, records: list[dict], units: dict[str, s
             continue
         label = tuple(o for o in r["overrides"] if o.split("=", 1)[0] not in last.parameters)
         groups.setdefault(label, []).append(r)
-    pulse = any("identified_frequency_hz" in r for r in records)
     x_unit, x_scale = display(units.get(key, ""))
     y_unit, y_scale = display(units.get(sweep.output, ""))
     scale = {"steady_output": y_scale, "first_peak_time_s": 1e3}
-    panels = ([("natural frequency [Hz]", "linear_natural_frequency_hz", "identified_frequency_hz"),
-               ("damping ratio [-]", "linear_damping_ratio", "identified_damping_ratio")] if pulse else
-              [(f"steady {sweep.output} [{y_unit}]", None, "steady_output"), ("overshoot [-]", None, "overshoot"),
-               ("first peak [ms]", None, "first_peak_time_s")])
+    panels = []
+    if any("identified_frequency_hz" in r for r in records):
+        panels += [("natural frequency [Hz]", "linear_natural_frequency_hz", "identified_frequency_hz"),
+                   ("damping ratio [-]", "linear_damping_ratio", "identified_damping_ratio")]
+    if any("steady_output" in r for r in records):
+        panels += [(f"steady {sweep.output} [{y_unit}]", None, "steady_output"), ("overshoot [-]", None, "overshoot"),
+                   ("first peak [ms]", None, "first_peak_time_s")]
+    if not panels:
+        panels = [("natural frequency [Hz]", "linear_natural_frequency_hz", "identified_frequency_hz")]
+    pulse = not any("steady_output" in r for r in records)
     fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(8, 3 * len(panels) + 0.6), squeeze=False)
     for ax, (label, theory, measured) in zip(axes[:, 0], panels):
         for (group, rows), color in zip(groups.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"] * 10):
@@ -344,7 +348,7 @@ def plot_sweep(path: Path, sweep: Sweep, records: list[dict], units: dict[str, s
                         label=f"{name}: linear theory, laminar four-pole lines")
             values = [r.get(measured) for r in rows]
             ax.plot(x, [np.nan if v is None else v * scale.get(measured, 1.0) for v in values], "o--", color=color,
-                    label=f"{name}: co-simulation" + (" (pulse test)" if pulse else ""))
+                    label=f"{name}: co-simulation" + (" (pulse test)" if pulse else " (step test)"))
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     axes[0, 0].legend(fontsize=7)
