@@ -70,6 +70,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--estimation-start", default="0 s", help="where the estimation data begin (default: 0 s)")
     p.add_argument("--current", default=None,
                    help="operating current of the linear models, e.g. '10 mA' (default: the input's peak)")
+    p.add_argument("--initial", default="-2,0.93,0", metavar="A1,A2,B",
+                   help="initial estimate of the orthogonal projection, e.g. --initial=-2,0.93,0 (the default; b in SI)")
+    p.add_argument("--p0", type=float, default=1e6, help="P(0) = P0 * I for the data scaled to unit peak "
+                                                         "(default: 1e6; the thesis: 1)")
+    p.add_argument("--exact-projection", action="store_true",
+                   help="divide by phi'P phi as the thesis's program does, not 1 + phi'P phi as eq 77-78")
     p.add_argument("--backend", choices=("fmu", "in-process"), default="fmu", help=argparse.SUPPRESS)
 
     p = sub.add_parser("sweep", help="run a scenario over a grid of parameters, in parallel (Dask)")
@@ -181,11 +187,21 @@ def _identify(args) -> int:
         problems.append(Problem(Location("--fmax", None, args.fmax), "must be > 0"))
     if not args.band_db > 0:
         problems.append(Problem(Location("--band-db", None, str(args.band_db)), "must be > 0"))
+    if not args.p0 > 0:
+        problems.append(Problem(Location("--p0", None, str(args.p0)), "must be > 0"))
+    try:
+        initial = tuple(float(v) for v in args.initial.split(","))
+        if len(initial) != 3:
+            raise ValueError
+    except ValueError:
+        problems.append(Problem(Location("--initial", None, args.initial), "expected three numbers A1,A2,B"))
+        initial = ()
     if problems:
         raise ScenarioError(problems)
     settings = Settings(input=args.input, output=args.output, band_db=args.band_db, f_max=q["--fmax"],
                         estimation_step=q["--estimation-step"], estimation_start=q["--estimation-start"],
-                        current=q["--current"])
+                        current=q["--current"], initial=initial, p0=args.p0,
+                        gain_offset=0.0 if args.exact_projection else 1.0)
     out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-identify"
     system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=_say)
     summary = identify(system, settings, out, args.backend, _progress())

@@ -50,6 +50,12 @@ class Settings:
     """[s] where the estimation data begin (the thesis began after the response delay)."""
     current: float | None = None
     """[A] operating current of the linear models (default: the input's largest magnitude)."""
+    initial: tuple[float, float, float] = (-2.0, 0.93, 0.0)
+    """Initial estimate ``(a1, a2, b)`` of the orthogonal projection, ``b`` in output/input SI units."""
+    p0: float = 1e6
+    """``P(0) = p0 I`` of the orthogonal projection, for the data scaled to unit peak."""
+    gain_offset: float = 1.0
+    """The 1 of eq 77-78; 0 is the exact projection of the thesis's program (Appendix J)."""
 
 
 def _check_refs(system: System, settings: Settings) -> list[tuple[str, str]]:
@@ -90,7 +96,8 @@ def identify(system: System, settings: Settings, out: Path, backend: str = "fmu"
 
     start = settings.estimation_start
     ys, us = ident.sample(t, y, settings.estimation_step, start), ident.sample(t, u, settings.estimation_step, start)
-    estimation = ident.orthogonal_projection(ys, us, settings.estimation_step)
+    estimation = ident.orthogonal_projection(ys, us, settings.estimation_step, settings.initial, settings.p0,
+                                             settings.gain_offset)
     batch = ident.least_squares(ys, us, settings.estimation_step)
 
     current = settings.current if settings.current is not None else float(np.max(np.abs(u)))
@@ -104,7 +111,9 @@ def identify(system: System, settings: Settings, out: Path, backend: str = "fmu"
         **_model_block(estimation.model),
         "least_squares": _model_block(batch),
         "estimation": {"step": settings.estimation_step, "start": start, "samples": len(ys),
-                       "method": "orthogonal projection, eq 77-78, P(0) = 1e6 I on data scaled to unit peak"},
+                       "method": f"orthogonal projection (eq 77-78, gain offset {settings.gain_offset:g}), "
+                                 f"P(0) = {settings.p0:g} I on data scaled to unit peak",
+                       "initial": list(settings.initial)},
         "pulse_test": {
             "band_db": settings.band_db, "band_end_hz": response.band_end_hz,
             "step_input": response.step_input,

@@ -195,6 +195,15 @@ def test_pulse_testing_the_200_inch_system_shows_the_line_resonance(tmp_path, fm
     assert min(frequencies) == pytest.approx(laminar, rel=0.05)
 
 
+def test_identify_with_the_thesis_estimator_settings(tmp_path, fmu_dir):
+    """Appendix J's exact projection with P(0) = I runs and records its settings and history."""
+    out, found = _identify(tmp_path, "--exact-projection", "--p0", "1", "--initial=-2,0.93,0.03",
+                           "--estimation-start", "1 ms")
+    assert "gain offset 0" in found["estimation"]["method"] and "P(0) = 1 I" in found["estimation"]["method"]
+    history = np.loadtxt(out / "estimation_history.csv", delimiter=",", skiprows=1)
+    assert tuple(history[0, 1:]) == (-2.0, 0.93, 0.03) and np.all(np.isfinite(history))
+
+
 def test_identify_rejects_unknown_variables(tmp_path, capsys, fmu_dir):
     assert cli.main(["identify", str(SCENARIOS / "pulse_test.yaml"), "--out", str(tmp_path / "x"),
                      "--output", "cylinder.speed", "--fmax", "10 s"]) == 2

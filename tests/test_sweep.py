@@ -74,3 +74,15 @@ def test_sweep_cli_needs_a_grid_and_positive_workers(tmp_path, capsys):
     assert cli.main(["sweep", str(SCENARIOS / "step_response.yaml"), "--grid", "cylinder.mass=1 kg",
                      "--workers", "0"]) == 2
     assert "--workers 0: must be at least 1" in capsys.readouterr().err
+
+
+def test_sweep_on_an_existing_cluster(tmp_path, fmu_dir, write_scenario):
+    """--scheduler: the points run on a cluster started elsewhere (here a one-worker local one)."""
+    from dask.distributed import LocalCluster
+
+    path = write_scenario(seed_system(stop_time="0.02 s"))
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        records = run_sweep(Sweep(path, parse_grid(["cylinder.mass=40 kg,50 kg"])), tmp_path / "s",
+                            scheduler=cluster.scheduler_address, say=lambda m: None)
+    assert [r["status"] for r in records] == ["ok", "ok"]
+    assert (tmp_path / "s" / "point-001" / "results.csv").is_file()
