@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -81,6 +82,11 @@ def _check_refs(system: System, settings: Settings) -> list[tuple[str, str]]:
 def identify(system: System, settings: Settings, out: Path, backend: str = "fmu", progress=None) -> dict:
     """Run ``system``, identify it and write everything into ``out``; return ``identified.json``."""
     refs = _check_refs(system, settings)
+    samples = math.floor((system.stop_time - settings.estimation_start) / settings.estimation_step + 1e-9) + 1
+    if samples < 10:
+        raise ScenarioError([Problem(Location("--estimation-step", None, f"{settings.estimation_step:g} s"),
+                                     f"leaves {max(samples, 0)} samples between {settings.estimation_start:g} s and "
+                                     f"the stop time {system.stop_time:g} s; the estimation needs at least 10")])
     record = tuple(system.record) + tuple(r for r in refs if r not in system.record)
     system = dataclasses.replace(system, record=record)
     prepared, result = runner.simulate(system, backend, progress)
@@ -96,6 +102,7 @@ def identify(system: System, settings: Settings, out: Path, backend: str = "fmu"
 
     start = settings.estimation_start
     ys, us = ident.sample(t, y, settings.estimation_step, start), ident.sample(t, u, settings.estimation_step, start)
+
     estimation = ident.orthogonal_projection(ys, us, settings.estimation_step, settings.initial, settings.p0,
                                              settings.gain_offset)
     batch = ident.least_squares(ys, us, settings.estimation_step)

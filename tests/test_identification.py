@@ -212,6 +212,9 @@ def test_identify_rejects_unknown_variables(tmp_path, capsys, fmu_dir):
     assert cli.main(["identify", str(SCENARIOS / "pulse_test.yaml"), "--out", str(tmp_path / "x"),
                      "--output", "cylinder.speed"]) == 2
     assert "--output cylinder.speed: cylinder (Cylinder) has no input or output 'speed'" in capsys.readouterr().err
+    assert cli.main(["identify", str(SCENARIOS / "pulse_test.yaml"), "--out", str(tmp_path / "x"),
+                     "--estimation-step", "0.5 s"]) == 2
+    assert "leaves 3 samples between 0 s and the stop time 1 s" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
 
 
