@@ -314,11 +314,12 @@ def plot_sweep(path: Path, sweep: Sweep, records: list[dict], units: dict[str, s
     plt = pyplot()
     last = sweep.axes[-1]
     key = last.parameters[0]
-    groups: dict[tuple, list[dict]] = {}
+    groups: dict[str, list[dict]] = {}
     for r in records:
         if r["status"] != "ok":
             continue
-        label = tuple(o for o in r["overrides"] if o.split("=", 1)[0] not in last.parameters)
+        given = dict(o.split("=", 1) for o in r["overrides"])
+        label = "; ".join(f"{', '.join(axis.parameters)} = {given[axis.parameters[0]]}" for axis in sweep.axes[:-1])
         groups.setdefault(label, []).append(r)
     x_unit, x_scale = display(units.get(key, ""))
     y_unit, y_scale = display(units.get(sweep.output, ""))
@@ -333,13 +334,12 @@ def plot_sweep(path: Path, sweep: Sweep, records: list[dict], units: dict[str, s
     if not panels:
         panels = [("natural frequency [Hz]", "linear_natural_frequency_hz", "identified_frequency_hz")]
     pulse = not any("steady_output" in r for r in records)
-    fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(8, 3 * len(panels) + 0.6), squeeze=False)
+    fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(12, 3 * len(panels) + 0.6), squeeze=False)
     for ax, (label, theory, measured) in zip(axes[:, 0], panels):
         for (group, rows), color in zip(groups.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"] * 10):
             rows = sorted(rows, key=lambda r: r["values"][key])
             x = [r["values"][key] * x_scale for r in rows]
-            name = ", ".join(o.split("=", 1)[0] + " = " + o.split("=", 1)[1] for o in group
-                             if o not in sweep.fixed) or "all"
+            name = group or "all points"
             if theory:
                 ax.plot(x, [r.get(theory, np.nan) for r in rows], "-", color=color,
                         label=f"{name}: linear theory, lumped-mass lines")
@@ -351,9 +351,9 @@ def plot_sweep(path: Path, sweep: Sweep, records: list[dict], units: dict[str, s
                     label=f"{name}: co-simulation" + (" (pulse test)" if pulse else " (step test)"))
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
-    axes[0, 0].legend(fontsize=7)
+    axes[0, 0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     axes[-1, 0].set_xlabel(f"{key} [{x_unit}]")
     fig.suptitle(sweep.description or f"sweep of {sweep.scenario.name}", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
