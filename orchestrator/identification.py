@@ -45,11 +45,12 @@ from scipy import signal
 HALF_POWER_DB = 10 * math.log10(2)
 
 
-def fourier(t: np.ndarray, x: np.ndarray, omega: np.ndarray, chunk: int = 64) -> np.ndarray:
+def fourier(t: np.ndarray, x: np.ndarray, omega: np.ndarray) -> np.ndarray:
     """``integral x(t) exp(-j w t) dt`` over the record for each ``w`` [rad/s] (trapezoidal rule,
-    any sampling), i.e. ``A - jB`` of eq 73-74."""
+    any sampling), i.e. ``A - jB`` of eq 73-74. Frequencies go in chunks of about 2e6 terms."""
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
+    chunk = max(1, 2_000_000 // len(t))
     weights = np.zeros_like(t)
     dt = np.diff(t)
     weights[:-1] += dt / 2
