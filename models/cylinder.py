@@ -36,7 +36,7 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import Model, StepError, Var, non_finite_inputs, ports, q_port
+from .interface import Model, StepError, Var, non_finite_inputs, ports, q_port, require_connected
 from .numerics import locate_crossing, rk4_step, substeps
 from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, param
 
@@ -146,10 +146,7 @@ class Cylinder(Model):
         cA, zA, cB, zB, F_ext = self.c_A, self.Zc_A, self.c_B, self.Zc_B, self.F_ext
         if not math.isfinite(cA + zA + cB + zB + F_ext):
             raise non_finite_inputs(self, t)
-        for port, z in (("A", zA), ("B", zB)):
-            if not z > 0:
-                raise StepError(f"{port}.Zc = {z:g} Pa.s/m3 at t = {t:.9g} s: port {port} needs a C-type component "
-                                f"(a line or a volume) connected to it")
+        require_connected(t, A=zA, B=zB)
         ap, m, beta = p.area, p.mass, p.bulk_modulus
         fc, fs, b = p.coulomb_force, p.breakaway_force, p.viscous_friction
         ci, ce = p.internal_leakage, p.external_leakage

@@ -161,6 +161,15 @@ def require_step(h: float, required: float, why: str, remedy: str) -> None:
                         f"set the master's step to {required:.9g} s, or {remedy}")
 
 
+def require_connected(t: float, **impedances: float) -> None:
+    """Raise :class:`StepError` unless every Q-type port's ``Zc`` (given by port name) is positive,
+    i.e. a C-type component (a line or a volume) is connected to it."""
+    for port, z in impedances.items():
+        if not z > 0:
+            raise StepError(f"{port}.Zc = {z:g} Pa.s/m3 at t = {t:.9g} s: port {port} needs a C-type component "
+                            f"(a line or a volume) connected to it")
+
+
 def non_finite_inputs(model: "Model", t: float) -> StepError:
     """The error for a step whose inputs are not all finite, naming each bad one."""
     bad = [f"{v.name} = {getattr(model, v.attr)!r}" for v in model.INPUTS

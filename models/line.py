@@ -188,14 +188,6 @@ class Line(Model):
     def c_b(self) -> float:
         return self.p_a - self.Bm * self.q_a if self.sections == 1 else self._c_b
 
-    def pressures(self) -> np.ndarray:
-        """[Pa] pressures at the interior nodes 1..N-1."""
-        return 0.5 * (self.u + self.w)
-
-    def flows(self) -> np.ndarray:
-        """[m^3/s] flows (from a towards b) at the interior nodes 1..N-1."""
-        return (self.u - self.w) / (2 * self.B)
-
     def step(self, t: float, h: float) -> None:
         require_step(h, self.h, self._why, "set the line's time_step to the master's step (and sections to "
                      "about wave_travel_time/step)")

@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import Model, StepError, non_finite_inputs, ports, q_port
+from .interface import Model, non_finite_inputs, ports, q_port, require_connected
 from .parameters import FINITE, Parameters, param
 
 
@@ -25,9 +25,7 @@ def _check_port(model: Model, t: float) -> tuple[float, float]:
     c, z = model.c_port, model.Zc_port
     if not math.isfinite(c + z):
         raise non_finite_inputs(model, t)
-    if not z > 0:
-        raise StepError(f"port.Zc = {z:g} Pa.s/m3 at t = {t:.9g} s: the source needs a C-type component "
-                        f"(a line or a volume) connected to it")
+    require_connected(t, port=z)
     return c, z
 
 

@@ -36,7 +36,7 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import Model, StepError, Var, non_finite_inputs, ports, q_port
+from .interface import Model, Var, non_finite_inputs, ports, q_port, require_connected
 from .numerics import integrate, orifice_conductance, orifice_flow
 from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, param
 
@@ -117,10 +117,7 @@ class Servovalve(Model):
         i, cA, zA, cB, zB = self.i, self.c_A, self.Zc_A, self.c_B, self.Zc_B
         if not math.isfinite(i + cA + zA + cB + zB):
             raise non_finite_inputs(self, t)
-        for port, z in (("A", zA), ("B", zB)):
-            if not z > 0:
-                raise StepError(f"{port}.Zc = {z:g} Pa.s/m3 at t = {t:.9g} s: port {port} needs a C-type component "
-                                f"(a line or a volume) connected to it")
+        require_connected(t, A=zA, B=zB)
         i = max(-p.rated_current, min(p.rated_current, i))
         self.x_v = p.spool_gain * i
         kv = p.flow_coefficient(i)

@@ -87,8 +87,7 @@ def identify(system: System, settings: Settings, out: Path, backend: str = "fmu"
         raise ScenarioError([Problem(Location("--estimation-step", None, f"{settings.estimation_step:g} s"),
                                      f"leaves {max(samples, 0)} samples between {settings.estimation_start:g} s and "
                                      f"the stop time {system.stop_time:g} s; the estimation needs at least 10")])
-    record = tuple(system.record) + tuple(r for r in refs if r not in system.record)
-    system = dataclasses.replace(system, record=record)
+    system = system.recording(refs)
     prepared, result = runner.simulate(system, backend, progress)
     t, u, y = result.time, result[settings.input], result[settings.output]
     if not np.any(u):

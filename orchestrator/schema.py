@@ -138,20 +138,15 @@ def choices_text(choices) -> str:
     return ", ".join(str(c) for c in choices) if choices else "none"
 
 
-def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
-    """Read and structurally check the scenario at ``path``, with ``--set`` ``overrides``
-    (``"INSTANCE.PARAM=VALUE"``); raise :class:`ScenarioError` listing every problem."""
-    path = Path(path)
+def read_yaml(path: Path, what: str) -> tuple[object, list[Problem], str]:
+    """Parse ``path`` safely, keeping line numbers: ``(data, problems, text)``, the problems
+    being duplicate keys; raise :class:`ScenarioError` if the file cannot be read or parsed."""
     source = str(path)
-    problems: list[Problem] = []
-
-    def at(line, key_path):
-        return Location(source, line, key_path)
-
     try:
-        text = path.read_text()
+        text = Path(path).read_text()
     except OSError as e:
-        raise ScenarioError([Problem(at(None, ""), f"cannot read the scenario: {e.strerror or e}")]) from None
+        raise ScenarioError([Problem(Location(source, None, ""), f"cannot read the {what}: {e.strerror or e}")]) \
+            from None
     loader = _Loader(text)
     loader.duplicates = []
     loader.path = []
@@ -160,12 +155,25 @@ def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
         line = mark.line + 1 if mark is not None else None
-        what = getattr(e, "problem", None) or str(e)
-        raise ScenarioError([Problem(at(line, ""), f"not valid YAML: {what}")]) from None
+        what_wrong = getattr(e, "problem", None) or str(e)
+        raise ScenarioError([Problem(Location(source, line, ""), f"not valid YAML: {what_wrong}")]) from None
     finally:
         loader.dispose()
-    for key_path, key, line in loader.duplicates:
-        problems.append(Problem(at(line, key_path.replace(".[", "[")), f"the key {key!r} appears more than once"))
+    problems = [Problem(Location(source, line, key_path.replace(".[", "[")), f"the key {key!r} appears more than once")
+                for key_path, key, line in loader.duplicates]
+    return data, problems, text
+
+
+def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
+    """Read and structurally check the scenario at ``path``, with ``--set`` ``overrides``
+    (``"INSTANCE.PARAM=VALUE"``); raise :class:`ScenarioError` listing every problem."""
+    path = Path(path)
+    source = str(path)
+
+    def at(line, key_path):
+        return Location(source, line, key_path)
+
+    data, problems, text = read_yaml(path, "scenario")
     if not isinstance(data, _Mapping):
         raise ScenarioError(problems + [Problem(at(1, ""), "a scenario is a mapping with the keys "
                                                           + choices_text(TOP_LEVEL_KEYS))])

@@ -101,16 +101,10 @@ def _number(text: str) -> bool:
 def load_sweep_file(path: Path) -> Sweep:
     """A sweep file: ``scenario`` (relative to the file), ``grid`` (a list of one-key mappings
     ``"a.p,b.q": [values]``), optional ``input``, ``output``, ``description``."""
-    from .schema import _Loader, _Mapping, _Sequence
+    from .schema import _Mapping, _Sequence, read_yaml
 
     source = str(path)
-    try:
-        loader = _Loader(path.read_text())
-        loader.duplicates, loader.path = [], []
-        data = loader.get_single_data()
-    except (OSError, yaml.YAMLError) as e:
-        raise ScenarioError([Problem(Location(source, None, ""), f"cannot read the sweep: {e}")]) from None
-    problems = []
+    data, problems, _ = read_yaml(path, "sweep")
 
     def at(key):
         return Location(source, data.lines.get(key) if isinstance(data, _Mapping) else None, key)
@@ -183,11 +177,7 @@ def run_point(scenario: str, overrides: list[str], out: str, fmu_dir: str | None
     try:
         system = runner.load(scenario, overrides, Path(fmu_dir) if fmu_dir else None, build=False,
                              say=lambda message: None)
-        refs = [tuple(r.split(".", 1)) for r in (input_ref, output_ref)]
-        missing = tuple(r for r in refs if r not in system.record)
-        if missing:
-            import dataclasses
-            system = dataclasses.replace(system, record=tuple(system.record) + missing)
+        system = system.recording([tuple(r.split(".", 1)) for r in (input_ref, output_ref)])
         prepared, result = runner.simulate(system, "fmu")
         write_run(Path(out), prepared, result, "fmu")
         record["values"] = {f"{i}.{p}": system.instances[i].parameters[p]

@@ -20,6 +20,7 @@ master runs the stages in order, then steps every FMU from the same values (Jaco
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -77,6 +78,11 @@ class System:
     stop_time: float
     step: float | None
     """The step the scenario asks for, or ``None`` for ``auto``."""
+
+    def recording(self, refs) -> "System":
+        """The same system recording ``refs`` (``(instance, variable)`` pairs) too."""
+        extra = tuple(r for r in map(tuple, refs) if r not in self.record)
+        return dataclasses.replace(self, record=self.record + extra) if extra else self
 
 
 def _split(ref: str) -> tuple[str, str]:

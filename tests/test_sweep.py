@@ -86,3 +86,13 @@ def test_sweep_on_an_existing_cluster(tmp_path, fmu_dir, write_scenario):
                             scheduler=cluster.scheduler_address, say=lambda m: None)
     assert [r["status"] for r in records] == ["ok", "ok"]
     assert (tmp_path / "s" / "point-001" / "results.csv").is_file()
+
+
+def test_a_bad_sweep_file_is_located(tmp_path):
+    bad = tmp_path / "s.yaml"
+    bad.write_text("scenario: x.yaml\ngrid:\n  - a.b: [1, 2]\ngrid: [\n")
+    with pytest.raises(ScenarioError, match=r"s\.yaml:\d+: not valid YAML"):
+        load_sweep_file(bad)
+    bad.write_text("scenario: x.yaml\ngrid:\n  - a.b: [1, 2]\nscenario: y.yaml\n")
+    with pytest.raises(ScenarioError, match=r"s\.yaml:4 scenario: the key 'scenario' appears more than once"):
+        load_sweep_file(bad)
