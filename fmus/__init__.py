@@ -12,5 +12,7 @@ SLAVES = {
     "SignalSource": "signal_source_slave",
     "PressureSource": "pressure_source_slave",
     "FlowSource": "flow_source_slave",
+    "PIDController": "pid_controller_slave",
+    "VSSController": "vss_controller_slave",
 }
 """FMU model name -> slave module in this package."""

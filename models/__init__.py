@@ -5,6 +5,7 @@ dataclass, declared inputs and outputs, and ``step(t, h)``. ``COMPONENTS`` maps 
 names (the FMU model names) to the model classes.
 """
 
+from .controller import PIDController, PIDControllerParameters, VSSController, VSSControllerParameters
 from .cylinder import Cylinder, CylinderParameters
 from .interface import Model, StepError, Var
 from .line import Line, LineParameters
@@ -22,11 +23,13 @@ COMPONENTS: dict[str, type[Model]] = {
     "SignalSource": SignalSource,
     "PressureSource": PressureSource,
     "FlowSource": FlowSource,
+    "PIDController": PIDController,
+    "VSSController": VSSController,
 }
 
 __all__ = [
     "COMPONENTS", "Cylinder", "CylinderParameters", "FlowSource", "FlowSourceParameters", "Line",
-    "LineParameters", "Model", "ParameterError", "Parameters", "PressureSource", "PressureSourceParameters",
+    "LineParameters", "Model", "PIDController", "PIDControllerParameters", "ParameterError", "Parameters", "PressureSource", "PressureSourceParameters",
     "Servovalve", "ServovalveParameters", "SignalSource", "SignalSourceParameters", "StepError", "Var",
-    "Volume", "VolumeParameters",
+    "VSSController", "VSSControllerParameters", "Volume", "VolumeParameters",
 ]

@@ -34,8 +34,8 @@ class SignalSourceParameters(Parameters):
     component = "SignalSource"
 
     kind: str = param("step", "", "waveform: " + ", ".join(KINDS), one_of(*KINDS))
-    amplitude: float = param(5 * k.MILLIAMPERE, "1", "amplitude A, in the SI unit of the driven input", FINITE)
-    offset: float = param(0.0, "1", "offset y0 added to the waveform, in the SI unit of the driven input", FINITE)
+    amplitude: float = param(5 * k.MILLIAMPERE, "1", "[M] amplitude A, in the SI unit of the driven input", FINITE)
+    offset: float = param(0.0, "1", "[M] offset y0 added to the waveform, in the SI unit of the driven input", FINITE)
     start_time: float = param(0.0, "s", "time at which the waveform starts", FINITE)
     rise_time: float = param(2e-3, "s", "rise time of ramp and trapezoid", NONNEGATIVE)
     hold_time: float = param(2e-3, "s", "time the trapezoid holds its amplitude", NONNEGATIVE)
@@ -79,7 +79,7 @@ class SignalSource(Model):
 
     Parameters = SignalSourceParameters
     DESCRIPTION = "Signal source: constant, step, ramp, sine or the thesis's trapezoid pulse"
-    OUTPUTS = (Var("y", "1", "the signal, in the SI unit of the input it drives"),)
+    OUTPUTS = (Var("y", "1", "[M] the signal, in the SI unit of the input it drives"),)
 
     def start(self, t0: float) -> None:
         self.y = self.params.value(t0)

@@ -14,10 +14,13 @@ take part in choosing the step:
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .units import Unit
+
+_TEMPLATE = re.compile(r"^\[([^\]]*\bM\b[^\]]*)\]")
 
 PORT_VARIABLES = ("p", "q", "c", "Zc")
 
@@ -93,6 +96,25 @@ class ComponentType:
         its "1"-unit parameters and outputs take the unit of the inputs it drives."""
         outs = [self.variables[n] for n in self.outputs]
         return not self.ports and bool(outs) and all(v.unit is not None and v.unit.name == "1" for v in outs)
+
+    @property
+    def input_generic(self) -> bool:
+        """A signal component (a controller) whose "1"-unit inputs take the unit of the outputs
+        that drive them: it has no ports and a signal input with a unit template."""
+        return not self.ports and any(self.unit_template(n) for n in self.signal_inputs)
+
+    @property
+    def generic(self) -> bool:
+        return self.unit_generic or self.input_generic
+
+    def unit_template(self, name: str) -> str | None:
+        """The unit, in terms of the signal unit ``M``, of a "1"-unit variable of a generic
+        component: its description starts with it in brackets (``"[A/M] proportional gain"``)."""
+        v = self.variables[name]
+        if v.unit is None or v.unit.name != "1":
+            return None
+        m = _TEMPLATE.match(v.description or "")
+        return m.group(1) if m else None
 
 
 @dataclass

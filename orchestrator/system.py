@@ -27,7 +27,7 @@ from typing import Any
 from .catalog import Catalog, ComponentType
 from .errors import Location, Problem, ScenarioError
 from .schema import Scenario, Value, choices_text, suggest
-from .units import Unit, UnitProblem, to_si
+from .units import Unit, UnitProblem, templated, to_si
 
 SECONDS = Unit("s", (("s", 1),))
 WAVE_VARIABLES = ("c", "Zc")
@@ -51,8 +51,9 @@ class Instance:
     def unit_of(self, variable: str) -> str:
         """The unit name of a variable, the driven unit for a unit-generic output."""
         v = self.type.variables[variable]
-        if self.signal_unit is not None and v.unit is not None and v.unit.name == "1":
-            return self.signal_unit.name
+        template = self.type.unit_template(variable)
+        if self.signal_unit is not None and template:
+            return templated(template, self.signal_unit).name
         return v.unit.name if v.unit is not None else ""
 
 
@@ -232,7 +233,7 @@ def _connections(scenario: Scenario, types: dict[str, ComponentType], problems: 
                                                     f"{input_uses[(di, dn)]}; an input takes one connection"))
                 continue
             su, du = types[si].variables[sn].unit, types[di].variables[dn].unit
-            generic = types[si].unit_generic and su is not None and su.name == "1"
+            generic = (types[si].unit_generic and su is not None and su.name == "1") or types[di].unit_template(dn)
             if not generic and su is not None and du is not None and not su.same_dimension(du):
                 problems.append(Problem(conn.where, f"'{si}.{sn}' is in {su.name} but '{di}.{dn}' in {du.name}; "
                                                     f"a signal connection joins variables of the same unit"))
@@ -243,22 +244,43 @@ def _connections(scenario: Scenario, types: dict[str, ComponentType], problems: 
 
 
 def _signal_units(scenario, types, links, problems) -> dict[str, Unit]:
-    """For each unit-generic instance, the one unit of the inputs its outputs drive."""
+    """For each generic instance, its signal unit M: for a source, the one unit of the inputs it
+    drives; for a controller, the one unit of the outputs driving its templated inputs (its
+    measurement). A source driving a controller's reference takes the controller's M."""
     found: dict[str, dict[str, Unit]] = {}
+    sourced: list[tuple[str, str]] = []  # (source, generic instance it drives)
     for link in links:
-        si, sn = link.src
-        if si in types and types[si].unit_generic:
-            du = types[link.dst[0]].variables[link.dst[1]].unit
-            if du is not None and du.name != "1":
-                found.setdefault(si, {})[du.name] = du
+        (si, sn), (di, dn) = link.src, link.dst
+        if si not in types or di not in types:
+            continue
+        su, du = types[si].variables[sn].unit, types[di].variables[dn].unit
+        if types[di].unit_template(dn):
+            if types[si].unit_generic and su is not None and su.name == "1":
+                sourced.append((si, di))
+            elif su is not None:
+                found.setdefault(di, {})[su.name] = su
+        elif types[si].unit_generic and du is not None and du.name != "1":
+            found.setdefault(si, {})[du.name] = du
     units = {}
-    for name, by_name in found.items():
+
+    def settle(name, by_name):
         if len(by_name) > 1:
             problems.append(Problem(scenario.components[name].where,
-                                    f"{name} drives inputs in different units ({choices_text(sorted(by_name))}); "
-                                    f"use one source per unit"))
+                                    f"{name} connects to signals in different units ({choices_text(sorted(by_name))}); "
+                                    f"its signals take one unit (use one source per unit, and feed a controller's "
+                                    f"reference and measurement in one unit)"))
         else:
             units[name] = next(iter(by_name.values()))
+
+    for name, by_name in found.items():
+        if not types[name].unit_generic:
+            settle(name, by_name)
+    for src, ctl in sourced:
+        if ctl in units:
+            found.setdefault(src, {})[units[ctl].name] = units[ctl]
+    for name, by_name in found.items():
+        if types[name].unit_generic:
+            settle(name, by_name)
     return units
 
 
@@ -267,14 +289,17 @@ def _convert(t: ComponentType, pname: str, value: Value, signal_unit: Unit | Non
     raw = value.raw
     if v.type == "Real":
         unit = v.unit or Unit("1")
-        if t.unit_generic and unit.name == "1" and signal_unit is not None:
-            unit = signal_unit
+        template = t.unit_template(pname)
+        if template and signal_unit is not None:
+            unit = templated(template, signal_unit)
         try:
             return to_si(raw, unit)
         except UnitProblem as e:
             hint = ""
-            if t.unit_generic and unit.name == "1":
-                hint = " (this source drives no input with a unit, so its values are plain numbers)"
+            if template and signal_unit is None:
+                hint = (" (this source drives no input with a unit, so its values are plain numbers)" if t.unit_generic
+                        else f" (its unit is {template}, M being the unit of the measurement, but nothing with a unit "
+                             f"is connected to {t.name}'s inputs, so its values are plain numbers)")
             problems.append(Problem(value.where, f"{e}{hint}"))
     elif v.type == "Integer":
         if isinstance(raw, int) and not isinstance(raw, bool):

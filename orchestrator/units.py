@@ -8,6 +8,7 @@ so any FMU that defines its units is understood, whatever it calls them.
 from __future__ import annotations
 
 import functools
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -45,6 +46,21 @@ class Unit:
 
     def same_dimension(self, other: "Unit") -> bool:
         return {b: p for b, p in self.exponents if p} == {b: p for b, p in other.exponents if p}
+
+
+_DIMENSIONS = {"[mass]": "kg", "[length]": "m", "[time]": "s", "[current]": "A", "[temperature]": "K",
+               "[substance]": "mol", "[luminosity]": "cd"}
+
+
+def templated(template: str, signal: Unit) -> Unit:
+    """The unit ``template`` means with ``M`` standing for ``signal``: ``"A/M"`` with m/s is
+    A.s/m, named ``"A/(m/s)"``."""
+    ureg = registry()
+    name = signal.name if template == "M" or re.fullmatch(r"\w+", signal.name) else f"({signal.name})"
+    quantity = (ureg.parse_expression(template, M=signal.factor * ureg.Quantity(1, signal.pint_unit()))
+                * ureg.dimensionless).to_base_units()
+    exponents = tuple((_DIMENSIONS[d], int(p)) for d, p in quantity.dimensionality.items())
+    return Unit(re.sub(r"\bM\b", name, template), exponents, float(quantity.magnitude))
 
 
 class UnitProblem(ValueError):

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, SCENARIOS
+from fmus import SLAVES
 
 ORCHESTRATE = [sys.executable, "-m", "orchestrator.cli"]
 
@@ -48,7 +49,7 @@ def test_run_builds_missing_fmus_and_says_so(tmp_path):
                        "--set", "signal.amplitude=1 mA")
     assert done.returncode == 0, done.stderr
     assert "missing or older than the sources: building them" in done.stderr
-    assert len(list(fmus.glob("*.fmu"))) == 7
+    assert len(list(fmus.glob("*.fmu"))) == len(SLAVES)
 
 
 def test_validate_and_list(fmu_dir):
