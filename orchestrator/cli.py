@@ -13,6 +13,7 @@ Exit codes: 0 success, 1 the simulation failed, 2 the scenario or the command li
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -89,6 +90,45 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--input", default=None, help="input variable for the figures (default: valve.i)")
     p.add_argument("--output", default=None, help="output variable for the figures (default: cylinder.v)")
 
+    p = sub.add_parser("tune", help="tune a scenario's PID: Ziegler-Nichols from the open-loop step response, "
+                                    "Powell's minimisation of the ISE")
+    _add_common(p)
+    p.add_argument("--method", choices=("powell", "ziegler-nichols"), required=True,
+                   help="powell: minimise the ISE over Kp, Ki, Kd (Ziegler-Nichols is computed too, for comparison)")
+    p.add_argument("--controller", default=None, help="the PID instance (default: the scenario's only controller)")
+    p.add_argument("--step-current", default="5 mA",
+                   help="current step of the open-loop (Ziegler-Nichols) response (default: 5 mA)")
+    p.add_argument("--start", default=None, metavar="KP,KI,KD",
+                   help="Powell's starting gains, with units if you like (default: the scenario's gains, or the "
+                        "Ziegler-Nichols PID gains if those are all zero)")
+    p.add_argument("--params", default="Kp,Ki,Kd", metavar="GAINS",
+                   help="the gains Powell varies, e.g. Kp,Ki for a PI (default: Kp,Ki,Kd; the others keep their start)")
+    p.add_argument("--ftol", type=float, default=0.01,
+                   help="stop when the ISE changes by less than this fraction (default: 0.01, as the thesis)")
+    p.add_argument("--max-evaluations", type=int, default=200, help="at most this many co-simulations (default 200)")
+    p.add_argument("--out", type=Path, default=None, help="result folder (default: results/<scenario name>-tune)")
+    p.add_argument("--backend", choices=("fmu", "in-process"), default="fmu", help=argparse.SUPPRESS)
+
+    p = sub.add_parser("compare", help="run the cases of a comparison file (open loop, PID, VSS, ...) and plot "
+                                       "them together with a table of response metrics")
+    p.add_argument("comparison", type=Path, help="comparison YAML file (cases: {NAME: {scenario: FILE}})")
+    p.add_argument("--fmu-dir", type=Path, default=None, help="folder of FMUs (default: build/fmus, built on demand)")
+    p.add_argument("--out", type=Path, default=None, help="result folder (default: results/<file name>)")
+    p.add_argument("--backend", choices=("fmu", "in-process"), default="fmu", help=argparse.SUPPRESS)
+
+    p = sub.add_parser("vss-check", help="check the existence conditions of a VSS controller's sliding plane "
+                                         "(eq 89-90) against a plant model, and plot its phase portrait")
+    _add_common(p)
+    p.add_argument("--controller", default=None, help="the VSS instance (default: the scenario's only controller)")
+    model = p.add_mutually_exclusive_group(required=True)
+    model.add_argument("--model", type=Path, default=None,
+                       help="identified.json from 'orchestrate identify' (its estimated continuous model)")
+    model.add_argument("--plant", default=None, metavar="NUM/DEN",
+                       help="plant from current [A] to the measurement, SI, coefficients highest power first: "
+                            "'1.45e6/1,35,4.69e5'")
+    p.add_argument("--out", type=Path, default=None, help="result folder (default: results/<scenario name>-vss)")
+    p.add_argument("--backend", choices=("fmu", "in-process"), default="fmu", help=argparse.SUPPRESS)
+
     p = sub.add_parser("validate", help="check a scenario (and its parameters in the FMUs) without running it")
     _add_common(p)
 
@@ -108,6 +148,12 @@ def main(argv: list[str] | None = None) -> int:
             return _identify(args)
         if args.command == "sweep":
             return _sweep(args)
+        if args.command == "tune":
+            return _tune(args)
+        if args.command == "compare":
+            return _compare(args)
+        if args.command == "vss-check":
+            return _vss_check(args)
         if args.command == "validate":
             return _validate(args)
         return _list(args)
@@ -256,6 +302,166 @@ def _sweep(args) -> int:
     for r in failed:
         print(f"  failed: {' '.join(r['overrides'])}: {r['error']}")
     return EXIT_SIMULATION if failed else 0
+
+
+def _tune(args) -> int:
+    from . import control, runner, tuning
+    from .errors import Location, Problem, ScenarioError
+    from .units import UnitProblem, templated, to_si
+
+    q = _quantities(args, {"--step-current": "A"})
+    problems = []
+    if not q["--step-current"]:
+        problems.append(Problem(Location("--step-current", None, args.step_current), "must not be zero"))
+    if not args.ftol > 0:
+        problems.append(Problem(Location("--ftol", None, str(args.ftol)), "must be > 0"))
+    if args.max_evaluations < 1:
+        problems.append(Problem(Location("--max-evaluations", None, str(args.max_evaluations)), "must be >= 1"))
+    params = tuple(g.strip() for g in args.params.split(",") if g.strip())
+    wrong = [g for g in params if g not in control.GAINS]
+    if wrong or not params:
+        problems.append(Problem(Location("--params", None, args.params),
+                                f"{', '.join(wrong) or 'nothing'}: the gains to vary are some of Kp, Ki, Kd"))
+    if problems:
+        raise ScenarioError(problems)
+    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=_say)
+    loop = control.find_loop(system, args.controller)
+    inst = system.instances[loop.controller]
+    missing = [g for g in control.GAINS + ("offset",) if g not in inst.parameters]
+    if missing:
+        raise ScenarioError([Problem(inst.where, f"{loop.controller} ({inst.type.name}) has no parameter "
+                                                 f"{', '.join(missing)}: tune tunes a PID (Kp, Ki, Kd, offset)")])
+    start = None
+    if args.start is not None:
+        texts = [s.strip() for s in args.start.split(",")]
+        if len(texts) != 3:
+            raise ScenarioError([Problem(Location("--start", None, args.start), "expected three gains KP,KI,KD")])
+        start = {}
+        for g, text in zip(control.GAINS, texts):
+            template = inst.type.unit_template(g)
+            try:
+                start[g] = to_si(text, templated(template, inst.signal_unit) if template and inst.signal_unit
+                                 else inst.type.variables[g].unit)
+            except UnitProblem as e:
+                problems.append(Problem(Location("--start", None, text), f"{g}: {e}"))
+        if problems:
+            raise ScenarioError(problems)
+    elif any(inst.parameters[g] for g in control.GAINS):
+        start = {g: float(inst.parameters[g]) for g in control.GAINS}
+
+    def show(ev):
+        ise = ev.figures["ise"]
+        _say(f"  {len(found) + 1:4d}  " + "  ".join(f"{g} {ev.gains[g]:.6g}" for g in control.GAINS)
+             + f"  ISE {ise:.6g}" + ("" if ev.status == "ok" else f"  ({ev.status}: {ev.error})"))
+        found.append(ev)
+
+    found: list = []
+    _say(f"{args.scenario}: open-loop {q['--step-current'] * 1e3:g} mA step, Ziegler-Nichols gains, "
+         + ("then Powell" if args.method == "powell" else "their ISE"))
+    result = control.tune(system, loop, args.method, q["--step-current"], start, args.ftol, args.max_evaluations,
+                          args.backend, progress=show, params=params)
+    keep = {}
+    for label, ev in ([("start", result.start)] if result.start is not None else []) + \
+            [(f"Ziegler-Nichols {k}", e) for k, e in result.ziegler_nichols.items()] + \
+            ([("Powell best", result.best)] if args.method == "powell" and result.best is not None else []):
+        changes = {(loop.controller, g): v for g, v in ev.gains.items()}
+        keep[label] = control.evaluate(system, loop, changes, args.backend, keep=True)
+    t, y = control.open_loop_step(system, loop, q["--step-current"], args.backend)
+    out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-tune"
+    data = tuning.write(out, system, loop, result, args.method, keep, (t, y))
+    units = data["units"]
+    rc = data["reaction_curve"]
+    print(f"{args.scenario}: reaction curve R_s = {rc['R_s']:.6g} {inst.unit_of('error')}/(s A), "
+          f"L_d = {rc['L_d'] * 1e3:.4g} ms")
+    rows = [(f"Ziegler-Nichols {k}", b) for k, b in data["ziegler_nichols"].items()]
+    if data["powell"]:
+        rows += [("Powell start", data["powell"]["start"]), ("Powell best", data["powell"]["best"])]
+    for label, b in rows:
+        if b is None:
+            continue
+        ise = f"{b['ise']:.6g}" if b["ise"] is not None else "failed"
+        print(f"  {label:<20} " + "  ".join(f"{g} = {b['gains'][g]:.6g} {units[g]}" for g in control.GAINS)
+              + f"  ISE = {ise} {units['ise']}")
+    if data["powell"]:
+        print(f"  Powell: {data['powell']['evaluations']} evaluations ({data['powell']['message']})")
+    if data["best"]:
+        print(f"  best: {data['best']['method']}, ISE {data['best']['ise']:.6g}")
+    print(f"results: {out}/ (gains.json, history.csv, reaction.png, tune.png)")
+    return 0
+
+
+def _compare(args) -> int:
+    from . import compare
+
+    comparison = compare.load(args.comparison)
+    out = args.out if args.out is not None else Path("results") / args.comparison.stem
+    _say(f"{args.comparison}: {len(comparison.cases)} cases")
+    rows = compare.run(comparison, out, args.fmu_dir, args.backend, say=_say)
+    unit = json.loads((out / "compare.json").read_text())["unit"]
+    print(f"{args.comparison}: {comparison.variable}")
+    print(compare.table(rows, unit))
+    print(f"results: {out}/ (compare.png, compare.csv, compare.json, one folder per case)")
+    return 0
+
+
+def _plant(args):
+    """Numerator, denominator, output unit and a description of the plant given by --model or --plant."""
+    from .errors import Location, Problem, ScenarioError
+    from .units import Unit
+
+    if args.plant is not None:
+        where = Location("--plant", None, args.plant)
+        try:
+            num, den = args.plant.split("/")
+            numerator = [float(v) for v in num.split(",")]
+            denominator = [float(v) for v in den.split(",")]
+        except ValueError:
+            raise ScenarioError([Problem(where, "expected NUM/DEN, comma-separated coefficients, highest power "
+                                                "first: '1.45e6/1,35,4.69e5'")]) from None
+        return numerator, denominator, None, f"--plant {args.plant}"
+    where = Location(str(args.model), None, "continuous")
+    try:
+        data = json.loads(args.model.read_text())
+    except OSError as e:
+        raise ScenarioError([Problem(Location(str(args.model), None, ""), f"cannot read: {e.strerror or e}")]) from None
+    except json.JSONDecodeError as e:
+        raise ScenarioError([Problem(Location(str(args.model), e.lineno, ""), f"not JSON: {e.msg}")]) from None
+    block = data.get("continuous") if isinstance(data, dict) else None
+    if not isinstance(block, dict) or "numerator" not in block or "denominator" not in block:
+        raise ScenarioError([Problem(where, "no continuous model here: give the identified.json of "
+                                            "'orchestrate identify' whose estimate has a continuous form")])
+    unit = data.get("units", {}).get("output")
+    known = {"m/s": Unit("m/s", (("m", 1), ("s", -1))), "m": Unit("m", (("m", 1),))}
+    return block["numerator"], block["denominator"], known.get(unit), f"{args.model} ({data.get('output')} per A)"
+
+
+def _vss_check(args) -> int:
+    from . import control, runner, vss_report
+    from .errors import Location, Problem, ScenarioError
+
+    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=_say)
+    loop = control.find_loop(system, args.controller)
+    inst = system.instances[loop.controller]
+    if "c1" not in inst.parameters or "order" not in inst.parameters:
+        raise ScenarioError([Problem(inst.where, f"{loop.controller} ({inst.type.name}) is not a VSS controller "
+                                                 f"(no sliding plane c1, order)")])
+    numerator, denominator, model_unit, source = _plant(args)
+    where = Location("--plant" if args.plant else str(args.model), None, "")
+    try:
+        numerator, denominator, note = control.plant_for(inst.signal_unit, numerator, denominator, model_unit)
+        conditions = control.vss_conditions(inst.parameters, numerator, denominator)
+    except ValueError as e:
+        raise ScenarioError([Problem(where, str(e))]) from None
+    out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-vss"
+    vss_report.write(out, system, loop, conditions, numerator, denominator, source, note, args.backend)
+    print(f"{args.scenario}: sliding plane of {loop.controller} against {source}" + (f", {note}" if note else ""))
+    for c in conditions:
+        print(f"  {'holds ' if c.holds else 'FAILS '} {c.equation}: {c.text}: {c.value:.6g} vs {c.bound:.6g}")
+    failed = [c for c in conditions if not c.holds]
+    print("  the sliding plane exists" if not failed else
+          f"  {len(failed)} condition{'s' if len(failed) > 1 else ''} fail: no sliding regime is guaranteed")
+    print(f"results: {out}/ (vss_check.json, phase.png, results.csv, run.json, plot.png)")
+    return 0
 
 
 def _validate(args) -> int:

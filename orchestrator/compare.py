@@ -1,0 +1,256 @@
+"""``orchestrate compare``: several scenarios (open loop, PID, VSS, ...) on one figure, with a
+table of response metrics (thesis Figures 72, 74, 75 and 80).
+
+A comparison file names the cases::
+
+    description: Velocity control, open loop vs PID vs VSS (thesis Figure 75)
+    variable: cylinder.v       # the response plotted and measured
+    current: valve.i           # the valve current (chattering index; default valve.i)
+    reference: 0.8267 in/s     # for cases without a controller (default: the controlled cases')
+    cases:
+      open loop: {scenario: step_response.yaml}
+      PID: {scenario: pid_velocity.yaml}
+      VSS: {scenario: vss_velocity.yaml, set: {controller.boundary_layer: 0.5 mm/s}}
+
+Scenario paths are relative to the file. A case with a controller is measured against the
+reference its controller gets; a case without one (the open loop) against ``reference``, held
+from the start. Results: ``compare.csv`` and ``compare.json`` (the metrics of
+:func:`orchestrator.control.metrics` per case), ``compare.png`` (response and current of every
+case), and each case's run in ``<case>/`` (results.csv, run.json, plot.png).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import control
+from .errors import Location, Problem, ScenarioError
+from .results import display, pyplot, write_run
+from .schema import _Mapping, read_yaml, suggest
+
+KEYS = ("description", "variable", "current", "reference", "cases")
+CASE_KEYS = ("scenario", "set")
+METRICS = ("delay", "rise_time", "overshoot", "settling_time", "steady_error", "steady_ripple", "ise", "chattering")
+METRIC_UNITS = {"delay": "s", "rise_time": "s", "overshoot": "%", "settling_time": "s", "steady_ripple": "%",
+                "chattering": "A/s"}
+
+
+@dataclass(frozen=True)
+class Case:
+    label: str
+    scenario: Path
+    overrides: tuple[str, ...]
+    where: Location
+
+
+@dataclass(frozen=True)
+class Comparison:
+    path: Path
+    cases: tuple[Case, ...]
+    variable: str = "cylinder.v"
+    current: str = "valve.i"
+    reference: object = None
+    reference_where: Location | None = None
+    description: str = ""
+
+
+def load(path: Path) -> Comparison:
+    """Read a comparison file; raise :class:`ScenarioError` with every problem."""
+    source = str(path)
+    data, problems, _ = read_yaml(path, "comparison")
+    if not isinstance(data, _Mapping):
+        raise ScenarioError([Problem(Location(source, 1, ""), "a comparison file is a mapping with 'cases'")])
+
+    def at(mapping, key, prefix=""):
+        return Location(source, mapping.lines.get(key), prefix + key)
+
+    for key in data:
+        if key not in KEYS:
+            problems.append(Problem(at(data, key), f"unknown key{suggest(key, KEYS)}; valid keys: {', '.join(KEYS)}"))
+    cases = []
+    raw = data.get("cases")
+    if not isinstance(raw, _Mapping) or not raw:
+        problems.append(Problem(at(data, "cases"), "missing: a mapping of case names to {scenario: FILE, set: {...}}"))
+        raw = {}
+    for label, spec in raw.items():
+        where = at(raw, str(label), "cases.")
+        if not isinstance(spec, _Mapping) or not isinstance(spec.get("scenario"), str):
+            problems.append(Problem(where, "each case is {scenario: FILE} with an optional set: {INSTANCE.PARAM: VALUE}"))
+            continue
+        for key in spec:
+            if key not in CASE_KEYS:
+                problems.append(Problem(at(spec, key, f"cases.{label}."), f"unknown key{suggest(key, CASE_KEYS)}; "
+                                                                          f"valid keys: {', '.join(CASE_KEYS)}"))
+        sets = spec.get("set") or {}
+        if not isinstance(sets, dict):
+            problems.append(Problem(at(spec, "set", f"cases.{label}."), "a mapping INSTANCE.PARAM: VALUE"))
+            sets = {}
+        scenario = (path.parent / spec["scenario"]).resolve()
+        if not scenario.is_file():
+            problems.append(Problem(at(spec, "scenario", f"cases.{label}."), f"no scenario file {spec['scenario']!r} "
+                                                                              f"(relative to {path.parent})"))
+        cases.append(Case(str(label), scenario, tuple(f"{k}={v}" for k, v in sets.items()), where))
+    for key in ("variable", "current"):
+        if key in data and not (isinstance(data[key], str) and data[key].count(".") >= 1):
+            problems.append(Problem(at(data, key), f"{key} is INSTANCE.VARIABLE, e.g. cylinder.v"))
+    if problems:
+        raise ScenarioError(problems)
+    return Comparison(path, tuple(cases), data.get("variable", "cylinder.v"), data.get("current", "valve.i"),
+                      data.get("reference"), at(data, "reference") if "reference" in data else None,
+                      data.get("description", ""))
+
+
+def _ref(text: str) -> tuple[str, str]:
+    instance, _, name = text.partition(".")
+    return instance, name
+
+
+def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend: str = "fmu",
+        say=print) -> list[dict]:
+    """Run every case (all are loaded and checked first) and write the comparison into ``out``."""
+    from . import runner
+    from .results import atomic_folder
+    from .units import UnitProblem, to_si
+
+    systems, problems = {}, []
+    for case in comparison.cases:
+        try:
+            system = runner.load(case.scenario, list(case.overrides), fmu_dir, say=say)
+        except ScenarioError as e:
+            problems.extend(Problem(p.where, f"(case {case.label!r}) {p.message}") for p in e.problems)
+            continue
+        for key, text in (("variable", comparison.variable), ("current", comparison.current)):
+            i, v = _ref(text)
+            if i not in system.instances or v not in system.instances[i].type.variables:
+                problems.append(Problem(Location(str(comparison.path), None, key),
+                                        f"case {case.label!r}: no variable {text!r} in {case.scenario.name}"))
+        systems[case.label] = system
+    if problems:
+        raise ScenarioError(problems)
+    loops = {}
+    for label, system in systems.items():
+        try:
+            loops[label] = control.find_loop(system)
+        except ScenarioError:
+            loops[label] = None
+    unit_obj = _unit_of(systems, comparison.variable)
+    unit = unit_obj.name if unit_obj is not None else "1"
+    fixed_reference = None
+    if comparison.reference is not None:
+        try:
+            fixed_reference = to_si(comparison.reference, unit_obj)
+        except UnitProblem as e:
+            raise ScenarioError([Problem(comparison.reference_where, str(e))]) from None
+
+    rows, curves = [], {}
+    for case in comparison.cases:
+        system, loop = systems[case.label], loops[case.label]
+        refs = [_ref(comparison.variable), _ref(comparison.current)]
+        if loop is not None:
+            refs.append(loop.reference)
+        system = system.recording(refs)
+        prepared, result = runner.simulate(system, backend)
+        t = result.time
+        y, u = result[comparison.variable], result[comparison.current]
+        if loop is not None:
+            r = result[".".join(loop.reference)]
+        else:
+            target = fixed_reference if fixed_reference is not None else _controlled_reference(curves)
+            if target is None:
+                raise ScenarioError([Problem(case.where, "this case has no controller, so its reference must be given: "
+                                                         "add 'reference: VALUE' to the comparison file (or put a "
+                                                         "controlled case before it)")])
+            r = np.full_like(t, target)
+        figures = control.metrics(t, r, y, u)
+        rows.append({"case": case.label, "scenario": str(case.scenario), "overrides": list(case.overrides),
+                     **{k: _clean(figures.get(k)) for k in METRICS}})
+        curves[case.label] = (t, r, y, u, result, prepared)
+        say(f"  {case.label}: done ({result.n_steps} steps, {result.wall_time:.2f} s)")
+    with atomic_folder(out) as work:
+        for case in comparison.cases:
+            *_, result, prepared = curves[case.label]
+            write_run(work / _folder(case.label), prepared, result, backend)
+        with open(work / "compare.csv", "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["case"] + [f"{k} [{METRIC_UNITS.get(k, unit if k == 'steady_error' else f'({unit})^2*s')}]"
+                                   for k in METRICS])
+            for row in rows:
+                w.writerow([row["case"]] + ["" if row[k] is None else f"{row[k]:.6g}" for k in METRICS])
+        (work / "compare.json").write_text(json.dumps({
+            "description": comparison.description, "variable": comparison.variable, "unit": unit,
+            "metric_units": {**METRIC_UNITS, "steady_error": unit, "ise": f"({unit})^2*s"},
+            "settling_band": control.SETTLING_BAND, "delay_fraction": control.DELAY_FRACTION,
+            "steady_fraction": control.STEADY_FRACTION, "cases": rows}, indent=2) + "\n")
+        _plot(work / "compare.png", comparison, curves, unit)
+    return rows
+
+
+def _unit_of(systems, ref):
+    i, v = _ref(ref)
+    system = next(iter(systems.values()))
+    inst = system.instances[i]
+    if inst.type.unit_template(v) and inst.signal_unit is not None:
+        from .units import templated
+
+        return templated(inst.type.unit_template(v), inst.signal_unit)
+    return inst.type.variables[v].unit
+
+
+def _controlled_reference(curves) -> float | None:
+    return float(next(iter(curves.values()))[1][-1]) if curves else None
+
+
+def _clean(v):
+    return None if v is None or (isinstance(v, float) and not math.isfinite(v)) else v
+
+
+def _folder(label: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", label).strip("-") or "case"
+
+
+def _plot(path: Path, comparison: Comparison, curves, unit: str) -> None:
+    plt = pyplot()
+    shown, scale = display(unit)
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 6.4), gridspec_kw={"height_ratios": [3, 2]})
+    t_end = max(c[0][-1] for c in curves.values())
+    ts, tu = (1e3, "ms") if t_end <= 1.0 else (1.0, "s")
+    first = next(iter(curves.values()))
+    axes[0].plot(first[0] * ts, first[1] * scale, "k--", linewidth=1, label="reference")
+    for label, (t, r, y, u, *_) in curves.items():
+        axes[0].plot(t * ts, y * scale, linewidth=1.1, label=label)
+        axes[1].plot(t * ts, u * 1e3, linewidth=0.9, label=label)
+    axes[0].set_ylabel(f"{comparison.variable} [{shown}]")
+    axes[1].set_ylabel(f"{comparison.current} [mA]")
+    axes[1].set_xlabel(f"time [{tu}]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+    fig.suptitle(comparison.description or comparison.path.stem, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def table(rows: list[dict], unit: str) -> str:
+    """The metrics as a text table, in engineering units."""
+    shown, scale = display(unit)
+    head = ["case", "delay [ms]", "rise [ms]", "overshoot [%]", "settling [ms]", f"steady error [{shown}]",
+            "ripple [%]", "ISE", "chattering [mA/s]"]
+    scales = {"delay": 1e3, "rise_time": 1e3, "settling_time": 1e3, "steady_error": scale, "chattering": 1e3}
+    lines = [head]
+    for row in rows:
+        cells = [row["case"]]
+        for k in METRICS:
+            v = row[k]
+            cells.append("-" if v is None else f"{v * scales.get(k, 1.0):.4g}")
+        lines.append(cells)
+    widths = [max(len(r[j]) for r in lines) for j in range(len(head))]
+    return "\n".join("  ".join(c.rjust(w) if j else c.ljust(w) for j, (c, w) in enumerate(zip(r, widths)))
+                     for r in lines)

@@ -1,0 +1,412 @@
+"""Closed-loop analyses: response metrics, Ziegler-Nichols and Powell/ISE tuning of the PID,
+and the existence conditions of the VSS sliding plane (thesis Chapter III "Control Scheme",
+Chapter IV "Control", Table I, Tables X-XI, eq 89-90).
+
+The numerics here are plain functions of arrays (tested against analytic cases); the functions
+that run co-simulations take a resolved :class:`~orchestrator.system.System` whose controller
+is found by its interface (inputs ``reference`` and ``measurement``, output ``current``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .errors import Location, Problem, ScenarioError
+
+SETTLING_BAND = 0.02
+"""Settling band, as a fraction of the reference change (2 %)."""
+DELAY_FRACTION = 0.02
+"""The response delay is the time until the output has moved this fraction of the change."""
+STEADY_FRACTION = 0.2
+"""The steady state is the last fifth of the run (steady error, ripple, chattering index)."""
+GAINS = ("Kp", "Ki", "Kd")
+
+
+# ---------------------------------------------------------------------------------------------
+# Metrics of a response
+
+
+def reference_start(t: np.ndarray, r: np.ndarray) -> float:
+    """When the reference leaves its initial value (its start for a step at ``t[0]``)."""
+    moved = np.nonzero(np.abs(r - r[0]) > 1e-9 * max(np.max(np.abs(r)), 1e-300))[0]
+    if len(moved) == 0:
+        return float(t[0])
+    k = moved[0]
+    return float(t[k - 1]) if k > 0 else float(t[0])
+
+
+def metrics(t: np.ndarray, r: np.ndarray, y: np.ndarray, u: np.ndarray | None = None,
+            band: float = SETTLING_BAND, steady_fraction: float = STEADY_FRACTION) -> dict:
+    """Figures of a response ``y`` to a reference ``r`` (both sampled at ``t``), and of the
+    control ``u`` when given:
+
+    - ``delay``: from the start of the reference change until ``y`` has moved
+      ``DELAY_FRACTION`` of the change ``r[-1] - y[0]``;
+    - ``rise_time``: from 10 % to 90 % of the change (first crossings);
+    - ``overshoot``: the largest excursion beyond the final reference, in % of the change;
+    - ``settling_time``: from the start of the change until ``y`` stays within ``band`` of the
+      final reference (``None`` if it does not by the end of the run);
+    - ``steady_error``: mean of ``r - y`` over the last ``steady_fraction`` of the run;
+    - ``steady_ripple``: peak-to-peak of ``y`` there, in % of the change (a sustained
+      oscillation shows here);
+    - ``ise``: the integral of ``(r - y)^2`` over the run (trapezoidal, Figure 11);
+    - ``chattering``: total variation of ``u`` per second over the steady state [unit of u / s].
+
+    Times are in s, relative to the start of the reference change.
+    """
+    t, r, y = (np.asarray(a, dtype=float) for a in (t, r, y))
+    change = r[-1] - y[0]
+    if change == 0:
+        raise ValueError("the reference does not differ from the initial output: no response to measure")
+    t0 = reference_start(t, r)
+    z = (y - y[0]) / change
+
+    def first(condition) -> float | None:
+        idx = np.nonzero(condition & (t >= t0))[0]
+        return float(t[idx[0]] - t0) if len(idx) else None
+
+    t10, t90 = first(z >= 0.1), first(z >= 0.9)
+    outside = np.nonzero(np.abs(y - r[-1]) > band * abs(change))[0]
+    if len(outside) == 0:
+        settling = 0.0
+    elif outside[-1] == len(t) - 1:
+        settling = None
+    else:
+        settling = float(t[outside[-1] + 1] - t0)
+    steady = t >= t[-1] - steady_fraction * (t[-1] - t[0])
+    e = r - y
+    out = {
+        "delay": first(z >= DELAY_FRACTION),
+        "rise_time": (t90 - t10) if t10 is not None and t90 is not None else None,
+        "overshoot": float(max(0.0, np.max(z) - 1.0) * 100.0),
+        "settling_time": settling,
+        "steady_error": float(np.mean(e[steady])),
+        "steady_ripple": float((np.max(y[steady]) - np.min(y[steady])) / abs(change) * 100.0),
+        "ise": ise(t, r, y),
+    }
+    if u is not None:
+        u = np.asarray(u, dtype=float)
+        span = t[steady][-1] - t[steady][0]
+        out["chattering"] = float(np.sum(np.abs(np.diff(u[steady]))) / span) if span > 0 else 0.0
+    return out
+
+
+def ise(t: np.ndarray, r: np.ndarray, y: np.ndarray) -> float:
+    """The integral of the squared error ``(r - y)^2`` over ``t`` (trapezoidal rule)."""
+    e2 = (np.asarray(r, dtype=float) - np.asarray(y, dtype=float)) ** 2
+    return float(np.sum(0.5 * (e2[1:] + e2[:-1]) * np.diff(t)))
+
+
+# ---------------------------------------------------------------------------------------------
+# Ziegler-Nichols (transient-response method, Figure 12 and Table I)
+
+
+@dataclass(frozen=True)
+class ReactionCurve:
+    """The steepest tangent of an open-loop step response (Figure 12)."""
+
+    slope: float
+    """R_s: the steepest slope per unit of the input step [unit of y / (s * unit of u)]."""
+    delay: float
+    """L_d: where the steepest tangent meets the initial value, after the step [s]."""
+    time: float
+    """Where the slope is steepest [s]."""
+    value: float
+    """The response there."""
+
+
+def reaction_curve(t: np.ndarray, y: np.ndarray, step: float, t_step: float | None = None) -> ReactionCurve:
+    """R_s and L_d of the response ``y`` to a step of size ``step`` applied at ``t_step``
+    (default ``t[0]``): the steepest slope of ``y`` (central differences, signed so that the
+    response moves the way the step pushes it) and its tangent's intercept with ``y[0]``."""
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    if step == 0:
+        raise ValueError("the step is zero")
+    t_step = float(t[0]) if t_step is None else t_step
+    slope = np.gradient(y, t) / step
+    after = t >= t_step
+    k = int(np.nonzero(after)[0][np.argmax(slope[after])])
+    if not slope[k] > 0:
+        raise ValueError("the response does not move in the direction of the step: no reaction curve "
+                         "(is the loop's sign right?)")
+    crossing = t[k] - (y[k] - y[0]) / (slope[k] * step)
+    return ReactionCurve(float(slope[k]), float(crossing - t_step), float(t[k]), float(y[k]))
+
+
+def ziegler_nichols(curve: ReactionCurve) -> dict[str, dict[str, float]]:
+    """Table I: P, PI and PID gains from R_s and L_d (continuous gains: Ki = Kp/Ti, Kd = Kp Td)."""
+    R, L = curve.slope, curve.delay
+    if not L > 0:
+        raise ValueError(f"the reaction curve's delay L_d = {L:g} s is not positive: Table I needs a delay "
+                         f"(the response starts as steeply as it ever rises)")
+    return {
+        "P": {"Kp": 1.0 / (R * L), "Ki": 0.0, "Kd": 0.0},
+        "PI": {"Kp": 0.9 / (R * L), "Ki": 0.3 / (R * L**2), "Kd": 0.0},
+        "PID": {"Kp": 1.2 / (R * L), "Ki": 0.6 / (R * L**2), "Kd": 0.6 / R},
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# VSS existence conditions (eq 89-90)
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One existence condition of the sliding plane."""
+
+    equation: str
+    text: str
+    holds: bool
+    value: float
+    bound: float
+
+
+def plant_coefficients(numerator: list[float], denominator: list[float], order: int) -> tuple[float, list[float]]:
+    """``b`` and ``a_1..a_n`` of a plant ``b / (s^n + a_n s^(n-1) + ... + a_1)``, n = ``order``
+    (coefficients highest power first, as scipy.signal has them). A numerator with zeros is
+    reduced to its value at s = 0, i.e. the zeros are ignored (eq 86 has none)."""
+    den = np.trim_zeros(np.asarray(denominator, dtype=float), "f")
+    num = np.trim_zeros(np.asarray(numerator, dtype=float), "f")
+    if len(den) != order + 1:
+        raise ValueError(f"the plant's denominator has degree {len(den) - 1}, but the sliding plane has order "
+                         f"{order}: eq 86 needs a plant of the same order as the error states")
+    if len(num) == 0 or num[-1] == 0:
+        raise ValueError("the plant's numerator is zero at s = 0 (a zero at the origin): eq 86 has no zeros")
+    b = float(num[-1] / den[0])
+    return b, [float(a) for a in (den / den[0])[::-1][:-1]]  # a_1 (the constant term) .. a_n
+
+
+def sliding_conditions(c: list[float], alpha: list[float], beta: list[float], b: float,
+                       a: list[float]) -> list[Condition]:
+    """Eq 89-90 for the error system ``x_n' = -sum a_i x_i - b u`` (x1 = r - y with a plant
+    ``y = b / (s^n + a_n s^(n-1) + ... + a_1) u``), sliding plane ``sigma = sum c_i x_i``,
+    ``c_n = 1``, and the control ``u = sum_{i<=k} psi_i x_i``.
+
+    On sigma = 0, ``sigma' = sum_{i<n} x_i (gamma_i - b psi_i)`` with ``gamma_i = c_{i-1} - a_i
+    - c_i (c_{n-1} - a_n)``, ``c_0 = 0``; sigma sigma' < 0 needs ``b alpha_i > gamma_i`` and
+    ``b beta_i < gamma_i`` for the switched states (eq 89) and ``gamma_i = 0`` for the others
+    (eq 90). The thesis writes eq 86 with ``+u`` and eq 89 with ``alpha_i >= gamma_i``; the
+    two do not agree in sign (with ``+u`` the inequalities reverse). With x1 = r - y a positive
+    current lowers x1, so ``-b u`` is right, and eq 89 then holds as the thesis states it (for
+    b = 1). Equality is the boundary of the sliding region; strict inequalities are checked.
+    """
+    n = len(a)
+    cs = list(c) + [1.0]
+    if len(cs) != n:
+        raise ValueError(f"{n} plant coefficients but a sliding plane of order {len(cs)}")
+    k = len(alpha)
+    conditions = []
+    if k > n - 1:
+        conditions.append(Condition("eq 88", f"a switching gain on x{n} (k = {k}) is outside eq 88's k <= n - 1 = "
+                                              f"{n - 1}; eq 89-90 do not cover it", False, float(k), float(n - 1)))
+        k = n - 1
+    for i in range(1, n):
+        c_prev = cs[i - 2] if i >= 2 else 0.0
+        gamma = c_prev - a[i - 1] - cs[i - 1] * (cs[n - 2] - a[n - 1])
+        if i <= k:
+            conditions.append(Condition("eq 89", f"b alpha{i} > gamma{i}", b * alpha[i - 1] > gamma,
+                                        b * alpha[i - 1], gamma))
+            conditions.append(Condition("eq 89", f"b beta{i} < gamma{i}", b * beta[i - 1] < gamma,
+                                        b * beta[i - 1], gamma))
+        else:
+            tol = 1e-9 * max(1.0, abs(c_prev), abs(a[i - 1]), abs(cs[i - 1] * (cs[n - 2] - a[n - 1])))
+            conditions.append(Condition("eq 90", f"gamma{i} = 0 (x{i} has no switching gain)", abs(gamma) <= tol,
+                                        gamma, 0.0))
+    return conditions
+
+
+# ---------------------------------------------------------------------------------------------
+# The controller in a system, and co-simulations with changed gains
+
+
+@dataclass(frozen=True)
+class Loop:
+    """Where a system's controller is and what it is connected to."""
+
+    controller: str
+    reference: tuple[str, str]
+    """The output that drives the controller's reference."""
+    measurement: tuple[str, str]
+    """The output that drives its measurement."""
+
+    @property
+    def current(self) -> tuple[str, str]:
+        return (self.controller, "current")
+
+
+def find_loop(system, controller: str | None = None, where: str = "--controller") -> Loop:
+    """The loop of ``controller`` (or of the system's only controller)."""
+    candidates = [name for name, inst in system.instances.items()
+                  if {"reference", "measurement"} <= set(inst.type.inputs) and "current" in inst.type.outputs]
+    if controller is None:
+        if len(candidates) != 1:
+            what = "no controller" if not candidates else f"{len(candidates)} controllers ({', '.join(candidates)})"
+            raise ScenarioError([Problem(Location(str(system.scenario.path), None, where),
+                                         f"the scenario has {what}; a closed-loop analysis needs one "
+                                         f"{'(choose it with --controller)' if candidates else ''}".rstrip())])
+        controller = candidates[0]
+    elif controller not in candidates:
+        raise ScenarioError([Problem(Location(where, None, controller),
+                                     f"{controller!r} is not a controller in the scenario; controllers: "
+                                     f"{', '.join(candidates) or 'none'}")])
+    drivers = {link.dst: link.src for link in system.links}
+    missing = [v for v in ("reference", "measurement") if (controller, v) not in drivers]
+    if missing:
+        raise ScenarioError([Problem(system.instances[controller].where,
+                                     f"{controller}.{' and '.join(missing)} not connected; a closed loop needs the "
+                                     f"reference and the measurement connected")])
+    return Loop(controller, drivers[(controller, "reference")], drivers[(controller, "measurement")])
+
+
+def with_parameters(system, changes: dict[tuple[str, str], object]):
+    """The same system with some instance parameters changed (SI values)."""
+    instances = dict(system.instances)
+    for (name, pname), value in changes.items():
+        inst = instances[name]
+        instances[name] = dataclasses.replace(inst, parameters={**inst.parameters, pname: value})
+    return dataclasses.replace(system, instances=instances)
+
+
+@dataclass
+class Evaluation:
+    """One closed-loop co-simulation and its figures."""
+
+    gains: dict[str, float]
+    figures: dict
+    status: str = "ok"
+    error: str = ""
+    result: object = None
+
+
+def evaluate(system, loop: Loop, changes: dict[tuple[str, str], object], backend: str = "fmu",
+             keep: bool = False) -> Evaluation:
+    """Run ``system`` with ``changes`` and measure the loop; a failed run is an evaluation with
+    status ``failed`` (its ISE is infinite), never an exception."""
+    from . import runner
+    from .errors import SimulationError
+
+    gains = {p: float(v) for (i, p), v in changes.items() if i == loop.controller}
+    run = with_parameters(system, changes).recording([loop.reference, loop.measurement, loop.current])
+    try:
+        _, result = runner.simulate(run, backend)
+    except SimulationError as e:
+        return Evaluation(gains, {"ise": math.inf}, "failed", " | ".join(str(e).splitlines()))
+    t = result.time
+    r, y, u = (result[".".join(ref)] for ref in (loop.reference, loop.measurement, loop.current))
+    try:
+        figures = metrics(t, r, y, u)
+    except ValueError as e:
+        return Evaluation(gains, {"ise": ise(t, r, y)}, "failed", str(e), result if keep else None)
+    return Evaluation(gains, figures, result=result if keep else None)
+
+
+def open_loop_step(system, loop: Loop, current: float, backend: str = "fmu"):
+    """The open-loop response to a ``current`` step at the start: the controller with zero gains
+    and ``current`` as its offset (so nothing else in the scenario changes)."""
+    from . import runner
+
+    changes = {(loop.controller, g): 0.0 for g in GAINS}
+    changes[(loop.controller, "offset")] = current
+    run = with_parameters(system, changes).recording([loop.measurement, loop.current])
+    _, result = runner.simulate(run, backend)
+    return result.time, result[".".join(loop.measurement)]
+
+
+@dataclass
+class Tuning:
+    """What ``tune`` found."""
+
+    reaction: ReactionCurve | None
+    step_current: float
+    ziegler_nichols: dict[str, Evaluation]
+    start: Evaluation | None
+    history: list[Evaluation]
+    best: Evaluation | None
+    message: str = ""
+
+
+def tune(system, loop: Loop, method: str, step_current: float, start: dict[str, float] | None = None,
+         ftol: float = 0.01, max_evaluations: int = 200, backend: str = "fmu",
+         progress: Callable[[Evaluation], None] | None = None, params: tuple[str, ...] = GAINS) -> Tuning:
+    """Ziegler-Nichols gains from the open-loop step response (always, for comparison) and, for
+    ``method == "powell"``, Powell's minimisation of the ISE over the gains ``params`` (all of
+    Kp, Ki, Kd by default; the others stay at their start), each evaluation a co-simulation, from
+    ``start`` (default: the Ziegler-Nichols PID gains).
+
+    The gains are scaled by the starting gains (Ziegler-Nichols' where a start is zero), so that
+    Powell's unit first steps move each gain by its own size; ``ftol`` is the relative change
+    of the ISE at which Powell stops (the thesis used 0.01, Appendix L).
+    """
+    from scipy.optimize import minimize
+
+    t, y = open_loop_step(system, loop, step_current, backend)
+    reaction = reaction_curve(t, y, step_current)
+    zn = {name: evaluate(system, loop, {(loop.controller, g): v for g, v in gains.items()}, backend)
+          for name, gains in ziegler_nichols(reaction).items()}
+    if method == "ziegler-nichols":
+        best = min(zn.values(), key=lambda e: e.figures["ise"])
+        return Tuning(reaction, step_current, zn, None, [], best)
+
+    x0 = dict(start) if start is not None else dict(zn["PID"].gains)
+    free = [g for g in GAINS if g in params]
+    scale = np.array([abs(x0[g]) or abs(zn["PID"].gains[g]) or 1.0 for g in free])
+    history: list[Evaluation] = []
+    cache: dict[tuple, float] = {}
+    worst = [0.0]
+
+    def cost(x: np.ndarray) -> float:
+        gains = {**{g: float(x0[g]) for g in GAINS}, **{g: float(v) for g, v in zip(free, x * scale)}}
+        key = tuple(gains.values())
+        if key in cache:
+            return cache[key]
+        ev = evaluate(system, loop, {(loop.controller, g): v for g, v in gains.items()}, backend)
+        history.append(ev)
+        if progress is not None:
+            progress(ev)
+        j = ev.figures["ise"]
+        if math.isfinite(j):
+            worst[0] = max(worst[0], j)
+        else:  # a failed run costs more than any run that completed (Powell needs finite values)
+            j = 10.0 * worst[0] + 1.0
+        cache[key] = j
+        return j
+
+    x_start = np.array([x0[g] for g in free]) / scale
+    cost(x_start)
+    found = minimize(cost, x_start, method="Powell",
+                     options={"ftol": ftol, "xtol": 1e-3, "maxfev": max_evaluations, "disp": False})
+    ok = [e for e in history if e.status == "ok"]
+    best = min(ok, key=lambda e: e.figures["ise"]) if ok else None
+    return Tuning(reaction, step_current, zn, history[0], history, best, str(found.message))
+
+
+def vss_conditions(params: dict, numerator: list[float], denominator: list[float]) -> list[Condition]:
+    """Eq 89-90 for a VSS controller's parameters (SI, as in the resolved system) and a plant
+    ``numerator / denominator`` from the current to the measurement (SI)."""
+    order = int(params["order"])
+    b, a = plant_coefficients(numerator, denominator, order)
+    c = [params["c1"]] + ([params["c2"]] if order == 3 else [])
+    alpha, beta = [params["alpha1"]], [params["beta1"]]
+    if params.get("alpha2", 0.0) or params.get("beta2", 0.0):
+        alpha.append(params["alpha2"])
+        beta.append(params["beta2"])
+    return sliding_conditions(c, alpha, beta, b, a)
+
+
+def plant_for(measurement_unit, numerator: list[float], denominator: list[float], model_unit) -> tuple[list, list, str]:
+    """The plant to ``measurement_unit`` from a model to ``model_unit`` per A: the same if the
+    units agree, integrated once (denominator times s) for a velocity model and a position loop."""
+    if model_unit is None or measurement_unit is None or model_unit.same_dimension(measurement_unit):
+        return list(numerator), list(denominator), ""
+    exps = dict(model_unit.exponents)
+    target = dict(measurement_unit.exponents)
+    exps["s"] = exps.get("s", 0) + 1
+    if {k: v for k, v in exps.items() if v} == {k: v for k, v in target.items() if v}:
+        return list(numerator), list(denominator) + [0.0], "integrated once (a velocity model, a position loop)"
+    raise ValueError(f"the model's output is in {model_unit.name} per A, but the controller measures "
+                     f"{measurement_unit.name}: give a model of the measured variable")
