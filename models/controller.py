@@ -5,7 +5,11 @@ position, chosen by the scenario's connections) and drive the valve ``current``.
 
 - **sampling**: samples at ``t_k = k * sample_time`` from the start; a sample due in a step
   ``[t, t + h)`` uses the inputs held at ``t``, and the output is held between samples (zero-order
-  hold). The output of a sample reaches the valve at the next communication point, so the loop
+  hold). Differences of the measurement are divided by the time between the measurements
+  actually used (the communication points), which is the sample time when it is a multiple of
+  the master's step; otherwise it alternates (0.1 ms samples of 57 us steps use measurements
+  57 or 114 us apart), and dividing by the sample time, as the thesis's formulas do, would
+  make the derivatives 0.57 and 1.14 times the true one in turn. The output of a sample reaches the valve at the next communication point, so the loop
   has the co-simulation's one-step delay (one master step, 57 us with 10-inch lines) on top of
   the sample hold; the thesis's programs had the same (``PID`` before ``rk4``).
 - **saturation** at +-``saturation`` (the thesis's simulation clamps at the rated 20 mA,
@@ -42,8 +46,9 @@ model's units those are ``Ki = 0.44/T``, ``Kd = 39.6 T``.
 Before the first sample the past is the first measurement held (no kick) or, on the error, zero.
 
 **VSS.** Error states ``x1 = r - c``, ``x2 = (x1[n] - x1[n-1]) / T``, ``x3 = (x2[n] - x2[n-1]) / T``
-(Appendices P and R), sliding plane ``sigma = c1 x1 + x2`` (``order: 2``) or ``c1 x1 + c2 x2 +
-x3`` (``order: 3``), eq 87 with ``c_n = 1``, and eq 88's control
+(Appendices P and R; T the time between the measurements, see above), sliding plane
+``sigma = c1 x1 + x2`` (``order: 2``) or ``c1 x1 + c2 x2 + x3`` (``order: 3``), eq 87 with
+``c_n = 1``, and eq 88's control
 
     u = psi1 x1 + psi2 x2 + delta0 sgn(sigma),   psi_i = alpha_i if x_i sigma > 0 else beta_i.
 
@@ -128,21 +133,26 @@ class SampledController(Model):
         self.current = self.control + p.offset
 
     def _sample(self, t: float) -> None:
+        """One sample with the inputs held since ``t`` (when the measurement was taken)."""
         r, c = self.reference, self.measurement
         if not (math.isfinite(r) and math.isfinite(c)):
             raise StepError(f"non-finite input at t = {t:.9g} s: reference = {r!r}, measurement = {c!r}")
         if self._rng is not None:
             c = c + self.params.noise_std * float(self._rng.standard_normal())
         self.error = r - c
-        self.control = self.law(r, c)
+        if self._first:
+            self._tau = t - self.params.sample_time  # as if sampled one period before
+        dt, self._tau = t - self._tau, t
+        self.control = self.law(r, c, dt)
         self._first = False
 
     def clamp(self, u: float) -> float:
         s = self.params.saturation
         return s if u > s else -s if u < -s else u
 
-    def law(self, r: float, c: float) -> float:  # pragma: no cover - abstract
-        """The clamped control for a sample with reference ``r`` and measurement ``c``."""
+    def law(self, r: float, c: float, dt: float) -> float:  # pragma: no cover - abstract
+        """The clamped control for a sample with reference ``r`` and measurement ``c``, taken
+        ``dt`` after the previous sample's (0 if both came from one communication point)."""
         raise NotImplementedError
 
 
@@ -168,26 +178,26 @@ class PIDController(SampledController):
     DESCRIPTION = "Discrete PID controller (thesis eq 79-85), incremental or positional, sampled, saturated"
 
     def reset(self) -> None:
-        self._s1 = self._s2 = self._s0 = 0.0
+        self._s1 = self._s0 = self._d1 = 0.0
         self._integral = 0.0
 
-    def law(self, r: float, c: float) -> float:
+    def law(self, r: float, c: float, dt: float) -> float:
         p = self.params
-        ki, kd = p.Ki * p.sample_time, p.Kd / p.sample_time
         e = r - c
         s = -c if p.proportional_on == "measurement" else e  # what P and D act on
         if self._first:  # the past: the first measurement held (no kick), or no error before the start
-            self._s0 = self._s1 = self._s2 = s if p.proportional_on == "measurement" else 0.0
+            self._s0 = self._s1 = s if p.proportional_on == "measurement" else 0.0
+        d = (s - self._s1) / dt if dt > 0 else self._d1  # the derivative of s; kd (s - 2 s1 + s2) = Kd (d - d1)
         if p.form == "incremental":
-            dm = p.Kp * (s - self._s1) + ki * e + kd * (s - 2 * self._s1 + self._s2)
+            dm = p.Kp * (s - self._s1) + p.Ki * p.sample_time * e + p.Kd * (d - self._d1)
             u = self.clamp(self.control + dm)
         else:
             integral = self._integral + e
-            raw = p.Kp * (s - self._s0) + ki * integral + kd * (s - self._s1)
+            raw = p.Kp * (s - self._s0) + p.Ki * p.sample_time * integral + p.Kd * d
             u = self.clamp(raw)
             if u == raw:
                 self._integral = integral
-        self._s2, self._s1 = self._s1, s
+        self._s1, self._d1 = s, d
         return u
 
 
@@ -229,17 +239,20 @@ class VSSController(SampledController):
 
     def reset(self) -> None:
         self._x1 = self._x2 = 0.0
+        self._dt = self.params.sample_time
         self.x2 = self.x3 = self.sigma = 0.0
 
-    def law(self, r: float, c: float) -> float:
+    def law(self, r: float, c: float, dt: float) -> float:
         p = self.params
-        T = p.sample_time
         x1 = r - c
         if self._first:  # no past yet: derivatives start at 0 (Appendix R: X2 := 0; X3 := 0)
             x2 = x3 = 0.0
-        else:
-            x2 = (x1 - self._x1) / T
-            x3 = (x2 - self._x2) / T
+        elif dt > 0:  # backward differences over the time between the measurements
+            x2 = (x1 - self._x1) / dt
+            x3 = (x2 - self._x2) / (0.5 * (dt + self._dt))
+            self._dt = dt
+        else:  # a second sample from the same communication point: nothing new
+            x2, x3 = self._x2, self.x3
         self._x1, self._x2 = x1, x2
         sigma = p.c1 * x1 + (x2 if p.order == 2 else p.c2 * x2 + x3)
         self.x2, self.x3, self.sigma = x2, (x3 if p.order == 3 else 0.0), sigma / p.c1

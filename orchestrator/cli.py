@@ -120,9 +120,10 @@ def parser() -> argparse.ArgumentParser:
                                          "(eq 89-90) against a plant model, and plot its phase portrait")
     _add_common(p)
     p.add_argument("--controller", default=None, help="the VSS instance (default: the scenario's only controller)")
-    model = p.add_mutually_exclusive_group(required=True)
+    model = p.add_mutually_exclusive_group()
     model.add_argument("--model", type=Path, default=None,
-                       help="identified.json from 'orchestrate identify' (its estimated continuous model)")
+                       help="identified.json from 'orchestrate identify' (its estimated continuous model; "
+                            "default: the scenario's 'plant')")
     model.add_argument("--plant", default=None, metavar="NUM/DEN",
                        help="plant from current [A] to the measurement, SI, coefficients highest power first: "
                             "'1.45e6/1,35,4.69e5'")
@@ -404,11 +405,19 @@ def _compare(args) -> int:
     return 0
 
 
-def _plant(args):
-    """Numerator, denominator, output unit and a description of the plant given by --model or --plant."""
+def _plant(args, system):
+    """Numerator, denominator, output unit and a description of the plant given by --model,
+    --plant or the scenario's ``plant``."""
     from .errors import Location, Problem, ScenarioError
     from .units import Unit
 
+    if args.plant is None and args.model is None:
+        plant = system.scenario.plant
+        if plant is None:
+            raise ScenarioError([Problem(Location(str(system.scenario.path), None, "plant"),
+                                         "no plant model: give --model identified.json, --plant NUM/DEN, or a "
+                                         "'plant: {numerator: [...], denominator: [...]}' in the scenario")])
+        return list(plant.numerator), list(plant.denominator), None, f"{plant.where}"
     if args.plant is not None:
         where = Location("--plant", None, args.plant)
         try:
@@ -445,8 +454,9 @@ def _vss_check(args) -> int:
     if "c1" not in inst.parameters or "order" not in inst.parameters:
         raise ScenarioError([Problem(inst.where, f"{loop.controller} ({inst.type.name}) is not a VSS controller "
                                                  f"(no sliding plane c1, order)")])
-    numerator, denominator, model_unit, source = _plant(args)
-    where = Location("--plant" if args.plant else str(args.model), None, "")
+    numerator, denominator, model_unit, source = _plant(args, system)
+    where = (Location("--plant", None, args.plant) if args.plant else Location(str(args.model), None, "") if args.model
+             else system.scenario.plant.where)
     try:
         numerator, denominator, note = control.plant_for(inst.signal_unit, numerator, denominator, model_unit)
         conditions = control.vss_conditions(inst.parameters, numerator, denominator)

@@ -134,12 +134,8 @@ def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend:
         systems[case.label] = system
     if problems:
         raise ScenarioError(problems)
-    loops = {}
-    for label, system in systems.items():
-        try:
-            loops[label] = control.find_loop(system)
-        except ScenarioError:
-            loops[label] = None
+    loops = {label: control.find_loop(system) if control.controllers(system) else None
+             for label, system in systems.items()}
     unit_obj = _unit_of(systems, comparison.variable)
     unit = unit_obj.name if unit_obj is not None else "1"
     fixed_reference = None
@@ -168,7 +164,10 @@ def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend:
                                                          "add 'reference: VALUE' to the comparison file (or put a "
                                                          "controlled case before it)")])
             r = np.full_like(t, target)
-        figures = control.metrics(t, r, y, u)
+        try:
+            figures = control.metrics(t, r, y, u)
+        except ValueError as e:
+            raise ScenarioError([Problem(case.where, f"{e} ({comparison.variable} against its reference)")]) from None
         rows.append({"case": case.label, "scenario": str(case.scenario), "overrides": list(case.overrides),
                      **{k: _clean(figures.get(k)) for k in METRICS}})
         curves[case.label] = (t, r, y, u, result, prepared)

@@ -239,10 +239,15 @@ class Loop:
         return (self.controller, "current")
 
 
+def controllers(system) -> list[str]:
+    """The instances that are controllers: inputs ``reference`` and ``measurement``, output ``current``."""
+    return [name for name, inst in system.instances.items()
+            if {"reference", "measurement"} <= set(inst.type.inputs) and "current" in inst.type.outputs]
+
+
 def find_loop(system, controller: str | None = None, where: str = "--controller") -> Loop:
     """The loop of ``controller`` (or of the system's only controller)."""
-    candidates = [name for name, inst in system.instances.items()
-                  if {"reference", "measurement"} <= set(inst.type.inputs) and "current" in inst.type.outputs]
+    candidates = controllers(system)
     if controller is None:
         if len(candidates) != 1:
             what = "no controller" if not candidates else f"{len(candidates)} controllers ({', '.join(candidates)})"

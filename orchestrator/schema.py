@@ -16,6 +16,7 @@ A scenario is YAML (read with PyYAML's safe loader only)::
       - [signal.y, valve.i]                                # output -> input
       - [valve.A, line_a.a]                                # a Q-type and a C-type port
     record: [valve.i, cylinder.v, cylinder.x]              # optional; default: see system.py
+    plant: {numerator: [1.45e6], denominator: [1, 35, 4.69e5]}  # optional: for vss-check
 
 Unknown keys are errors (with the valid ones and a guess), so a typo never passes silently.
 This module checks structure and types; :mod:`orchestrator.system` checks the contents against
@@ -25,6 +26,7 @@ the component types (names, ports, units, connectivity). Both report through
 
 from __future__ import annotations
 
+import math
 import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,7 +36,7 @@ import yaml
 
 from .errors import Location, Problem, ScenarioError
 
-TOP_LEVEL_KEYS = ("description", "start_time", "stop_time", "step", "components", "connections", "record")
+TOP_LEVEL_KEYS = ("description", "start_time", "stop_time", "step", "components", "connections", "record", "plant")
 COMPONENT_KEYS = ("type", "parameters", "description")
 
 
@@ -126,6 +128,17 @@ class Scenario:
     record: tuple[Value, ...] | None
     text: str = field(repr=False, default="")
     overrides: tuple[str, ...] = ()
+    plant: "Plant | None" = None
+    """An optional model of a control loop's plant (``orchestrate vss-check`` uses it)."""
+
+
+@dataclass(frozen=True)
+class Plant:
+    """A transfer function from the valve current [A] to the measured variable, SI."""
+
+    numerator: tuple[float, ...]
+    denominator: tuple[float, ...]
+    where: Location
 
 
 def suggest(word: str, choices: list[str] | tuple[str, ...]) -> str:
@@ -267,6 +280,27 @@ def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
         else:
             record = tuple(Value(r.strip(), at(raw_record.lines[i], f"record[{i}]")) for i, r in enumerate(raw_record))
 
+    plant = None
+    if "plant" in data:
+        raw = data["plant"]
+        where = at(line_of(data, "plant"), "plant")
+
+        def number(v):  # YAML reads 1.45e6 (no sign in the exponent) as text
+            if isinstance(v, bool) or not isinstance(v, (int, float, str)) or not math.isfinite(float(v)):
+                raise ValueError(v)
+            return float(v)
+
+        try:
+            if not (isinstance(raw, dict) and set(raw) == {"numerator", "denominator"}
+                    and all(isinstance(raw[k], list) and raw[k] for k in raw)):
+                raise ValueError(raw)
+            plant = Plant(tuple(map(number, raw["numerator"])), tuple(map(number, raw["denominator"])), where)
+        except ValueError:
+            plant = None
+        if plant is None:
+            problems.append(Problem(where, "a model of the loop's plant, from the current [A] to the measurement, "
+                                           "SI: {numerator: [b0], denominator: [1, a2, a1]} (highest power first)"))
+
     for text_override in overrides:
         where = Location("--set", None, text_override)
         target, sep, value_text = text_override.partition("=")
@@ -288,4 +322,4 @@ def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
     if problems:
         raise ScenarioError(problems)
     return Scenario(path, description, start, stop, step, components, tuple(connections), record, text,
-                    tuple(overrides))
+                    tuple(overrides), plant)

@@ -7,4 +7,5 @@ current: valve.i
 cases:
   PID: {scenario: pid_position.yaml}
   VSS: {scenario: vss_position.yaml}
-  VSS, boundary layer 2 mm: {scenario: vss_position.yaml, set: {controller.boundary_layer: 2 mm}}
+  VSS, boundary layer 0.1 mm: {scenario: vss_position.yaml, set: {controller.boundary_layer: 0.1 mm}}
+  VSS, eq 122 (no delta0): {scenario: vss_position.yaml, set: {controller.delta0: 0 mA}}

@@ -8,9 +8,13 @@
 # The servo system of step_response.yaml (Table II, Appendix E's volumes, 10-inch lines, 4 sections).
 #
 # The thesis's law: sigma = 495630.6 x1 + 60 x2 + x3 (eq 121), u = psi1 x1 + psi2 x2 (eq 122),
-# psi1 = 10 / -800 (eq 123), psi2 = 40 / -4 (eq 124), in mA and in. Pure switching (boundary_layer
-# 0), as the thesis; the boundary layer is the cure for its chattering:
-#   orchestrate run scenarios/vss_position.yaml --set controller.boundary_layer='LAYER'
+# psi1 = 10 / -800 (eq 123), psi2 = 40 / -4 (eq 124), in mA and in, plus eq 88's
+# delta0 sgn(sigma) with delta0 = 0.5 mA. Without it (--set controller.delta0=0, the thesis's
+# eq 122) the piston creeps and stops 0.35 mm short: eq 88 has no integral action, and once
+# psi1 x1 is small Coulomb friction holds the piston. With it, pure
+# switching (boundary_layer 0, as the thesis) settles and then chatters by +-delta0 at every
+# sample; the boundary layer is the cure:
+#   orchestrate run scenarios/vss_position.yaml --set controller.boundary_layer='0.1 mm'
 description: VSS position control, 1-inch step, 10-inch lines (thesis eq 121-124, Figure 77)
 stop_time: 1 s
 step: auto
@@ -33,6 +37,7 @@ components:
       beta1: -800 mA/in
       alpha2: 40 mA*s/in
       beta2: -4 mA*s/in
+      delta0: 0.5 mA
       boundary_layer: 0 in
   valve:
     type: Servovalve
@@ -70,3 +75,7 @@ connections:
   - [line_b.b, valve.B]
 
 record: [reference.y, cylinder.x, controller.current, controller.error, controller.x2, controller.x3, controller.sigma, cylinder.v]
+
+# The plant for orchestrate vss-check: the 10-inch system's velocity per current as the pulse
+# test identifies it (orchestrate identify scenarios/pulse_test.yaml: 109 Hz, damping 0.026), integrated once for the position; SI.
+plant: {numerator: [1.4516e6], denominator: [1, 35.02, 4.6867e5, 0]}

@@ -72,4 +72,8 @@ connections:
   - [cylinder.B, line_b.a]
   - [line_b.b, valve.B]
 
-record: [reference.y, cylinder.v, controller.current, controller.error, controller.x2, controller.sigma]
+record: [reference.y, cylinder.v, controller.current, controller.error, controller.x2]
+
+# The plant for orchestrate vss-check: the 10-inch system's velocity per current as the pulse
+# test identifies it (orchestrate identify scenarios/pulse_test.yaml: 109 Hz, damping 0.026); SI.
+plant: {numerator: [1.4516e6], denominator: [1, 35.02, 4.6867e5]}

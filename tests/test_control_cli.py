@@ -174,3 +174,17 @@ def test_vss_check_refuses_bad_models(fmu_dir, args, expected, tmp_path):
     assert expected in done.stderr and "Traceback" not in done.stderr
     done = orchestrate("vss-check", SCENARIOS / "pid_velocity.yaml", "--plant", "1/1,2,3", "--out", tmp_path / "x")
     assert done.returncode == 2 and "is not a VSS controller" in done.stderr
+
+
+def test_vss_check_uses_the_scenario_plant_and_checks_it(fmu_dir, write_scenario, tmp_path):
+    done = orchestrate("vss-check", SCENARIOS / "vss_position.yaml", "--out", tmp_path / "v")
+    assert done.returncode == 0, done.stderr
+    assert "vss_position.yaml:" in done.stdout and "plant" in done.stdout and "the sliding plane exists" in done.stdout
+    text = (SCENARIOS / "vss_position.yaml").read_text()
+    bad = text.replace("plant: {numerator: [1.4516e6], denominator: [1, 35.02, 4.6867e5, 0]}",
+                       "plant: {numerator: [1.4516e6], denominator: [1, x, 4.6867e5, 0]}")
+    done = orchestrate("vss-check", write_scenario(bad), "--out", tmp_path / "x")
+    assert done.returncode == 2 and "plant: a model of the loop's plant" in done.stderr
+    none = text[:text.index("# The plant for orchestrate vss-check")]
+    done = orchestrate("vss-check", write_scenario(none, "noplant.yaml"), "--out", tmp_path / "x")
+    assert done.returncode == 2 and "no plant model: give --model identified.json" in done.stderr
