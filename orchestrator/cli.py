@@ -13,7 +13,9 @@ Exit codes: 0 success, 1 the simulation failed, 2 the scenario or the command li
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -106,6 +108,14 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--ftol", type=float, default=0.01,
                    help="stop when the ISE changes by less than this fraction (default: 0.01, as the thesis)")
     p.add_argument("--max-evaluations", type=int, default=200, help="at most this many co-simulations (default 200)")
+    p.add_argument("--seed-grid", action="store_true",
+                   help="first evaluate every combination of 1/3, 1 and 3 times the start of each varied gain, "
+                        "and start Powell from the best")
+    workers = p.add_mutually_exclusive_group()
+    workers.add_argument("--workers", type=int, default=1,
+                         help="run the independent evaluations (Ziegler-Nichols, the seed grid) on this many local "
+                              "Dask workers (default 1: in this process)")
+    workers.add_argument("--scheduler", default=None, help="... or on the Dask cluster at this address")
     p.add_argument("--out", type=Path, default=None, help="result folder (default: results/<scenario name>-tune)")
     p.add_argument("--backend", choices=("fmu", "in-process"), default="fmu", help=argparse.SUPPRESS)
 
@@ -318,6 +328,8 @@ def _tune(args) -> int:
         problems.append(Problem(Location("--ftol", None, str(args.ftol)), "must be > 0"))
     if args.max_evaluations < 1:
         problems.append(Problem(Location("--max-evaluations", None, str(args.max_evaluations)), "must be >= 1"))
+    if args.workers < 1:
+        problems.append(Problem(Location("--workers", None, str(args.workers)), "must be at least 1"))
     params = tuple(g.strip() for g in args.params.split(",") if g.strip())
     wrong = [g for g in params if g not in control.GAINS]
     if wrong or not params:
@@ -359,8 +371,25 @@ def _tune(args) -> int:
     found: list = []
     _say(f"{args.scenario}: open-loop {q['--step-current'] * 1e3:g} mA step, Ziegler-Nichols gains, "
          + ("then Powell" if args.method == "powell" else "their ISE"))
-    result = control.tune(system, loop, args.method, q["--step-current"], start, args.ftol, args.max_evaluations,
-                          args.backend, progress=show, params=params)
+    with contextlib.ExitStack() as stack:
+        batch = None
+        if args.workers > 1 or args.scheduler:
+            from .parallel import dask_client
+
+            client = stack.enter_context(dask_client(args.workers, args.scheduler))
+            fmu = str(args.fmu_dir.resolve()) if args.fmu_dir else os.environ.get("SERVO_FMU_DIR")
+            scenario = str(args.scenario.resolve())
+
+            def batch(gain_sets):
+                futures = client.map(control.evaluate_task, [scenario] * len(gain_sets),
+                                     [list(args.overrides)] * len(gain_sets), [fmu] * len(gain_sets),
+                                     [loop.controller] * len(gain_sets), gain_sets,
+                                     [args.backend] * len(gain_sets), pure=False)
+                return client.gather(futures)
+
+            _say(f"  independent evaluations on {len(client.scheduler_info()['workers'])} Dask workers")
+        result = control.tune(system, loop, args.method, q["--step-current"], start, args.ftol, args.max_evaluations,
+                              args.backend, progress=show, params=params, batch=batch, seed_grid=args.seed_grid)
     keep = {}
     for label, ev in ([("start", result.start)] if result.start is not None else []) + \
             [(f"Ziegler-Nichols {k}", e) for k, e in result.ziegler_nichols.items()] + \

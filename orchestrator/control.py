@@ -322,6 +322,30 @@ def open_loop_step(system, loop: Loop, current: float, backend: str = "fmu"):
     return result.time, result[".".join(loop.measurement)]
 
 
+def evaluate_task(scenario: str, overrides: list[str], fmu_dir: str | None, controller: str,
+                  gains: dict[str, float], backend: str = "fmu") -> Evaluation:
+    """One evaluation in a worker process, the scenario loaded there; never raises (a failure
+    is a failed evaluation)."""
+    from pathlib import Path
+
+    from . import runner
+
+    try:
+        system = runner.load(scenario, overrides, Path(fmu_dir) if fmu_dir else None, build=False,
+                             say=lambda message: None)
+        loop = find_loop(system, controller)
+        return evaluate(system, loop, {(controller, g): v for g, v in gains.items()}, backend)
+    except Exception as e:  # noqa: BLE001 - reported as the evaluation's error
+        return Evaluation(dict(gains), {"ise": math.inf}, "failed", " | ".join(str(e).splitlines()))
+
+
+Batch = Callable[[list[dict[str, float]]], list[Evaluation]]
+"""Evaluates several gain sets (independent co-simulations), e.g. on Dask workers."""
+
+SEED_FACTORS = (1 / 3, 1.0, 3.0)
+"""Grid seeding: each free gain at these multiples of its start (of Ziegler-Nichols' if zero)."""
+
+
 @dataclass
 class Tuning:
     """What ``tune`` found."""
@@ -333,11 +357,13 @@ class Tuning:
     history: list[Evaluation]
     best: Evaluation | None
     message: str = ""
+    seeds: list[Evaluation] = dataclasses.field(default_factory=list)
 
 
 def tune(system, loop: Loop, method: str, step_current: float, start: dict[str, float] | None = None,
          ftol: float = 0.01, max_evaluations: int = 200, backend: str = "fmu",
-         progress: Callable[[Evaluation], None] | None = None, params: tuple[str, ...] = GAINS) -> Tuning:
+         progress: Callable[[Evaluation], None] | None = None, params: tuple[str, ...] = GAINS,
+         batch: Batch | None = None, seed_grid: bool = False) -> Tuning:
     """Ziegler-Nichols gains from the open-loop step response (always, for comparison) and, for
     ``method == "powell"``, Powell's minimisation of the ISE over the gains ``params`` (all of
     Kp, Ki, Kd by default; the others stay at their start), each evaluation a co-simulation, from
@@ -346,19 +372,41 @@ def tune(system, loop: Loop, method: str, step_current: float, start: dict[str, 
     The gains are scaled by the starting gains (Ziegler-Nichols' where a start is zero), so that
     Powell's unit first steps move each gain by its own size; ``ftol`` is the relative change
     of the ISE at which Powell stops (the thesis used 0.01, Appendix L).
+
+    Independent evaluations (the three Ziegler-Nichols closed loops, and with ``seed_grid`` a
+    grid of ``SEED_FACTORS`` around the start from whose best Powell then starts) go through
+    ``batch`` (default: one after the other, here).
     """
+    from itertools import product
+
     from scipy.optimize import minimize
 
+    def serial(gain_sets):
+        return [evaluate(system, loop, {(loop.controller, g): v for g, v in gains.items()}, backend)
+                for gains in gain_sets]
+
+    run_batch = batch or serial
     t, y = open_loop_step(system, loop, step_current, backend)
     reaction = reaction_curve(t, y, step_current)
-    zn = {name: evaluate(system, loop, {(loop.controller, g): v for g, v in gains.items()}, backend)
-          for name, gains in ziegler_nichols(reaction).items()}
+    zn_gains = ziegler_nichols(reaction)
+    zn = dict(zip(zn_gains, run_batch(list(zn_gains.values()))))
     if method == "ziegler-nichols":
         best = min(zn.values(), key=lambda e: e.figures["ise"])
         return Tuning(reaction, step_current, zn, None, [], best)
 
     x0 = dict(start) if start is not None else dict(zn["PID"].gains)
     free = [g for g in GAINS if g in params]
+    seeds: list[Evaluation] = []
+    if seed_grid:
+        base = {g: x0[g] or zn["PID"].gains[g] for g in free}
+        seeds = run_batch([{**x0, **{g: f * base[g] for g, f in zip(free, factors)}}
+                           for factors in product(SEED_FACTORS, repeat=len(free))])
+        if progress is not None:
+            for ev in seeds:
+                progress(ev)
+        ok = [e for e in seeds if e.status == "ok"]
+        if ok:
+            x0 = dict(min(ok, key=lambda e: e.figures["ise"]).gains)
     scale = np.array([abs(x0[g]) or abs(zn["PID"].gains[g]) or 1.0 for g in free])
     history: list[Evaluation] = []
     cache: dict[tuple, float] = {}
@@ -387,7 +435,7 @@ def tune(system, loop: Loop, method: str, step_current: float, start: dict[str, 
                      options={"ftol": ftol, "xtol": 1e-3, "maxfev": max_evaluations, "disp": False})
     ok = [e for e in history if e.status == "ok"]
     best = min(ok, key=lambda e: e.figures["ise"]) if ok else None
-    return Tuning(reaction, step_current, zn, history[0], history, best, str(found.message))
+    return Tuning(reaction, step_current, zn, history[0], history, best, str(found.message), seeds)
 
 
 def vss_conditions(params: dict, numerator: list[float], denominator: list[float]) -> list[Condition]:

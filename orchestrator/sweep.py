@@ -234,20 +234,16 @@ def run_sweep(sweep: Sweep, out: Path, workers: int | None = None, scheduler: st
               fmu_dir: Path | None = None, progress: Callable[[float], None] | None = None,
               say: Callable[[str], None] = print) -> list[dict]:
     """Run every point on Dask, write ``sweep.csv`` and ``sweep.png``; return the point records."""
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import as_completed
+
+    from .parallel import dask_client
 
     units = check(sweep, fmu_dir, say)
     points = sweep.points()
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     fmu = str(Path(fmu_dir).resolve()) if fmu_dir else os.environ.get("SERVO_FMU_DIR")
-    if scheduler:
-        client, cluster = Client(scheduler), None
-    else:
-        workers = workers or os.cpu_count() or 1
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
-        client = Client(cluster)
-    try:
+    with dask_client(workers, scheduler) as client:
         say(f"sweep: {len(points)} points on {len(client.scheduler_info()['workers'])} workers "
             f"({'cluster at ' + scheduler if scheduler else 'local'})")
         futures = {client.submit(run_point, str(sweep.scenario), overrides, str(out / f"point-{k:03d}"), fmu,
@@ -263,10 +259,6 @@ def run_sweep(sweep: Sweep, out: Path, workers: int | None = None, scheduler: st
                               "error": f"worker failed: {e!r}"}
             if progress is not None:
                 progress(done / len(points))
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
     write_table(out / "sweep.csv", sweep, records)
     (out / "sweep.json").write_text(json.dumps({"scenario": str(sweep.scenario), "description": sweep.description,
                                                 "input": sweep.input, "output": sweep.output,

@@ -5,7 +5,8 @@ Files in the result folder:
 - ``gains.json``: the reaction curve (R_s, L_d, the step current), the Ziegler-Nichols P, PI and
   PID gains with the ISE and figures of each, Powell's start and best gains with theirs, the
   number of evaluations, and the best of all; gains in SI with their units;
-- ``history.csv``: every Powell evaluation, ``n, Kp, Ki, Kd, ise, status`` (Tables X and XI);
+- ``history.csv``: every evaluation, ``n, phase, Kp, Ki, Kd, ise, status``: the seeds of
+  ``--seed-grid`` (phase ``seed``), then Powell's (``powell``; Tables X and XI);
 - ``reaction.png``: the open-loop step response with its steepest tangent (Figure 12);
 - ``tune.png``: the ISE of each evaluation, and the responses with the start, Ziegler-Nichols
   and best gains against the reference.
@@ -56,7 +57,7 @@ def summary(system, loop: control.Loop, tuning: control.Tuning, method: str) -> 
         "ziegler_nichols": {k: _block(e) for k, e in tuning.ziegler_nichols.items()},
         "powell": None if method != "powell" else {
             "start": _block(tuning.start), "best": _block(tuning.best), "evaluations": len(tuning.history),
-            "message": tuning.message},
+            "message": tuning.message, "seeds": len(tuning.seeds)},
         "best": None if best is None else {"method": best, "gains": ok[best].gains, "ise": ok[best].figures["ise"]},
     }
 
@@ -69,9 +70,10 @@ def write(out: Path, system, loop: control.Loop, tuning: control.Tuning, method:
         (work / "gains.json").write_text(json.dumps(data, indent=2) + "\n")
         with open(work / "history.csv", "w", newline="") as f:
             w = csv.writer(f)
-            w.writerow(["n", *control.GAINS, "ise", "status"])
-            for n, ev in enumerate(tuning.history, start=1):
-                w.writerow([n, *(f"{ev.gains[g]:.10g}" for g in control.GAINS),
+            w.writerow(["n", "phase", *control.GAINS, "ise", "status"])
+            rows = [("seed", ev) for ev in tuning.seeds] + [("powell", ev) for ev in tuning.history]
+            for n, (phase, ev) in enumerate(rows, start=1):
+                w.writerow([n, phase, *(f"{ev.gains[g]:.10g}" for g in control.GAINS),
                             f"{ev.figures['ise']:.10g}" if math.isfinite(ev.figures["ise"]) else "", ev.status])
         _reaction_plot(work / "reaction.png", system, loop, tuning, *reaction)
         _tune_plot(work / "tune.png", system, loop, tuning, curves, method)

@@ -52,7 +52,7 @@ def test_tune_ziegler_nichols_and_params(fmu_dir, short_velocity, tmp_path):
     rc = gains["reaction_curve"]
     R, L = rc["R_s"], rc["L_d"]
     assert gains["ziegler_nichols"]["PID"]["gains"] == {"Kp": 1.2 / (R * L), "Ki": 0.6 / (R * L**2), "Kd": 0.6 / R}
-    assert gains["powell"] is None and (out / "history.csv").read_text().strip() == "n,Kp,Ki,Kd,ise,status"
+    assert gains["powell"] is None and (out / "history.csv").read_text().strip() == "n,phase,Kp,Ki,Kd,ise,status"
     # Powell over Kp and Ki only: Kd keeps its start in every evaluation
     out = tmp_path / "pi"
     done = orchestrate("tune", short_velocity, "--method", "powell", "--params", "Kp,Ki", "--max-evaluations", "8",
@@ -61,6 +61,24 @@ def test_tune_ziegler_nichols_and_params(fmu_dir, short_velocity, tmp_path):
     rows = list(csv.DictReader(open(out / "history.csv")))
     assert rows and all(float(r["Kd"]) == 0.0 for r in rows)
     assert float(rows[0]["Kp"]) == 0.5 and float(rows[0]["Ki"]) == 170.0
+
+
+def test_tune_on_dask_workers_with_a_seed_grid(fmu_dir, short_velocity, tmp_path):
+    # The Ziegler-Nichols runs and the seed grid (3 values of Kp) on 2 Dask workers; Powell then
+    # starts from the best seed, and its start is no worse than the scenario's gains.
+    out = tmp_path / "seeded"
+    done = orchestrate("tune", short_velocity, "--method", "powell", "--params", "Kp", "--seed-grid",
+                       "--workers", "2", "--max-evaluations", "6", "--out", out)
+    assert done.returncode == 0, done.stderr
+    assert "on 2 Dask workers" in done.stderr
+    rows = list(csv.DictReader(open(out / "history.csv")))
+    seeds = [r for r in rows if r["phase"] == "seed"]
+    assert [float(r["Kp"]) for r in seeds] == pytest.approx([f * 12.98e-3 / 0.0254 for f in (1 / 3, 1, 3)], rel=1e-9)
+    best_seed = min(seeds, key=lambda r: float(r["ise"]))
+    first = next(r for r in rows if r["phase"] == "powell")
+    assert first["Kp"] == best_seed["Kp"] and first["ise"] == best_seed["ise"]  # the same run, on either side
+    gains = json.loads((out / "gains.json").read_text())
+    assert gains["powell"]["seeds"] == 3 and gains["powell"]["best"]["ise"] <= float(best_seed["ise"]) * (1 + 1e-9)
 
 
 @pytest.mark.parametrize("args,expected", [
