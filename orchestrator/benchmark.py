@@ -2,12 +2,16 @@
 
     python -m orchestrator.benchmark [SCENARIO ...] [--repeat N]
     python -m orchestrator.benchmark --sweep [--workers 2]
+    python -m orchestrator.benchmark --tune [--workers 2]
 
 The first runs each scenario (default: the pulse test and the step response) through both
 backends, alternating, ``N`` times each, and reports the best wall time of the loop, the steps
 per wall second and the ratio FMU/in-process. ``--sweep`` runs the same 8-point sweep (the pulse
 test at 3 to 10 mA) on one worker and on ``--workers`` workers, reports the wall times and their
-ratio, and checks that every point's ``results.csv`` is the same both times.
+ratio, and checks that every point's ``results.csv`` is the same both times. ``--tune`` runs
+the independent evaluations of ``orchestrate tune --seed-grid`` (the three Ziegler-Nichols loops
+and a 9-point grid of Kp and Ki, on pid_velocity.yaml) here and on ``--workers``
+Dask workers, reports both wall times and their ratio, and checks that the ISEs agree.
 """
 
 from __future__ import annotations
@@ -57,15 +61,51 @@ def sweep_ratio(workers: int) -> int:
     return 0 if same else 1
 
 
+def tune_ratio(workers: int) -> int:
+    import time
+
+    from . import control
+    from .parallel import dask_client
+
+    path = Path("scenarios/pid_velocity.yaml").resolve()
+    system = runner.load(path, say=lambda message: print(message, file=sys.stderr))
+    loop = control.find_loop(system)
+    times, ises = {}, {}
+    for n in (1, workers):
+        started = time.perf_counter()
+        if n == 1:
+            found = control.tune(system, loop, "powell", 5e-3, None, max_evaluations=1, params=("Kp", "Ki"),
+                                 seed_grid=True)
+        else:
+            with dask_client(n) as client:
+                def batch(gain_sets):
+                    k = len(gain_sets)
+                    return client.gather(client.map(control.evaluate_task, [str(path)] * k, [[]] * k, [None] * k,
+                                                    [loop.controller] * k, gain_sets, pure=False))
+
+                found = control.tune(system, loop, "powell", 5e-3, None, max_evaluations=1, params=("Kp", "Ki"),
+                                     seed_grid=True, batch=batch)
+        times[n] = time.perf_counter() - started
+        ises[n] = [e.figures["ise"] for e in list(found.ziegler_nichols.values()) + found.seeds]
+    same = ises[1] == ises[workers]
+    print(f"tune --seed-grid on {path.name} (3 Ziegler-Nichols + 9 seed runs, 1 Powell run): here "
+          f"{times[1]:.1f} s, {workers} Dask workers {times[workers]:.1f} s, ratio {times[workers] / times[1]:.2f} "
+          f"(cluster start-up included); ISEs identical: {same}")
+    return 0 if same else 1
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenarios", nargs="*", type=Path, default=DEFAULT)
     parser.add_argument("--repeat", type=int, default=3, help="runs per backend (the best counts)")
     parser.add_argument("--sweep", action="store_true", help="measure the sweep's parallel speed-up instead")
-    parser.add_argument("--workers", type=int, default=2, help="workers of the parallel sweep (default: 2)")
+    parser.add_argument("--tune", action="store_true", help="measure tune's parallel evaluations instead")
+    parser.add_argument("--workers", type=int, default=2, help="workers of the parallel runs (default: 2)")
     args = parser.parse_args(argv)
     if args.sweep:
         return sweep_ratio(args.workers)
+    if args.tune:
+        return tune_ratio(args.workers)
     print(f"{'scenario':34} {'steps':>7} {'step':>9} {'FMU':>15} {'in-process':>15} {'FMU/in-proc':>11} "
           f"{'FMU realtime':>12}")
     for path in args.scenarios:

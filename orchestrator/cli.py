@@ -388,8 +388,13 @@ def _tune(args) -> int:
                 return client.gather(futures)
 
             _say(f"  independent evaluations on {len(client.scheduler_info()['workers'])} Dask workers")
-        result = control.tune(system, loop, args.method, q["--step-current"], start, args.ftol, args.max_evaluations,
-                              args.backend, progress=show, params=params, batch=batch, seed_grid=args.seed_grid)
+        try:
+            result = control.tune(system, loop, args.method, q["--step-current"], start, args.ftol,
+                                  args.max_evaluations, args.backend, progress=show, params=params, batch=batch,
+                                  seed_grid=args.seed_grid)
+        except ValueError as e:  # the open-loop response has no reaction curve
+            _say(f"error: Ziegler-Nichols needs a reaction curve: {e}")
+            return EXIT_SIMULATION
     keep = {}
     for label, ev in ([("start", result.start)] if result.start is not None else []) + \
             [(f"Ziegler-Nichols {k}", e) for k, e in result.ziegler_nichols.items()] + \

@@ -220,8 +220,12 @@ def _plot(path: Path, comparison: Comparison, curves, unit: str) -> None:
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 6.4), gridspec_kw={"height_ratios": [3, 2]})
     t_end = max(c[0][-1] for c in curves.values())
     ts, tu = (1e3, "ms") if t_end <= 1.0 else (1.0, "s")
-    first = next(iter(curves.values()))
-    axes[0].plot(first[0] * ts, first[1] * scale, "k--", linewidth=1, label="reference")
+    drawn: list[np.ndarray] = []
+    for label, (t, r, *_) in curves.items():  # each distinct reference once
+        if not any(len(d) == len(r) and np.array_equal(d, r) for d in drawn):
+            axes[0].plot(t * ts, r * scale, "--", color=str(0.2 + 0.25 * len(drawn)), linewidth=1,
+                         label="reference" if not drawn else f"reference ({label})")
+            drawn.append(r)
     for label, (t, r, y, u, *_) in curves.items():
         axes[0].plot(t * ts, y * scale, linewidth=1.1, label=label)
         axes[1].plot(t * ts, u * 1e3, linewidth=0.9, label=label)

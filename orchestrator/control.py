@@ -128,6 +128,9 @@ def reaction_curve(t: np.ndarray, y: np.ndarray, step: float, t_step: float | No
     if step == 0:
         raise ValueError("the step is zero")
     t_step = float(t[0]) if t_step is None else t_step
+    if not (y[-1] - y[0]) / step > 0:
+        raise ValueError(f"the response does not move in the direction of the step (it ends at {y[-1] - y[0]:+.4g} "
+                         f"from its start after a step of {step:+.4g}): no reaction curve (is the loop's sign right?)")
     slope = np.gradient(y, t) / step
     after = t >= t_step
     k = int(np.nonzero(after)[0][np.argmax(slope[after])])

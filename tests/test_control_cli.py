@@ -206,3 +206,14 @@ def test_vss_check_uses_the_scenario_plant_and_checks_it(fmu_dir, write_scenario
     none = text[:text.index("# The plant for orchestrate vss-check")]
     done = orchestrate("vss-check", write_scenario(none, "noplant.yaml"), "--out", tmp_path / "x")
     assert done.returncode == 2 and "no plant model: give --model identified.json" in done.stderr
+
+
+def test_tune_says_when_the_loop_has_the_wrong_sign(fmu_dir, short_velocity, write_scenario, tmp_path):
+    # valve ports swapped: a positive current drives the piston backwards, no reaction curve
+    text = short_velocity.read_text().replace("[valve.A, line_a.a]", "[valve.B, line_a.a]")
+    text = text.replace("[line_b.b, valve.B]", "[line_b.b, valve.A]")
+    done = orchestrate("tune", write_scenario(text, "swapped.yaml"), "--method", "ziegler-nichols",
+                       "--out", tmp_path / "x")
+    assert done.returncode == 1, done.stderr
+    assert "does not move in the direction of the step" in done.stderr and "Traceback" not in done.stderr
+    assert not (tmp_path / "x").exists()
