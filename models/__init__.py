@@ -29,7 +29,8 @@ COMPONENTS: dict[str, type[Model]] = {
 
 __all__ = [
     "COMPONENTS", "Cylinder", "CylinderParameters", "FlowSource", "FlowSourceParameters", "Line",
-    "LineParameters", "Model", "PIDController", "PIDControllerParameters", "ParameterError", "Parameters", "PressureSource", "PressureSourceParameters",
+    "LineParameters", "Model", "PIDController", "PIDControllerParameters", "ParameterError", "Parameters",
+    "PressureSource", "PressureSourceParameters",
     "Servovalve", "ServovalveParameters", "SignalSource", "SignalSourceParameters", "StepError", "Var",
     "VSSController", "VSSControllerParameters", "Volume", "VolumeParameters",
 ]

@@ -9,9 +9,10 @@ position, chosen by the scenario's connections) and drive the valve ``current``.
   actually used (the communication points), which is the sample time when it is a multiple of
   the master's step; otherwise it alternates (0.1 ms samples of 57 us steps use measurements
   57 or 114 us apart), and dividing by the sample time, as the thesis's formulas do, would
-  make the derivatives 0.57 and 1.14 times the true one in turn. The output of a sample reaches the valve at the next communication point, so the loop
-  has the co-simulation's one-step delay (one master step, 57 us with 10-inch lines) on top of
-  the sample hold; the thesis's programs had the same (``PID`` before ``rk4``).
+  make the derivatives 0.57 and 1.14 times the true one in turn. The output of a sample
+  reaches the valve at the next communication point, so the loop has the co-simulation's
+  one-step delay (one master step, 57 us with 10-inch lines) on top of the sample hold; the
+  thesis's programs had the same (``PID`` before ``rk4``).
 - **saturation** at +-``saturation`` (the thesis's simulation clamps at the rated 20 mA,
   Appendix M; the rig used +-10 mA, Chapter V), then the ``offset`` current is added (the rig's
   null offset, Appendix R: ``setvolt := -(current + Offset)/4``).

@@ -82,7 +82,8 @@ def load(path: Path) -> Comparison:
     for label, spec in raw.items():
         where = at(raw, str(label), "cases.")
         if not isinstance(spec, _Mapping) or not isinstance(spec.get("scenario"), str):
-            problems.append(Problem(where, "each case is {scenario: FILE} with an optional set: {INSTANCE.PARAM: VALUE}"))
+            problems.append(Problem(where, "each case is {scenario: FILE} with an optional "
+                                           "set: {INSTANCE.PARAM: VALUE}"))
             continue
         for key in spec:
             if key not in CASE_KEYS:

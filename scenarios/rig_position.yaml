@@ -21,9 +21,9 @@
 # (1 V = 5.77/1.5 in) and continuous (Ki / 26 ms),
 #   --set controller.Kp='0.2259 mA/(3.8467 in)' --set controller.Ki='10.7263 mA/(3.8467 in)/(26 ms)'
 # and its PID adds Kp 0.3012, Ki 21.4526, Kd 0.0010 (--set controller.Kd='0.001 mA*26 ms/(3.8467 in)');
-# on this model both end in a +-10 mA limit cycle of 1.3 Hz (their proportional gain is too small
-# to damp the integrating plant). The VSS of Figures 100-101 is rig_position_vss.yaml; PI, PID
-# and VSS together: orchestrate compare scenarios/compare_rig.yaml
+# on this model they end in +-10 mA limit cycles of 1.3 and 2.0 Hz (their proportional gains
+# are too small to damp the integrating plant). The VSS of Figures 100-101 is
+# rig_position_vss.yaml; PI, PID and VSS together: orchestrate compare scenarios/compare_rig.yaml
 #
 # Thesis program errors not copied (Appendix Q): current := -(Ms + dMs); Ms := current flips the
 # sign of the stored output every sample, and "Cn-2" stands for Cn_2 in the derivative term;

@@ -12,8 +12,9 @@
 # delta0 sgn(sigma) with delta0 = 0.5 mA. Without it (--set controller.delta0=0, the thesis's
 # eq 122) the piston creeps and stops 0.35 mm short: eq 88 has no integral action, and once
 # psi1 x1 is small Coulomb friction holds the piston. With it, pure
-# switching (boundary_layer 0, as the thesis) settles and then chatters by +-delta0 at every
-# sample; the boundary layer is the cure:
+# switching (boundary_layer 0, as the thesis) settles and then chatters, the current jumping by
+# up to +-5 mA from sample to sample (delta0 and the psi switching on x2); the boundary layer
+# is the cure:
 #   orchestrate run scenarios/vss_position.yaml --set controller.boundary_layer='0.1 mm'
 description: VSS position control, 1-inch step, 10-inch lines (thesis eq 121-124, Figure 77)
 stop_time: 1 s

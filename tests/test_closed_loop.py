@@ -99,7 +99,7 @@ def test_vss_boundary_layer_cuts_chattering(fmu_dir):
     # issue). Its price, stated: the piston stops inside the layer, under 0.1 mm short.
     _, _, pure = run(SCENARIOS / "vss_position.yaml")
     _, _, layer = run(SCENARIOS / "vss_position.yaml", ["controller.boundary_layer=0.1 mm"])
-    # pure switching settles, then chatters by +-delta0 = 0.5 mA at (nearly) every 0.1 ms sample
+    # pure switching settles, then chatters (the current jumps by up to +-5 mA between samples)
     assert pure.figures["settling_time"] is not None and pure.figures["chattering"] > 5.0
     assert layer.figures["chattering"] <= pure.figures["chattering"] / 10
     assert layer.figures["rise_time"] <= 1.2 * pure.figures["rise_time"]
