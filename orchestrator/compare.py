@@ -118,7 +118,7 @@ def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend:
     """Run every case (all are loaded and checked first) and write the comparison into ``out``."""
     from . import runner
     from .results import atomic_folder
-    from .units import UnitProblem, to_si
+    from .units import Unit, UnitProblem, to_si
 
     systems, problems = {}, []
     for case in comparison.cases:
@@ -137,8 +137,8 @@ def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend:
         raise ScenarioError(problems)
     loops = {label: control.find_loop(system) if control.controllers(system) else None
              for label, system in systems.items()}
-    unit_obj = _unit_of(systems, comparison.variable)
-    unit = unit_obj.name if unit_obj is not None else "1"
+    unit_obj = _unit_of(systems, comparison.variable) or Unit("1")
+    unit = unit_obj.name
     fixed_reference = None
     if comparison.reference is not None:
         try:
@@ -174,9 +174,14 @@ def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend:
         curves[case.label] = (t, r, y, u, result, prepared)
         say(f"  {case.label}: done ({result.n_steps} steps, {result.wall_time:.2f} s)")
     with atomic_folder(out) as work:
+        used: set[str] = set()
         for case in comparison.cases:
             *_, result, prepared = curves[case.label]
-            write_run(work / _folder(case.label), prepared, result, backend)
+            folder = _folder(case.label)
+            while folder in used:  # two labels that read alike as folder names
+                folder += "-"
+            used.add(folder)
+            write_run(work / folder, prepared, result, backend)
         with open(work / "compare.csv", "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(["case"] + [f"{k} [{METRIC_UNITS.get(k, unit if k == 'steady_error' else f'({unit})^2*s')}]"
