@@ -42,13 +42,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import constants as k
+from .friction import WEIGHTINGS, weighting
 from .interface import Model, Var, c_port, non_finite_inputs, ports, require_step
 from .parameters import NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, one_of, param
 
 MAX_WAVE_SPEED_DEVIATION = 0.5
 """Largest |c/c0 - 1| a ``time_step`` may impose before the line refuses it."""
 
-FRICTION_MODELS = ("steady", "none")
+FRICTION_MODELS = ("steady", "none", "unsteady")
 
 
 @dataclass(frozen=True)
@@ -63,8 +64,10 @@ class LineParameters(Parameters):
     bulk_modulus: float = param(k.BULK_MODULUS, "Pa", "effective bulk modulus beta of the oil", POSITIVE)
     density: float = param(k.DENSITY, "kg/m3", "oil density rho", POSITIVE)
     viscosity: float = param(k.VISCOSITY, "Pa.s", "absolute viscosity mu of the oil", NONNEGATIVE)
-    friction: str = param("steady", "", "wall friction: 'steady' (laminar, R = 128*mu/(pi*D^4)) or 'none'",
-                          one_of(*FRICTION_MODELS))
+    friction: str = param("steady", "", "wall friction: 'steady' (laminar, R = 128*mu/(pi*D^4)), 'unsteady' "
+                          "(steady plus Zielke's frequency-dependent part) or 'none'", one_of(*FRICTION_MODELS))
+    weighting: str = param("zielke", "", "weighting function of unsteady friction: 'zielke' (exact series, terms "
+                           "from the step) or 'trikha' (Trikha 1975, three terms)", one_of(*WEIGHTINGS))
     time_step: float = param(0.0, "s", "communication step h; 0 takes the natural step L/(N*c0)", NONNEGATIVE)
     initial_pressure: float = param(0.0, "Pa", "pressure in the whole line at the start")
 
@@ -116,6 +119,11 @@ class LineParameters(Parameters):
         return 128.0 * self.viscosity / (math.pi * self.diameter**4)
 
     @property
+    def dimensionless_step(self) -> float:
+        """[-] the step in Zielke's time ``tau = nu t / r^2`` (``nu = mu/rho``, ``r = D/2``)."""
+        return self.viscosity / self.density * self.communication_step / (self.diameter / 2) ** 2
+
+    @property
     def volume(self) -> float:
         """[m^3] oil volume ``A L``."""
         return self.area * self.length
@@ -128,6 +136,14 @@ class LineParameters(Parameters):
             found.append(Problem("time_step", self.time_step, "s",
                                  f"with {self.sections} sections this makes the wave speed {100 * dev:+.0f} % off "
                                  f"c0 = {self.wave_speed:.6g} m/s; use sections = {best} for this step"))
+        if self.friction == "unsteady":
+            if self.sections < 2:
+                found.append(Problem("sections", self.sections, "", "unsteady friction needs at least 2 sections"))
+            if self.viscosity <= 0:
+                found.append(Problem("viscosity", self.viscosity, "Pa.s", "unsteady friction needs a viscosity > 0 "
+                                                                         "(or friction: none)"))
+            if found:
+                return found
         half_friction = self.resistance * self.length / self.sections / 2
         if half_friction >= self.impedance:
             need = math.ceil(self.resistance * self.length / (2 * self.impedance)) + 1
@@ -178,6 +194,26 @@ class Line(Model):
         self.w = np.full(n - 1, p0)
         self.p_a = self.p_b = p0
         self._c_a = self._c_b = p0
+        self.unsteady = p.friction == "unsteady"
+        if self.unsteady:
+            self._setup_unsteady(p0)
+
+    def _setup_unsteady(self, p0: float) -> None:
+        """Nodes 0..N as pressure ``P`` and flow ``Q`` (towards b), and per node the states of
+        the weighting function's terms (models.friction); ``B`` grows by the implicit part."""
+        p, n = self.params, self.sections
+        self.weights = weighting(p.weighting, p.dimensionless_step)
+        self.a_k, self.b_k = self.weights.recursion(p.dimensionless_step)
+        self.a2_k = self.a_k**2
+        dx = p.length / n
+        self.g = dx * p.resistance / 4  # (dx/2) (R/2): half a characteristic times Zielke's R/2
+        self.b_sum = float(self.b_k.sum())
+        self.Bu = self.B + self.g * self.b_sum
+        self.Zc_a = self.Zc_b = self.Bu
+        self.P = np.full(n + 1, p0)
+        self.Q = np.zeros(n + 1)
+        self.y = np.zeros((n + 1, len(self.a_k)))
+        self.D = np.zeros(n + 1)  # (dx/2) * unsteady friction gradient at each node, now
 
     # Outputs are read at communication points: the waves leaving the nodes next to the ends.
     @property
@@ -194,6 +230,9 @@ class Line(Model):
         pa, qa, pb, qb = self.p_a, self.q_a, self.p_b, self.q_b
         if not math.isfinite(pa + qa + pb + qb):
             raise non_finite_inputs(self, t)
+        if self.unsteady:
+            self._step_unsteady(pa, -qa, pb, qb)
+            return
         if self.sections == 1:
             return  # the line is entirely in the waves: c_a, c_b follow from the inputs
         u, w, alpha, bm = self.u, self.w, self.alpha, self.Bm
@@ -207,3 +246,34 @@ class Line(Model):
         u0, w0, un, wn = float(u[0]), float(w[0]), float(u[-1]), float(w[-1])
         self._c_a = u0 - alpha * (u0 - w0)
         self._c_b = wn + alpha * (un - wn)
+
+    def _step_unsteady(self, pa: float, qa: float, pb: float, qb: float) -> None:
+        """One step with unsteady friction; ``qa``, ``qb`` are the end flows towards b.
+
+        Along each characteristic the friction ``R Q + F`` is split in halves (the trapezoidal
+        rule, as the steady case): the departure half from the node the wave leaves, ``D =
+        (dx/2) F`` now, and the arrival half at the new node, whose unsteady part ``(dx/2)
+        (R/2) sum(a_k y_k + b_k (Q_new - Q_old))`` is implicit in ``Q_new`` (``Bu = B + g
+        sum(b_k)``) and known otherwise (``G``). At an end node the arrival half of the wave
+        published now lands one step later, after the neighbour's flow of the coming step,
+        which is not known yet: there it is taken with the flow held (``y_k -> a_k y_k``).
+        """
+        P, Q, y, D = self.P, self.Q, self.y, self.D
+        a, b, g, bm = self.a_k, self.b_k, self.g, self.Bm
+        for i, p_end, q_end in ((0, pa, qa), (-1, pb, qb)):  # the end nodes now, from the inputs
+            y[i] = a * y[i] + b * (q_end - Q[i])
+            P[i], Q[i] = p_end, q_end
+            D[i] = g * y[i].sum()
+        known = g * (y[1:-1] @ a - self.b_sum * Q[1:-1])
+        cp = P[:-2] + bm * Q[:-2] - D[:-2] - known
+        cm = P[2:] - bm * Q[2:] + D[2:] + known
+        q_new = (cp - cm) / (2 * self.Bu)
+        y[1:-1] = y[1:-1] * a + np.outer(q_new - Q[1:-1], b)
+        P[1:-1] = 0.5 * (cp + cm)
+        Q[1:-1] = q_new
+        D[1:-1] = g * y[1:-1].sum(axis=1)
+        g_a = g * (y[0] @ self.a2_k - self.b_sum * Q[0])
+        g_b = g * (y[-1] @ self.a2_k - self.b_sum * Q[-1])
+        self._c_a = P[1] - bm * Q[1] + D[1] + g_a
+        self._c_b = P[-2] + bm * Q[-2] - D[-2] - g_b
+

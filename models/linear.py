@@ -237,3 +237,29 @@ def blocked_line_response(line: LineParameters, frequency_hz: np.ndarray, model:
     resonances sit at ``(2k - 1) c0 / (4 L)``."""
     s = 2j * math.pi * np.asarray(frequency_hz, dtype=float)
     return 1.0 / four_pole(line, s, model)[..., 0, 0]
+
+
+def inverse_laplace(transform, t_end: float, samples: int = 2**16, decay: float = 10.0) -> tuple[np.ndarray, np.ndarray]:
+    """``f(t)`` on ``[0, 4 t_end)`` from its Laplace transform ``transform(s)`` (vectorised), by
+    the FFT along ``s = sigma + j w`` (a damping shift): ``f(t) = e^(sigma t)/(2 pi) int F(sigma
+    + j w) e^(j w t) dw`` on a grid of ``samples`` points over ``T = 4 t_end``, with ``sigma =
+    decay / T`` so that the wrap-around of later times is damped by ``e^-decay`` (4.5e-5) and
+    Lanczos sigma factors against Gibbs' overshoot at jumps. Only ``t <= t_end`` is accurate
+    (``e^(sigma t)`` amplifies the wrap-around towards the end of the grid)."""
+    period = 4.0 * t_end
+    sigma = decay / period
+    k = np.arange(samples // 2 + 1)
+    s = sigma + 2j * math.pi * k / period
+    spectrum = transform(s) * np.sinc(k / (samples // 2 + 1))
+    t = np.arange(samples) * period / samples
+    return t, np.fft.irfft(spectrum, n=samples) * samples / period * np.exp(sigma * t)
+
+
+def blocked_line_step(line: LineParameters, t_end: float, model: str = "laminar",
+                      samples: int = 2**18) -> tuple[np.ndarray, np.ndarray]:
+    """Far-end pressure of a line blocked at end b after a unit pressure step at end a at
+    ``t = 0``: the inverse transform of ``1/(s T11(s))``, for ``t <= t_end``."""
+    t, p = inverse_laplace(lambda s: 1.0 / (s * four_pole(line, s, model)[..., 0, 0]), t_end, samples)
+    keep = t <= t_end
+    return t[keep], p[keep]
+
