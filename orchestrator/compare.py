@@ -37,9 +37,10 @@ from .schema import _Mapping, read_yaml, suggest
 
 KEYS = ("description", "variable", "current", "reference", "cases")
 CASE_KEYS = ("scenario", "set")
-METRICS = ("delay", "rise_time", "overshoot", "settling_time", "steady_error", "steady_ripple", "ise", "chattering")
+METRICS = ("delay", "rise_time", "overshoot", "settling_time", "steady_error", "steady_ripple", "ise", "chattering",
+           "first_peak_time", "first_peak", "oscillation_hz")
 METRIC_UNITS = {"delay": "s", "rise_time": "s", "overshoot": "%", "settling_time": "s", "steady_ripple": "%",
-                "chattering": "A/s"}
+                "chattering": "A/s", "first_peak_time": "s", "first_peak": "%", "oscillation_hz": "Hz"}
 
 
 @dataclass(frozen=True)
@@ -226,12 +227,12 @@ def _plot(path: Path, comparison: Comparison, curves, unit: str) -> None:
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 6.4), gridspec_kw={"height_ratios": [3, 2]})
     t_end = max(c[0][-1] for c in curves.values())
     ts, tu = (1e3, "ms") if t_end <= 1.0 else (1.0, "s")
-    drawn: list[np.ndarray] = []
+    drawn: list[tuple[np.ndarray, np.ndarray]] = []
     for label, (t, r, *_) in curves.items():  # each distinct reference once
-        if not any(len(d) == len(r) and np.array_equal(d, r) for d in drawn):
-            axes[0].plot(t * ts, r * scale, "--", color=str(0.2 + 0.25 * len(drawn)), linewidth=1,
+        if not any(np.allclose(np.interp(t, td, rd), r, rtol=1e-9, atol=0.0) for td, rd in drawn):
+            axes[0].plot(t * ts, r * scale, "--", color=str(0.2 + 0.25 * min(len(drawn), 2)), linewidth=1,
                          label="reference" if not drawn else f"reference ({label})")
-            drawn.append(r)
+            drawn.append((t, r))
     for label, (t, r, y, u, *_) in curves.items():
         axes[0].plot(t * ts, y * scale, linewidth=1.1, label=label)
         axes[1].plot(t * ts, u * 1e3, linewidth=0.9, label=label)
@@ -251,8 +252,9 @@ def table(rows: list[dict], unit: str) -> str:
     """The metrics as a text table, in engineering units."""
     shown, scale = display(unit)
     head = ["case", "delay [ms]", "rise [ms]", "overshoot [%]", "settling [ms]", f"steady error [{shown}]",
-            "ripple [%]", "ISE", "chattering [mA/s]"]
-    scales = {"delay": 1e3, "rise_time": 1e3, "settling_time": 1e3, "steady_error": scale, "chattering": 1e3}
+            "ripple [%]", "ISE", "chattering [mA/s]", "1st peak [ms]", "1st peak [%]", "oscillation [Hz]"]
+    scales = {"delay": 1e3, "rise_time": 1e3, "settling_time": 1e3, "steady_error": scale, "chattering": 1e3,
+              "first_peak_time": 1e3}
     lines = [head]
     for row in rows:
         cells = [row["case"]]

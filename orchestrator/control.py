@@ -55,7 +55,11 @@ def metrics(t: np.ndarray, r: np.ndarray, y: np.ndarray, u: np.ndarray | None = 
     - ``steady_ripple``: peak-to-peak of ``y`` there, in % of the change (a sustained
       oscillation shows here);
     - ``ise``: the integral of ``(r - y)^2`` over the run (trapezoidal, Figure 11);
-    - ``chattering``: total variation of ``u`` per second over the steady state [unit of u / s].
+    - ``chattering``: total variation of ``u`` per second over the steady state [unit of u / s];
+    - ``first_peak_time`` and ``first_peak``: the first maximum beyond half the change, its
+      value in % of the change (``None`` without one);
+    - ``oscillation_hz``: the frequency of the oscillation about the final value, from the
+      spacing of its first (up to 8) crossings after the 10 % point (``None`` with fewer than 3).
 
     Times are in s, relative to the start of the reference change.
     """
@@ -93,6 +97,17 @@ def metrics(t: np.ndarray, r: np.ndarray, y: np.ndarray, u: np.ndarray | None = 
         u = np.asarray(u, dtype=float)
         span = t[steady][-1] - t[steady][0]
         out["chattering"] = float(np.sum(np.abs(np.diff(u[steady]))) / span) if span > 0 else 0.0
+    peaks = np.nonzero((z[1:-1] >= z[:-2]) & (z[1:-1] > z[2:]) & (z[1:-1] > 0.5) & (t[1:-1] >= t0))[0] + 1
+    out["first_peak_time"] = float(t[peaks[0]] - t0) if len(peaks) else None
+    out["first_peak"] = float(z[peaks[0]] * 100.0) if len(peaks) else None
+    out["oscillation_hz"] = None
+    if t10 is not None:
+        about = z - np.mean(z[steady])
+        after = t >= t0 + t10
+        sign = np.sign(about[after])
+        crossings = t[after][1:][sign[1:] * sign[:-1] < 0][:8]
+        if len(crossings) >= 3:
+            out["oscillation_hz"] = float((len(crossings) - 1) / (2 * (crossings[-1] - crossings[0])))
     return out
 
 
