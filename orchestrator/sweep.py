@@ -9,10 +9,11 @@ every combination of the axes' values. A sweep file (YAML with ``scenario:`` and
 ``OUT/point-NNN/``, on a Dask cluster: a local one with ``N`` worker processes (default: one per
 core), or the one at ``ADDRESS`` (whose workers must see this repository and the scenario at the
 same paths). ``OUT/sweep.csv`` tabulates the grid with figures per point: the output's steady
-value, first-peak time and overshoot (step-like inputs), the lowest resonance of the pulse or
-step test (the hydraulic mode) and its damping, the lumped-mass linear theory's natural frequency and damping
-at the point's parameters, and the resonance of the network with laminar four-pole lines. A point that fails is recorded as failed, with its error;
-the others finish. ``OUT/sweep.png`` plots the figures against the last axis.
+value, response delay (to 2 % of it), first-peak time and overshoot (step-like inputs), the
+lowest resonance of the pulse or step test (the hydraulic mode) and its damping, the
+lumped-mass linear theory's natural frequency and damping at the point's parameters, and the
+resonance of the network with laminar four-pole lines. A point that fails is recorded as
+failed, with its error; the others finish. ``OUT/sweep.png`` plots the figures against the last axis.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from .errors import Location, Problem, ScenarioError
 from .schema import suggest
 
 SWEEP_KEYS = ("description", "scenario", "grid", "input", "output")
-COLUMNS = ("steady_output", "first_peak_time_s", "overshoot", "identified_frequency_hz", "identified_damping_ratio",
+COLUMNS = ("steady_output", "delay_s", "first_peak_time_s", "overshoot", "identified_frequency_hz", "identified_damping_ratio",
            "linear_natural_frequency_hz", "linear_damping_ratio", "network_peak_frequency_hz", "steps", "wall_time_s")
 
 
@@ -212,7 +213,12 @@ def summarise(system, result, input_ref: str, output_ref: str) -> dict:
         steady = float(np.mean(tail))
         figures["steady_output"] = steady
         if steady != 0:
+            from .control import DELAY_FRACTION
+
             z = y * math.copysign(1.0, steady)
+            moved = np.nonzero(z >= DELAY_FRACTION * abs(steady))[0]
+            if len(moved):
+                figures["delay_s"] = float(t[moved[0]] - t[0])
             peaks = np.nonzero((z[1:-1] >= z[:-2]) & (z[1:-1] > z[2:]) & (z[1:-1] > 0.5 * abs(steady)))[0]
             if len(peaks):
                 k = peaks[0] + 1
@@ -305,14 +311,14 @@ def plot_sweep(path: Path, sweep: Sweep, records: list[dict], units: dict[str, s
         groups.setdefault(label, []).append(r)
     x_unit, x_scale = display(units.get(key, ""))
     y_unit, y_scale = display(units.get(sweep.output, ""))
-    scale = {"steady_output": y_scale, "first_peak_time_s": 1e3}
+    scale = {"steady_output": y_scale, "first_peak_time_s": 1e3, "delay_s": 1e3}
     panels = []
     if any("identified_frequency_hz" in r for r in records):
         panels += [("natural frequency [Hz]", "linear_natural_frequency_hz", "identified_frequency_hz"),
                    ("damping ratio [-]", "linear_damping_ratio", "identified_damping_ratio")]
     if any("steady_output" in r for r in records):
         panels += [(f"steady {sweep.output} [{y_unit}]", None, "steady_output"), ("overshoot [-]", None, "overshoot"),
-                   ("first peak [ms]", None, "first_peak_time_s")]
+                   ("first peak [ms]", None, "first_peak_time_s"), ("response delay [ms]", None, "delay_s")]
     if not panels:
         panels = [("natural frequency [Hz]", "linear_natural_frequency_hz", "identified_frequency_hz")]
     pulse = not any("steady_output" in r for r in records)
