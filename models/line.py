@@ -28,6 +28,12 @@ step), the effective wave speed becomes ``c = L/(N h)``. The line keeps its capa
 ``A L / beta`` exact and adjusts ``Zc = beta / (A c)`` (Hopsan's hose does the same); the
 deviation ``c/c0 - 1`` is published.
 
+``friction: unsteady`` adds Zielke's frequency-dependent part of laminar wall friction (the
+thesis has only the steady "average" part): ``R Q`` becomes ``R Q + (R/2) int W dQ/dt``, the
+weighting function W a sum of exponentials evaluated recursively (:mod:`models.friction`). The
+nodes are then stored as ``P``, ``Q`` with the terms' states (see ``_step_unsteady``); ports,
+step and waves are as above, with ``Zc`` grown by the implicit part of the friction.
+
 Where the thesis is wrong (DESIGN section 6): its programs set the wave speed from the grid,
 ``Co := dx/(dt/2)``, instead of from the fluid, so more sections make the wave slower and the
 delay longer; its "abnormally long delay" above four sections (Figures 37-40) is that artifact.
