@@ -140,6 +140,18 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=None, help="result folder (default: results/<scenario name>-vss)")
     p.add_argument("--backend", choices=("fmu", "in-process"), default="fmu", help=argparse.SUPPRESS)
 
+    p = sub.add_parser("line-study", help="the thesis's line study: FDM, MOC (Line FMU, steady and unsteady "
+                                          "friction) and the exact laminar line, flow step into an open line")
+    p.add_argument("--length", default="200 in", help="line length (default: 200 in, the thesis's)")
+    p.add_argument("--diameter", default="0.125 in", help="inner diameter (default: 0.125 in, Appendices B-C)")
+    p.add_argument("--sections", type=int, default=16, help="MOC sections (default: 16)")
+    p.add_argument("--fdm-sections", type=int, default=4, help="FDM sections (default: 4, the thesis's)")
+    p.add_argument("--fdm-step", default="0.5 ms", help="FDM time step (default: 0.5 ms, Appendix B)")
+    p.add_argument("--stop-time", default="0.15 s", help="duration (default: 0.15 s, Appendix B)")
+    p.add_argument("--fmu-dir", type=Path, default=None, help="folder of FMUs (default: build/fmus, built on demand)")
+    p.add_argument("--out", type=Path, default=Path("results/line-study"), help="result folder")
+    p.add_argument("--backend", choices=("fmu", "in-process"), default="fmu", help=argparse.SUPPRESS)
+
     p = sub.add_parser("validate", help="check a scenario (and its parameters in the FMUs) without running it")
     _add_common(p)
 
@@ -165,6 +177,8 @@ def main(argv: list[str] | None = None) -> int:
             return _compare(args)
         if args.command == "vss-check":
             return _vss_check(args)
+        if args.command == "line-study":
+            return _line_study(args)
         if args.command == "validate":
             return _validate(args)
         return _list(args)
@@ -505,6 +519,38 @@ def _vss_check(args) -> int:
     print("  the sliding plane exists" if not failed else
           f"  {len(failed)} condition{'s' if len(failed) > 1 else ''} fail: no sliding regime is guaranteed")
     print(f"results: {out}/ (vss_check.json, phase.png, results.csv, run.json, plot.png)")
+    return 0
+
+
+def _line_study(args) -> int:
+    from . import line_study
+    from .errors import Location, Problem, ScenarioError
+    from .units import Unit, UnitProblem, to_si
+
+    metre, second = Unit("m", (("m", 1),)), Unit("s", (("s", 1),))
+    values, problems = {}, []
+    for option, unit in (("--length", metre), ("--diameter", metre), ("--fdm-step", second), ("--stop-time", second)):
+        raw = getattr(args, option.lstrip("-").replace("-", "_"))
+        try:
+            values[option] = to_si(raw, unit)
+            if not values[option] > 0:
+                problems.append(Problem(Location(option, None, raw), "must be > 0"))
+        except UnitProblem as e:
+            problems.append(Problem(Location(option, None, raw), str(e)))
+    for option in ("--sections", "--fdm-sections"):
+        if getattr(args, option.lstrip("-").replace("-", "_")) < 2:
+            problems.append(Problem(Location(option, None, str(getattr(args, option.lstrip("-").replace("-", "_")))),
+                                    "must be at least 2"))
+    if problems:
+        raise ScenarioError(problems)
+    study = line_study.Study(length=values["--length"], diameter=values["--diameter"], sections=args.sections,
+                             fdm_sections=args.fdm_sections, fdm_step=values["--fdm-step"],
+                             stop_time=values["--stop-time"])
+    data = line_study.run(study, args.out, args.fmu_dir, args.backend, say=_say)
+    print(f"line study: {study.length / 0.0254:g}-inch line, {study.diameter / 0.0254:g}-inch bore, c0/(4L) = "
+          f"{data['study']['c0_over_4L_hz']:.2f} Hz; the inlet pressure's oscillation:")
+    print(line_study.table(data))
+    print(f"results: {args.out}/ (line_study.png, line_study.csv, line_study.json)")
     return 0
 
 

@@ -1,0 +1,191 @@
+"""``orchestrate line-study``: the thesis's line study (Chapter IV "Distributed Parameters Line
+Modelling", Figures 18-26, Appendices B and C) with the exact laminar line as the reference.
+
+A line alone, at rest, gets a flow of 50 times its area (50 in/s) into its inlet at t = 0; its
+outlet is held at atmospheric pressure. Four answers, on one plot per quantity and in a table:
+
+- the quasi-explicit FDM of eq 20-25 (:mod:`models.fdm`, in-process: the thesis's own model),
+  with its difference order as Appendix B and swapped (Figures 21-22);
+- the MOC line with steady friction and with unsteady friction, through the Line FMU;
+- the exact laminar line (Bessel four-pole, inverted numerically: ``models.linear``).
+
+For each: the dominant frequency and damping ratio of the inlet pressure's oscillation about its
+final value (spectrum's peak; logarithmic decrement over three periods), and its RMS error
+against the exact inlet pressure in % of the exact one's peak. The middle of the line is shown
+for the FDM and the exact line (the FMU has no interior outputs).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .results import atomic_folder, pyplot
+
+INCH = 0.0254
+
+
+@dataclass(frozen=True)
+class Study:
+    length: float = 200 * INCH
+    diameter: float = 0.125 * INCH
+    inlet_velocity: float = 50 * INCH
+    sections: int = 16
+    fdm_sections: int = 4
+    fdm_step: float = 0.5e-3
+    stop_time: float = 0.15
+
+
+def oscillation(t: np.ndarray, y: np.ndarray) -> tuple[float | None, float | None]:
+    """Frequency [Hz] and damping ratio of the oscillation of ``y`` about its final value (the
+    mean of its last fifth): the frequency of its spectrum's peak, the damping from the
+    logarithmic decrement of the largest excursion in each of the first three
+    periods after the first crossing, ``delta = ln(m0/m3)/3``, ``zeta = delta/sqrt(4 pi^2 + delta^2)``."""
+    final = float(np.mean(y[t >= t[-1] - 0.2 * (t[-1] - t[0])]))
+    z = y - final
+    s = np.sign(z)
+    crossings = t[1:][s[1:] * s[:-1] < 0]
+    if len(crossings) < 3:
+        return None, None
+    # the dominant frequency: the peak of the spectrum (zero-padded 16 times) of the record,
+    # resampled uniformly; zero crossings alone would count the ripple of higher modes
+    dt = float(np.min(np.diff(t)))
+    grid = np.arange(t[0], t[-1], dt)
+    values = np.interp(grid, t, z)
+    spectrum = np.abs(np.fft.rfft(values, n=16 * len(values)))
+    freqs = np.fft.rfftfreq(16 * len(values), dt)
+    spectrum[freqs < 1.0 / (t[-1] - t[0])] = 0.0
+    freq = float(freqs[np.argmax(spectrum)])
+    period = 1.0 / freq
+    maxima = []
+    for k in range(4):
+        window = (t >= crossings[0] + k * period) & (t < crossings[0] + (k + 1) * period)
+        if not np.any(window):
+            break
+        maxima.append(float(np.max(np.abs(z[window]))))
+    zeta = None
+    if len(maxima) == 4 and maxima[3] > 0:
+        delta = math.log(maxima[0] / maxima[3]) / 3
+        zeta = delta / math.sqrt(4 * math.pi**2 + delta**2)
+    return float(freq), zeta
+
+
+def run(study: Study, out: Path, fmu_dir: Path | None = None, backend: str = "fmu", say=print) -> dict:
+    """Run the four methods, write ``line_study.json``, ``line_study.csv`` and ``line_study.png``."""
+    import tempfile
+
+    from models import LineParameters
+    from models.fdm import fdm_line
+    from models.linear import four_pole, inverse_laplace
+
+    from . import runner
+
+    base = LineParameters(length=study.length, diameter=study.diameter, sections=study.sections)
+    flow = study.inlet_velocity * base.area
+    curves: dict[str, dict] = {}
+    for order, label in (("qp", "FDM (Appendix B)"), ("pq", "FDM, order swapped")):
+        fdm = LineParameters(length=study.length, diameter=study.diameter, sections=study.fdm_sections)
+        t, p, q = fdm_line(fdm, flow, 0.0, study.fdm_step, study.stop_time, order)
+        curves[label] = {"t": t, "p_in": p[:, 0], "p_mid": p[:, p.shape[1] // 2], "q_out": q[:, -1]}
+    with tempfile.TemporaryDirectory(prefix="servo_line_study_") as tmp:
+        for friction in ("steady", "unsteady"):
+            text = f"""\
+description: line study, {friction} friction
+stop_time: {study.stop_time} s
+components:
+  source: {{type: FlowSource, parameters: {{flow: {flow!r}}}}}
+  line:
+    type: Line
+    parameters: {{length: {study.length!r}, diameter: {study.diameter!r}, sections: {study.sections},
+                  friction: {friction}}}
+  end: {{type: PressureSource, parameters: {{pressure: 0}}}}
+connections:
+  - [source.port, line.a]
+  - [line.b, end.port]
+record: [source.port.p, end.port.q]
+"""
+            path = Path(tmp) / f"line_{friction}.yaml"
+            path.write_text(text)
+            _, result = runner.simulate(runner.load(path, fmu_dir=fmu_dir, say=say), backend)
+            curves[f"MOC, {friction} friction (FMU)"] = {"t": result.time, "p_in": result["source.port.p"],
+                                                         "q_out": result["end.port.q"]}
+
+    def transfer(s, what):
+        t_full = four_pole(base, s, "laminar")
+        z_in = -t_full[..., 0, 1] / t_full[..., 0, 0]  # p_b = 0: P_a = -T12/T11 Q_a
+        if what == "p_in":
+            return z_in * flow / s
+        if what == "q_out":
+            return (t_full[..., 1, 0] * z_in + t_full[..., 1, 1]) * flow / s
+        half = LineParameters(length=study.length / 2, diameter=study.diameter, sections=study.sections)
+        t_half = four_pole(half, s, "laminar")
+        return (t_half[..., 0, 0] * z_in + t_half[..., 0, 1]) * flow / s
+
+    exact = {}
+    for what in ("p_in", "p_mid", "q_out"):
+        t, y = inverse_laplace(lambda s, w=what: transfer(s, w), study.stop_time, 2**16)
+        keep = t <= study.stop_time
+        exact["t"], exact[what] = t[keep], y[keep]
+    curves["exact laminar line"] = exact
+
+    rows = []
+    ref_peak = float(np.max(np.abs(exact["p_in"])))
+    for label, c in curves.items():
+        freq, zeta = oscillation(c["t"], c["p_in"])
+        err = np.interp(c["t"], exact["t"], exact["p_in"]) - c["p_in"]
+        rows.append({"method": label, "frequency_hz": freq, "damping_ratio": zeta,
+                     "rms_error_percent": float(np.sqrt(np.mean(err**2)) / ref_peak * 100)})
+    f_exact = rows[-1]["frequency_hz"]
+    for row in rows:
+        row["frequency_error_percent"] = (None if row["frequency_hz"] is None or not f_exact else
+                                          (row["frequency_hz"] / f_exact - 1) * 100)
+    data = {"study": {"length_m": study.length, "diameter_m": study.diameter, "inlet_flow_m3_s": flow,
+                      "moc_sections": study.sections, "fdm_sections": study.fdm_sections, "fdm_step_s": study.fdm_step,
+                      "stop_time_s": study.stop_time, "c0_over_4L_hz": base.wave_speed / (4 * study.length)},
+            "methods": rows}
+    with atomic_folder(out) as work:
+        (work / "line_study.json").write_text(json.dumps(data, indent=2) + "\n")
+        with open(work / "line_study.csv", "w") as f:
+            f.write("method,frequency_hz,damping_ratio,frequency_error_percent,rms_error_percent\n")
+            for r in rows:
+                f.write(",".join([r["method"]] + ["" if r[k] is None else f"{r[k]:.6g}" for k in
+                                                  ("frequency_hz", "damping_ratio", "frequency_error_percent",
+                                                   "rms_error_percent")]) + "\n")
+        _plot(work / "line_study.png", curves, data)
+    return data
+
+
+def _plot(path: Path, curves: dict, data: dict) -> None:
+    plt = pyplot()
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 8.5))
+    panels = (("p_in", "inlet pressure [MPa]", 1e-6), ("p_mid", "middle pressure [MPa]", 1e-6),
+              ("q_out", "outlet flow [cm^3/s]", 1e6))
+    for ax, (key, label, scale) in zip(axes, panels):
+        for name, c in curves.items():
+            if key in c:
+                style = "k--" if name.startswith("exact") else "-"
+                ax.plot(c["t"] * 1e3, c[key] * scale, style, linewidth=1.0, label=name)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("time [ms]")
+    s = data["study"]
+    fig.suptitle(f"Line study: {s['length_m'] / INCH:g}-inch line, {s['diameter_m'] / INCH:g}-inch bore, "
+                 f"inlet flow step, outlet open (thesis Figures 18-26)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def table(data: dict) -> str:
+    lines = [f"{'method':34} {'freq [Hz]':>10} {'damping':>9} {'freq err [%]':>13} {'rms err [%]':>12}"]
+    for r in data["methods"]:
+        def cell(v, fmt):
+            return "-" if v is None else format(v, fmt)
+        lines.append(f"{r['method']:34} {cell(r['frequency_hz'], '10.2f')} {cell(r['damping_ratio'], '9.4f')} "
+                     f"{cell(r['frequency_error_percent'], '13.2f')} {cell(r['rms_error_percent'], '12.2f')}")
+    return "\n".join(lines)
