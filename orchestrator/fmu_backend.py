@@ -11,6 +11,7 @@ Each instance logs into its own list (FMI logging on, every category), which fai
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import shutil
 import tempfile
@@ -56,28 +57,40 @@ def _callbacks(key: int):
     return callbacks
 
 
+# Each FMU is unzipped once per process and its folder kept until the process ends: a run that
+# unzipped afresh would load a new copy of the FMU's shared library (and its Python slave)
+# every time, and a process that runs many (tune, compare) slowed down with every run and,
+# once in several hundred runs, failed with a corrupted heap (SIGABRT).
+_UNZIPPED: dict[tuple[str, int, int], tuple[Any, Path]] = {}
+_UNZIP_ROOT: list[Path] = []
+
+
+def _unzipped(fmu: Path) -> tuple[Any, Path]:
+    from fmpy import extract, read_model_description
+
+    stat = fmu.stat()
+    key = (str(fmu.resolve()), stat.st_mtime_ns, stat.st_size)
+    if key not in _UNZIPPED:
+        if not _UNZIP_ROOT:
+            _UNZIP_ROOT.append(Path(tempfile.mkdtemp(prefix="servo_fmus_")))
+            atexit.register(shutil.rmtree, _UNZIP_ROOT[0], True)
+        md = read_model_description(str(fmu))
+        folder = extract(str(fmu), unzipdir=str(_UNZIP_ROOT[0] / f"{fmu.stem}-{len(_UNZIPPED)}"))
+        _UNZIPPED[key] = (md, Path(folder))
+    return _UNZIPPED[key]
+
+
 class FmuBackend:
-    """Creates :class:`FmuInstance` objects; unzips each FMU once per run."""
+    """Creates :class:`FmuInstance` objects from FMUs unzipped once per process."""
 
     name = "fmu"
 
-    def __init__(self):
-        self._tmp = Path(tempfile.mkdtemp(prefix="servo_run_"))
-        self._unzipped: dict[Path, tuple[Any, Path]] = {}
-
     def instantiate(self, instance: Instance) -> "FmuInstance":
-        from fmpy import extract, read_model_description
-
-        fmu = instance.type.fmu
-        if fmu not in self._unzipped:
-            md = read_model_description(str(fmu))
-            folder = extract(str(fmu), unzipdir=str(self._tmp / fmu.stem))
-            self._unzipped[fmu] = (md, Path(folder))
-        md, folder = self._unzipped[fmu]
+        md, folder = _unzipped(instance.type.fmu)
         return FmuInstance(instance, md, folder)
 
     def close(self) -> None:
-        shutil.rmtree(self._tmp, ignore_errors=True)
+        """Nothing to do: the unzipped FMUs stay for the next run of this process."""
 
 
 class FmuInstance:
