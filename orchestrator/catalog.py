@@ -97,16 +97,6 @@ class ComponentType:
         outs = [self.variables[n] for n in self.outputs]
         return not self.ports and bool(outs) and all(v.unit is not None and v.unit.name == "1" for v in outs)
 
-    @property
-    def input_generic(self) -> bool:
-        """A signal component (a controller) whose "1"-unit inputs take the unit of the outputs
-        that drive them: it has no ports and a signal input with a unit template."""
-        return not self.ports and any(self.unit_template(n) for n in self.signal_inputs)
-
-    @property
-    def generic(self) -> bool:
-        return self.unit_generic or self.input_generic
-
     def unit_template(self, name: str) -> str | None:
         """The unit, in terms of the signal unit ``M``, of a "1"-unit variable of a generic
         component: its description starts with it in brackets (``"[A/M] proportional gain"``)."""

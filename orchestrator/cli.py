@@ -165,23 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     from .errors import ScenarioError, SimulationError
 
     try:
-        if args.command == "run":
-            return _run(args)
-        if args.command == "identify":
-            return _identify(args)
-        if args.command == "sweep":
-            return _sweep(args)
-        if args.command == "tune":
-            return _tune(args)
-        if args.command == "compare":
-            return _compare(args)
-        if args.command == "vss-check":
-            return _vss_check(args)
-        if args.command == "line-study":
-            return _line_study(args)
-        if args.command == "validate":
-            return _validate(args)
-        return _list(args)
+        return COMMANDS[args.command](args)
     except ScenarioError as e:
         _say(f"error: the scenario has {len(e.problems)} problem{'s' if len(e.problems) != 1 else ''}:")
         for problem in e.problems:
@@ -229,7 +213,8 @@ def _quantities(args, options: dict[str, str]) -> dict:
     from .errors import Location, Problem, ScenarioError
     from .units import Unit, UnitProblem, to_si
 
-    units = {"s": Unit("s", (("s", 1),)), "Hz": Unit("Hz", (("s", -1),)), "A": Unit("A", (("A", 1),))}
+    units = {"s": Unit("s", (("s", 1),)), "Hz": Unit("Hz", (("s", -1),)), "A": Unit("A", (("A", 1),)),
+             "m": Unit("m", (("m", 1),))}
     values, problems = {}, []
     for option, unit in options.items():
         raw = getattr(args, option.lstrip("-").replace("-", "_"))
@@ -332,7 +317,7 @@ def _sweep(args) -> int:
 def _tune(args) -> int:
     from . import control, runner, tuning
     from .errors import Location, Problem, ScenarioError
-    from .units import UnitProblem, templated, to_si
+    from .units import UnitProblem, to_si
 
     q = _quantities(args, {"--step-current": "A"})
     problems = []
@@ -365,10 +350,8 @@ def _tune(args) -> int:
             raise ScenarioError([Problem(Location("--start", None, args.start), "expected three gains KP,KI,KD")])
         start = {}
         for g, text in zip(control.GAINS, texts):
-            template = inst.type.unit_template(g)
             try:
-                start[g] = to_si(text, templated(template, inst.signal_unit) if template and inst.signal_unit
-                                 else inst.type.variables[g].unit)
+                start[g] = to_si(text, inst.unit(g))
             except UnitProblem as e:
                 problems.append(Problem(Location("--start", None, text), f"{g}: {e}"))
         if problems:
@@ -525,18 +508,13 @@ def _vss_check(args) -> int:
 def _line_study(args) -> int:
     from . import line_study
     from .errors import Location, Problem, ScenarioError
-    from .units import Unit, UnitProblem, to_si
 
-    metre, second = Unit("m", (("m", 1),)), Unit("s", (("s", 1),))
-    values, problems = {}, []
-    for option, unit in (("--length", metre), ("--diameter", metre), ("--fdm-step", second), ("--stop-time", second)):
-        raw = getattr(args, option.lstrip("-").replace("-", "_"))
-        try:
-            values[option] = to_si(raw, unit)
-            if not values[option] > 0:
-                problems.append(Problem(Location(option, None, raw), "must be > 0"))
-        except UnitProblem as e:
-            problems.append(Problem(Location(option, None, raw), str(e)))
+    try:
+        values = _quantities(args, {"--length": "m", "--diameter": "m", "--fdm-step": "s", "--stop-time": "s"})
+        problems = [Problem(Location(option, None, getattr(args, option.lstrip("-").replace("-", "_"))),
+                            "must be > 0") for option, value in values.items() if not value > 0]
+    except ScenarioError as e:  # with the section counts' problems below, all at once
+        values, problems = {}, list(e.problems)
     for option in ("--sections", "--fdm-sections"):
         if getattr(args, option.lstrip("-").replace("-", "_")) < 2:
             problems.append(Problem(Location(option, None, str(getattr(args, option.lstrip("-").replace("-", "_")))),
@@ -588,6 +566,11 @@ def _list(args) -> int:
             start = f"{v.start!r}" if isinstance(v.start, str) else f"{v.start:g}"
             print(f"    {p} = {start}{unit}: {v.description}")
     return 0
+
+
+COMMANDS = {"run": _run, "identify": _identify, "sweep": _sweep, "tune": _tune, "compare": _compare,
+            "vss-check": _vss_check, "line-study": _line_study, "validate": _validate, "list": _list}
+"""The function each subcommand runs."""
 
 
 if __name__ == "__main__":

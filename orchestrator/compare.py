@@ -200,13 +200,7 @@ def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend:
 
 def _unit_of(systems, ref):
     i, v = _ref(ref)
-    system = next(iter(systems.values()))
-    inst = system.instances[i]
-    if inst.type.unit_template(v) and inst.signal_unit is not None:
-        from .units import templated
-
-        return templated(inst.type.unit_template(v), inst.signal_unit)
-    return inst.type.variables[v].unit
+    return next(iter(systems.values())).instances[i].unit(v)
 
 
 def _controlled_reference(curves) -> float | None:

@@ -58,8 +58,8 @@ def metrics(t: np.ndarray, r: np.ndarray, y: np.ndarray, u: np.ndarray | None = 
     - ``chattering``: total variation of ``u`` per second over the steady state [unit of u / s];
     - ``first_peak_time`` and ``first_peak``: the first maximum beyond half the change, its
       value in % of the change (``None`` without one);
-    - ``oscillation_hz``: the frequency of the oscillation about the final value, from the
-      spacing of its first (up to 8) crossings after the 10 % point (``None`` with fewer than 3).
+    - ``oscillation_hz``: the dominant frequency of the oscillation about the final value
+      (:func:`oscillation`; ``None`` with fewer than 3 crossings).
 
     Times are in s, relative to the start of the reference change.
     """
@@ -100,15 +100,42 @@ def metrics(t: np.ndarray, r: np.ndarray, y: np.ndarray, u: np.ndarray | None = 
     peaks = np.nonzero((z[1:-1] >= z[:-2]) & (z[1:-1] > z[2:]) & (z[1:-1] > 0.5) & (t[1:-1] >= t0))[0] + 1
     out["first_peak_time"] = float(t[peaks[0]] - t0) if len(peaks) else None
     out["first_peak"] = float(z[peaks[0]] * 100.0) if len(peaks) else None
-    out["oscillation_hz"] = None
-    if t10 is not None:
-        about = z - np.mean(z[steady])
-        after = t >= t0 + t10
-        sign = np.sign(about[after])
-        crossings = t[after][1:][sign[1:] * sign[:-1] < 0][:8]
-        if len(crossings) >= 3:
-            out["oscillation_hz"] = float((len(crossings) - 1) / (2 * (crossings[-1] - crossings[0])))
+    out["oscillation_hz"] = oscillation(t[t >= t0], y[t >= t0])[0]
     return out
+
+
+def oscillation(t: np.ndarray, y: np.ndarray) -> tuple[float | None, float | None]:
+    """Frequency [Hz] and damping ratio of the oscillation of ``y`` about its final value (the
+    mean of its last fifth): the frequency of its spectrum's peak, the damping from the
+    logarithmic decrement of the largest excursion in each of the first three
+    periods after the first crossing, ``delta = ln(m0/m3)/3``, ``zeta = delta/sqrt(4 pi^2 + delta^2)``."""
+    final = float(np.mean(y[t >= t[-1] - 0.2 * (t[-1] - t[0])]))
+    z = y - final
+    s = np.sign(z)
+    crossings = t[1:][s[1:] * s[:-1] < 0]
+    if len(crossings) < 3:
+        return None, None
+    # the dominant frequency: the peak of the spectrum (zero-padded 16 times) of the record,
+    # resampled uniformly; zero crossings alone would count the ripple of higher modes
+    dt = float(np.min(np.diff(t)))
+    grid = np.arange(t[0], t[-1], dt)
+    values = np.interp(grid, t, z)
+    spectrum = np.abs(np.fft.rfft(values, n=16 * len(values)))
+    freqs = np.fft.rfftfreq(16 * len(values), dt)
+    spectrum[freqs < 1.0 / (t[-1] - t[0])] = 0.0
+    freq = float(freqs[np.argmax(spectrum)])
+    period = 1.0 / freq
+    maxima = []
+    for k in range(4):
+        window = (t >= crossings[0] + k * period) & (t < crossings[0] + (k + 1) * period)
+        if not np.any(window):
+            break
+        maxima.append(float(np.max(np.abs(z[window]))))
+    zeta = None
+    if len(maxima) == 4 and maxima[3] > 0:
+        delta = math.log(maxima[0] / maxima[3]) / 3
+        zeta = delta / math.sqrt(4 * math.pi**2 + delta**2)
+    return float(freq), zeta
 
 
 def ise(t: np.ndarray, r: np.ndarray, y: np.ndarray) -> float:

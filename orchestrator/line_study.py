@@ -18,12 +18,12 @@ for the FDM and the exact line (the FMU has no interior outputs).
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .control import oscillation
 from .results import atomic_folder, pyplot
 
 INCH = 0.0254
@@ -38,40 +38,6 @@ class Study:
     fdm_sections: int = 4
     fdm_step: float = 0.5e-3
     stop_time: float = 0.15
-
-
-def oscillation(t: np.ndarray, y: np.ndarray) -> tuple[float | None, float | None]:
-    """Frequency [Hz] and damping ratio of the oscillation of ``y`` about its final value (the
-    mean of its last fifth): the frequency of its spectrum's peak, the damping from the
-    logarithmic decrement of the largest excursion in each of the first three
-    periods after the first crossing, ``delta = ln(m0/m3)/3``, ``zeta = delta/sqrt(4 pi^2 + delta^2)``."""
-    final = float(np.mean(y[t >= t[-1] - 0.2 * (t[-1] - t[0])]))
-    z = y - final
-    s = np.sign(z)
-    crossings = t[1:][s[1:] * s[:-1] < 0]
-    if len(crossings) < 3:
-        return None, None
-    # the dominant frequency: the peak of the spectrum (zero-padded 16 times) of the record,
-    # resampled uniformly; zero crossings alone would count the ripple of higher modes
-    dt = float(np.min(np.diff(t)))
-    grid = np.arange(t[0], t[-1], dt)
-    values = np.interp(grid, t, z)
-    spectrum = np.abs(np.fft.rfft(values, n=16 * len(values)))
-    freqs = np.fft.rfftfreq(16 * len(values), dt)
-    spectrum[freqs < 1.0 / (t[-1] - t[0])] = 0.0
-    freq = float(freqs[np.argmax(spectrum)])
-    period = 1.0 / freq
-    maxima = []
-    for k in range(4):
-        window = (t >= crossings[0] + k * period) & (t < crossings[0] + (k + 1) * period)
-        if not np.any(window):
-            break
-        maxima.append(float(np.max(np.abs(z[window]))))
-    zeta = None
-    if len(maxima) == 4 and maxima[3] > 0:
-        delta = math.log(maxima[0] / maxima[3]) / 3
-        zeta = delta / math.sqrt(4 * math.pi**2 + delta**2)
-    return float(freq), zeta
 
 
 def run(study: Study, out: Path, fmu_dir: Path | None = None, backend: str = "fmu", say=print) -> dict:

@@ -33,6 +33,15 @@ SECONDS = Unit("s", (("s", 1),))
 WAVE_VARIABLES = ("c", "Zc")
 
 
+def resolved_unit(t: ComponentType, variable: str, signal_unit: Unit | None) -> Unit | None:
+    """A variable's unit: its declared one, or for a "1" with a unit template (``[A/M]``) the
+    template with M the instance's signal unit, once that is known."""
+    template = t.unit_template(variable)
+    if template and signal_unit is not None:
+        return templated(template, signal_unit)
+    return t.variables[variable].unit
+
+
 @dataclass(frozen=True)
 class Instance:
     """One component instance with all its parameters resolved to SI."""
@@ -48,13 +57,14 @@ class Instance:
     def location_of(self, parameter: str) -> Location:
         return self.given.get(parameter, self.where)
 
+    def unit(self, variable: str) -> Unit | None:
+        """The unit of a variable, a templated one in the instance's signal unit."""
+        return resolved_unit(self.type, variable, self.signal_unit)
+
     def unit_of(self, variable: str) -> str:
         """The unit name of a variable, the driven unit for a unit-generic output."""
-        v = self.type.variables[variable]
-        template = self.type.unit_template(variable)
-        if self.signal_unit is not None and template:
-            return templated(template, self.signal_unit).name
-        return v.unit.name if v.unit is not None else ""
+        unit = self.unit(variable)
+        return unit.name if unit is not None else ""
 
 
 @dataclass(frozen=True)
@@ -288,10 +298,8 @@ def _convert(t: ComponentType, pname: str, value: Value, signal_unit: Unit | Non
     v = t.variables[pname]
     raw = value.raw
     if v.type == "Real":
-        unit = v.unit or Unit("1")
+        unit = resolved_unit(t, pname, signal_unit) or Unit("1")
         template = t.unit_template(pname)
-        if template and signal_unit is not None:
-            unit = templated(template, signal_unit)
         try:
             return to_si(raw, unit)
         except UnitProblem as e:
