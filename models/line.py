@@ -37,7 +37,13 @@ step and waves are as above, with ``Zc`` grown by the implicit part of the frict
 Where the thesis is wrong (DESIGN section 6): its programs set the wave speed from the grid,
 ``Co := dx/(dt/2)``, instead of from the fluid, so more sections make the wave slower and the
 delay longer; its "abnormally long delay" above four sections (Figures 37-40) is that artifact.
-Here ``c0`` comes from ``beta`` and ``rho`` and the step from ``c0``.
+Here ``c0`` comes from ``beta`` and ``rho`` and the step from ``c0``. For comparison only,
+``thesis_grid_step = h`` (the thesis's integrator step, 0.1 ms) switches that artifact on: the
+thesis's sweep (Appendix E, ``LineA``) updates the even nodes of its ``2N+1``-node grid and then
+the odd ones from them in each step, so a wave crosses one section ``dx = L/N`` per step, whatever
+``c0``: the line's wave travel time becomes ``N h`` and its wave speed ``L/(N h)``, while the
+impedance is the program's ``Co*L = rho Co / A`` with ``Co := dx/(dt/2) = 2 dx / h``. Neither
+follows from the oil; the line then runs at the step ``h`` (and so does the master).
 """
 
 from __future__ import annotations
@@ -75,6 +81,9 @@ class LineParameters(Parameters):
     weighting: str = param("zielke", "", "weighting function of unsteady friction: 'zielke' (exact series, terms "
                            "from the step) or 'trikha' (Trikha 1975, three terms)", one_of(*WEIGHTINGS))
     time_step: float = param(0.0, "s", "communication step h; 0 takes the natural step L/(N*c0)", NONNEGATIVE)
+    thesis_grid_step: float = param(0.0, "s", "for comparison with the thesis only: > 0 takes the wave speed from "
+                                    "the grid as the thesis's programs do (one section per step of this size, "
+                                    "impedance rho*(2*dx/step)/A); 0 takes it from the oil", NONNEGATIVE)
     initial_pressure: float = param(0.0, "Pa", "pressure in the whole line at the start")
 
     @property
@@ -89,12 +98,14 @@ class LineParameters(Parameters):
 
     @property
     def wave_travel_time(self) -> float:
-        """[s] time a wave takes from one end to the other, ``L/c0``."""
+        """[s] time a wave takes from one end to the other, ``L/c0`` (``N h`` on the thesis's grid)."""
+        if self.thesis_grid_step > 0:
+            return self.sections * self.thesis_grid_step
         return self.length / self.wave_speed
 
     @property
     def natural_step(self) -> float:
-        """[s] the Courant step ``L/(N c0)``."""
+        """[s] the Courant step ``L/(N c0)`` (the thesis's grid step when that is on)."""
         return self.wave_travel_time / self.sections
 
     @property
@@ -114,7 +125,10 @@ class LineParameters(Parameters):
 
     @property
     def impedance(self) -> float:
-        """[Pa*s/m^3] characteristic impedance ``beta/(A c)``, which keeps ``A L/beta`` exact."""
+        """[Pa*s/m^3] characteristic impedance ``beta/(A c)``, which keeps ``A L/beta`` exact (on the
+        thesis's grid its ``Co*L = rho Co/A`` with ``Co = 2 dx/h``, module docstring)."""
+        if self.thesis_grid_step > 0:
+            return self.density * 2 * (self.length / self.sections) / self.thesis_grid_step / self.area
         return self.bulk_modulus / (self.area * self.effective_wave_speed)
 
     @property
@@ -136,7 +150,15 @@ class LineParameters(Parameters):
 
     def _cross_checks(self) -> list[Problem]:
         found = []
-        dev = self.wave_speed_deviation
+        if self.thesis_grid_step > 0:
+            # The deviation from c0 is the artifact itself; the step must be the grid's.
+            if self.time_step > 0 and abs(self.time_step / self.thesis_grid_step - 1) > 1e-9:
+                found.append(Problem("time_step", self.time_step, "s",
+                                     f"on the thesis's grid the line runs at its thesis_grid_step "
+                                     f"{self.thesis_grid_step:.6g} s; use step: auto or that step"))
+            dev = 0.0
+        else:
+            dev = self.wave_speed_deviation
         if abs(dev) > MAX_WAVE_SPEED_DEVIATION:
             best = max(1, round(self.wave_travel_time / self.time_step))
             found.append(Problem("time_step", self.time_step, "s",
@@ -187,8 +209,9 @@ class Line(Model):
         n = p.sections
         self.sections = n
         self.h = p.communication_step
-        self._why = (f"length/(sections*c0) = {p.length:.6g} m/({n}*{p.wave_speed:.6g} m/s)" if p.time_step == 0
-                     else f"its time_step; {n} sections")
+        self._why = (f"its time_step; {n} sections" if p.time_step > 0
+                     else f"its thesis_grid_step" if p.thesis_grid_step > 0
+                     else f"length/(sections*c0) = {p.length:.6g} m/({n}*{p.wave_speed:.6g} m/s)")
         zc = p.impedance
         half_friction = p.resistance * p.length / n / 2
         self.B = zc + half_friction

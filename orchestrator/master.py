@@ -102,8 +102,8 @@ def _initialise(system: System, backend, instances: dict) -> Prepared:
     parameters = {}
     for name, inst in system.instances.items():
         values = dict(inst.parameters)
-        if inst.type.fixed_step:
-            values = {k: v for k, v in values.items() if k not in ("sections", "time_step")}
+        if inst.type.fixed_step:  # the step comes later; sections too where the scenario leaves them at 0
+            values = {k: v for k, v in values.items() if k != "time_step" and not (k == "sections" and not v)}
         instances[name].set_parameters(values)
         instances[name].enter_initialization(system.start_time, system.stop_time)
         parameters[name] = dict(inst.parameters)

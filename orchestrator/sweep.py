@@ -294,6 +294,12 @@ def _cell(value) -> str:
     return f"{value:.10g}" if isinstance(value, float) else str(value)
 
 
+def _axis_name(axis: Axis) -> str:
+    """``length`` for ``line_a.length, line_b.length`` (one parameter of several instances)."""
+    names = {p.partition(".")[2] for p in axis.parameters}
+    return names.pop() if len(names) == 1 and len(axis.parameters) > 1 else ", ".join(axis.parameters)
+
+
 def plot_sweep(path: Path, sweep: Sweep, records: list[dict], units: dict[str, str]) -> None:
     """The summary figures against the last axis, one curve per combination of the others
     (Figures 16-17 for a length x current grid): linear theory solid, co-simulation markers."""
@@ -307,7 +313,7 @@ def plot_sweep(path: Path, sweep: Sweep, records: list[dict], units: dict[str, s
         if r["status"] != "ok":
             continue
         given = dict(o.split("=", 1) for o in r["overrides"])
-        label = "; ".join(f"{', '.join(axis.parameters)} = {given[axis.parameters[0]]}" for axis in sweep.axes[:-1])
+        label = "; ".join(f"{_axis_name(axis)} = {given[axis.parameters[0]]}" for axis in sweep.axes[:-1])
         groups.setdefault(label, []).append(r)
     x_unit, x_scale = display(units.get(key, ""))
     y_unit, y_scale = display(units.get(sweep.output, ""))
@@ -340,7 +346,7 @@ def plot_sweep(path: Path, sweep: Sweep, records: list[dict], units: dict[str, s
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     axes[0, 0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    axes[-1, 0].set_xlabel(f"{key} [{x_unit}]")
+    axes[-1, 0].set_xlabel(f"{_axis_name(last)} [{x_unit}]" if x_unit else _axis_name(last))
     fig.suptitle(sweep.description or f"sweep of {sweep.scenario.name}", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110, bbox_inches="tight")

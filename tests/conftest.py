@@ -62,7 +62,8 @@ record: [valve.i, cylinder.v, cylinder.x, valve.A.p, cylinder.A.p, cylinder.B.p,
 """
 
 
-def line_alone(source: str, far_end: str, length="10 in", sections=4, stop_time="5 ms", friction="steady") -> str:
+def line_alone(source: str, far_end: str, length="10 in", sections=4, stop_time="5 ms", friction="steady",
+               diameter="0.25 in") -> str:
     """A line between two boundary sources (``source`` and ``far_end`` are component blocks)."""
     return f"""\
 description: line alone
@@ -71,7 +72,7 @@ components:
   source: {source}
   line:
     type: Line
-    parameters: {{length: {length}, sections: {sections}, friction: {friction}}}
+    parameters: {{length: {length}, diameter: {diameter}, sections: {sections}, friction: {friction}}}
   end: {far_end}
 connections:
   - [source.port, line.a]

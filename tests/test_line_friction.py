@@ -184,25 +184,30 @@ def test_line_fmu_with_unsteady_friction_against_the_exact_line(fmu_dir, write_s
     assert np.max(np.abs(far - np.interp(t, te, ye))[~front]) < 0.03
 
 
-@pytest.mark.parametrize("length,stop", [("10 in", "0.3 s"), ("200 in", "3 s")])
-def test_pulse_test_of_the_line_fmu_alone(fmu_dir, write_scenario, length, stop):
+@pytest.mark.parametrize("length,diameter,stop", [("10 in", "0.25 in", "0.3 s"), ("200 in", "0.25 in", "3 s"),
+                                                   ("10 in", "1 in", "0.3 s")])
+def test_pulse_test_of_the_line_fmu_alone(fmu_dir, write_scenario, length, diameter, stop):
     # The Line FMU alone, blocked at b, a pressure step at a (a step test: identification
     # differentiates it), 16 sections. Steady friction resonates at c0/(4L) within 1 %, but its
     # peak is 7-19 dB above the exact laminar line's; unsteady friction puts the resonance within
-    # 0.1 % of the exact line's, which lies below c0/(4L) (1.3 % for 10 in, 5.8 % for 200 in with
-    # the thesis's oil), and its height within 1 dB of the exact one.
+    # 0.1 % of the exact line's and its height within 1 dB of the exact one.
+    # The issue asks for c0/(4L) within 1 % with unsteady friction too; that is not physics for
+    # the thesis's oil in its 1/4-inch tube: the exact laminar line itself resonates 1.3 % (10 in)
+    # and 5.8 % (200 in) below c0/(4L) (the frequency-dependent friction slows the wave), and a
+    # model that resonated at c0/(4L) there would be wrong. Where the line is wide enough for the
+    # exact line to lie within 1 % (1-inch tube: 0.3 %), the unsteady line's resonance does too.
     from conftest import line_alone
     from models.linear import blocked_line_response
     from orchestrator import identification, runner
 
-    inches = float(length.split()[0])
+    inches, bore = float(length.split()[0]), float(diameter.split()[0])
     found = {}
     for friction in ("steady", "unsteady"):
         text = line_alone("{type: PressureSource, parameters: {pressure: 1 MPa}}",
                           "{type: FlowSource, parameters: {flow: 0}}", length=length, sections=16,
-                          stop_time=stop, friction=friction)
+                          stop_time=stop, friction=friction, diameter=diameter)
         _, result = runner.simulate(runner.load(write_scenario(text, f"{friction}.yaml"), build=False))
-        line = LineParameters(length=inches * INCH, sections=16, friction=friction)
+        line = LineParameters(length=inches * INCH, diameter=bore * INCH, sections=16, friction=friction)
         f0 = line.wave_speed / (4 * line.length)
         grid = np.linspace(0.2 * f0, 1.8 * f0, 4001)
         response = identification.pulse_test(result.time, result["source.port.p"], result["end.port.p"], grid)
@@ -210,8 +215,13 @@ def test_pulse_test_of_the_line_fmu_alone(fmu_dir, write_scenario, length, stop)
         exact = np.abs(blocked_line_response(line, grid, "laminar"))
         height = float(np.interp(first.frequency_hz, response.frequency_hz, response.magnitude_db))
         found[friction] = (first.frequency_hz, height, grid[np.argmax(exact)], 20 * np.log10(exact.max()), f0)
+        print(f"{length} x {diameter}, {friction}: resonance {first.frequency_hz:.2f} Hz (c0/4L {f0:.2f}, exact "
+              f"{grid[np.argmax(exact)]:.2f}), peak {height:.2f} dB (exact {20 * np.log10(exact.max()):.2f})")
     f, height, f_exact, height_exact, f0 = found["steady"]
     assert f == pytest.approx(f0, rel=0.01) and height > height_exact + 5
     f, height, f_exact, height_exact, f0 = found["unsteady"]
     assert f == pytest.approx(f_exact, rel=1e-3) and abs(height - height_exact) < 1.0
-    assert f_exact < 0.99 * f0
+    if bore >= 1:
+        assert f == pytest.approx(f0, rel=0.01)
+    else:
+        assert f_exact < 0.99 * f0

@@ -35,3 +35,37 @@ def test_response_converges_with_the_sections(fmu_dir, tmp_path):
         assert float(by[(length, 32)]["identified_frequency_hz"]) == pytest.approx(
             float(by[(length, 16)]["identified_frequency_hz"]), rel=1e-3)
     assert (out / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def _delay(length: str, sections: int, grid_step: str) -> float:
+    from orchestrator import runner, sweep
+    overrides = [f"{line}.{key}={value}" for line in ("line_a", "line_b")
+                 for key, value in (("length", length), ("sections", sections), ("thesis_grid_step", grid_step))]
+    system = runner.load(SCENARIOS / "step_response.yaml", overrides, build=False)
+    prepared, result = runner.simulate(system, "in-process")
+    return sweep.summarise(system, result, "valve.i", "cylinder.v")["delay_s"], prepared
+
+
+def test_the_thesis_grid_wave_speed_reproduces_its_long_delay():
+    # thesis_grid_step = 0.1 ms (the thesis's h) on a 10-inch line: a wave crosses one section per
+    # step, so the line's delay is N h and the response delay grows with the sections (Figures
+    # 39-40: 0.9 ms at 4 sections, 2.0 ms at 16, measured); from the oil it stays 0.68 ms.
+    fluid = [_delay("10 in", n, "0 s")[0] for n in (4, 16)]
+    assert fluid[1] == pytest.approx(fluid[0], abs=0.0254 / (4 * C0))
+    (grid4, prepared4), (grid16, prepared16) = _delay("10 in", 4, "100 us"), _delay("10 in", 16, "100 us")
+    assert prepared4.step == prepared16.step == pytest.approx(1e-4, rel=1e-12)
+    assert prepared16.lines["line_a"].wave_travel_time == pytest.approx(16e-4, rel=1e-12)
+    # The response delay grows by about the lines' extra travel (12 steps), at least 8 steps here.
+    assert grid16 - grid4 >= 8e-4
+    assert grid4 > fluid[0]
+
+
+def test_the_thesis_grid_line_has_the_programs_impedance():
+    from models.line import Line, LineParameters
+    p = LineParameters(length=0.254, sections=4, thesis_grid_step=1e-4)
+    assert p.problems() == []
+    assert "thesis_grid_step" in str(p.replace(time_step=5.7e-5).problems()[0])
+    line = Line(p)
+    dx = 0.254 / 4
+    assert line.h == 1e-4 and p.wave_travel_time == pytest.approx(4e-4)
+    assert p.impedance == pytest.approx(p.density * (dx / (1e-4 / 2)) / p.area, rel=1e-12)  # Co*L, Co := dx/(dt/2)
