@@ -4,7 +4,9 @@
 
 Each FMU packs its slave module, the shared slave base (``fmus/_component.py``) and the whole
 ``models`` package into its resources, so it runs wherever pythonfmu FMUs run (a Python FMI host
-such as FMPy as is; another host with ``libpython`` preloaded, see the README).
+such as FMPy as is; another host with ``libpython`` preloaded, see the README), and a page,
+``documentation/index.html``, generated from the declarations its model description comes from
+(``fmus/_documentation.py``).
 
 ``build/fmus/manifest.json`` records a hash of the sources the FMUs were built from; the
 orchestrator rebuilds when the sources no longer match (``ensure_built``).
@@ -16,6 +18,7 @@ import argparse
 import contextlib
 import fcntl
 import hashlib
+import importlib
 import json
 import shutil
 import sys
@@ -77,9 +80,12 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print) -> 
     from pythonfmu.builder import FmuBuilder
 
     from fmus import SLAVES
+    from fmus._documentation import index_html
 
     dest = Path(dest)
     with _locked(dest), tempfile.TemporaryDirectory(prefix="servo_fmus_") as tmp:
+        # Hashed before anything is read: sources edited during the build leave the manifest stale.
+        sources = sources_hash()
         stage = Path(tmp)
         ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
         shutil.copytree(ROOT / "models", stage / "models", ignore=ignore)
@@ -90,13 +96,18 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print) -> 
             sys.path.insert(0, str(ROOT))
         built = []
         for name, module in SLAVES.items():
+            documentation = stage / "documentation" / name
+            documentation.mkdir(parents=True)
+            slave_class = getattr(importlib.import_module(f"fmus.{module}"), name)
+            (documentation / "index.html").write_text(index_html(slave_class), encoding="utf-8")
             fmu = FmuBuilder.build_FMU(ROOT / "fmus" / f"{module}.py", dest=stage / "out",
-                                       project_files=[stage / "models", stage / "fmus"])
+                                       project_files=[stage / "models", stage / "fmus"],
+                                       documentation_folder=documentation)
             target = dest / f"{name}.fmu"
             shutil.move(str(fmu), target)
             built.append(target)
             say(f"built {target.relative_to(ROOT) if target.is_relative_to(ROOT) else target}")
-        (dest / MANIFEST).write_text(json.dumps({"sources": sources_hash(), "fmus": sorted(p.name for p in built)},
+        (dest / MANIFEST).write_text(json.dumps({"sources": sources, "fmus": sorted(p.name for p in built)},
                                                 indent=2) + "\n")
     return built
 

@@ -17,12 +17,20 @@ Errors: pythonfmu turns a Python exception into ``fmi2Fatal``, and a ``do_step``
 parameter, its value and the rule) and then raised, so ``fmi2ExitInitializationMode`` fails
 before any step; a step the model refuses (wrong step size, non-finite input) is logged at error
 level and ``do_step`` returns ``False``.
+
+FMU state: the slave can get, set and serialise its state (``canGetAndSetFMUstate``,
+``canSerializeFMUstate``), as rollback-capable masters need. The state is everything that
+defines the slave's future, which is far more than its FMI variables: the model object with
+its internal states (a line's nodes and friction terms, integrator states, the stick-slip mode,
+a controller's memory and noise generator), the parameter values, the inputs held and the
+start time. See :meth:`ComponentSlave._get_fmu_state`.
 """
 
 from __future__ import annotations
 
 import ctypes
 import math
+import pickle
 from typing import Any
 from xml.etree.ElementTree import Element, SubElement
 
@@ -76,6 +84,10 @@ def keep_module_alive(namespace: dict) -> None:
 
 _PYTHON_TYPES = {"float": float, "int": int, "str": str, "bool": bool}
 
+STATE_TAG = "servo-line FMU state"
+"""Opens a state's header line, ``"<tag> <model> <version>\\n"``, which is checked before the
+state is unpickled."""
+
 
 class ComponentSlave(Fmi2Slave):
     """FMI 2.0 co-simulation slave around the :class:`~models.interface.Model` ``model_class``."""
@@ -93,9 +105,14 @@ class ComponentSlave(Fmi2Slave):
         self._values = {f.name: f.default for f in cls.Parameters.declarations()}
         self._units: dict[str, str] = {}
         self._start_time = 0.0
-        # A model with the default parameters holds the inputs set until initialisation ends.
+        # Until initialisation ends, a provisional model holds the inputs set and gives the
+        # outputs: started (Model.start) from the parameters and inputs set so far, rebuilt when
+        # one changes and the outputs are read again (libcosim reads them in initialisation mode
+        # to propagate start values), with the defaults while the parameters are invalid.
         self._model = cls(cls.Parameters())
         self._inputs_set: set[str] = set()
+        self._started = False
+        self._stale = True
         self._get: dict[int, Any] = {}
         self._set: dict[int, Any] = {}
 
@@ -136,6 +153,7 @@ class ComponentSlave(Fmi2Slave):
     def _value_setter(self, name: str, kind: type):
         def setter(value):
             self._values[name] = kind(value)
+            self._stale = not self._started
         return setter
 
     def _calculated_getter(self, name: str):
@@ -153,10 +171,14 @@ class ComponentSlave(Fmi2Slave):
         def setter(value):
             setattr(self._model, attr, value)
             self._inputs_set.add(attr)
+            if not self._started:
+                self._stale = True
         return setter
 
     # Fast paths for the master's per-step traffic (pythonfmu's own loop checks types per call).
     def get_real(self, vrs):
+        if self._stale:
+            self._start_provisional()
         get = self._get
         return [float(get[vr]()) for vr in vrs]
 
@@ -168,6 +190,7 @@ class ComponentSlave(Fmi2Slave):
     # --- life cycle ---------------------------------------------------------------------------
     def setup_experiment(self, start_time: float, *args: Any) -> None:
         self._start_time = float(start_time)
+        self._stale = not self._started
 
     def exit_initialization_mode(self) -> None:
         params = self._parameters_type(**self._values)
@@ -176,11 +199,31 @@ class ComponentSlave(Fmi2Slave):
             for problem in problems:
                 self._error(f"{self.instance_name}: parameter {problem}")
             raise ParameterError(self._parameters_type.component, problems)
+        self._restart(params)
+        self._started, self._stale = True, False
+
+    def _start_provisional(self) -> None:
+        """The outputs before initialisation ends (see ``__init__``)."""
+        self._stale = False
+        try:
+            params = self._parameters_type(**self._values)
+            if params.problems():
+                params = self._parameters_type()
+        except (ArithmeticError, ValueError, TypeError):
+            params = self._parameters_type()
+        try:
+            self._restart(params)
+        except Exception as e:  # the FMI boundary: exit_initialization_mode reports the parameters
+            self._error(f"{self.instance_name}: no start values yet: {e!r}")
+
+    def _restart(self, params) -> None:
+        """A new model from ``params`` with the inputs held, started at the start time."""
         held = {attr: getattr(self._model, attr) for attr in self._inputs_set}
-        self._model = self.model_class(params)
+        model = self.model_class(params)
         for attr, value in held.items():
-            setattr(self._model, attr, value)
-        self._model.start(self._start_time)
+            setattr(model, attr, value)
+        model.start(self._start_time)
+        self._model = model
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         try:
@@ -198,9 +241,57 @@ class ComponentSlave(Fmi2Slave):
         literal '%' is written '%%'."""
         self.log(message.replace("%", "%%"), Fmi2Status.error)
 
+    # --- FMU state ----------------------------------------------------------------------------
+    def _get_fmu_state(self) -> bytes:
+        """The slave's state for ``fmi2GetFMUstate``: its header line, then the pickled
+        parameter values, start time, inputs set so far, model object and whether initialisation ended.
+
+        pythonfmu's C++ keeps the returned object itself as the ``fmi2FMUstate`` (and releases it
+        in ``fmi2FreeFMUstate``), so it must not change when the slave steps on. Pickled bytes
+        are immutable and a deep copy of everything (numpy arrays, the noise generator's bit
+        state), and they are already the serialised form: serialising is the identity.
+        """
+        payload = (self._values, self._start_time, self._inputs_set, self._model, self._started)
+        return self._state_header() + pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
+
+    def _set_fmu_state(self, state: bytes) -> None:
+        """Restore a state of :meth:`_get_fmu_state`. Unpickling makes new objects, so a state
+        can be restored any number of times."""
+        header = self._checked_header(state)
+        self._values, self._start_time, self._inputs_set, self._model, self._started = pickle.loads(state[len(header):])
+        self._stale = False
+
+    @classmethod
+    def _fmu_state_to_bytes(cls, state: bytes) -> bytes:
+        """``fmi2SerializeFMUstate``: a state is its own serialised form."""
+        return state
+
+    @classmethod
+    def _fmu_state_from_bytes(cls, state: bytes) -> bytes:
+        """``fmi2DeSerializeFMUstate``: the bytes are the state once their header says they are
+        one of this FMU's. They are unpickled when the state is set, so, as any pickle, they must
+        come from a trusted source (a state this FMU serialised)."""
+        cls._checked_header(state)
+        return state
+
+    @classmethod
+    def _state_header(cls) -> bytes:
+        return f"{STATE_TAG} {cls.model_class.__name__} {VERSION}\n".encode()
+
+    @classmethod
+    def _checked_header(cls, state: bytes) -> bytes:
+        header = cls._state_header()
+        if not state.startswith(header):
+            first = bytes(state[:80]).split(b"\n", 1)[0]
+            raise ValueError(f"not a state of this FMU: a {cls.model_class.__name__} state begins "
+                             f"{header!r}, this one {first!r}")
+        return header
+
     # --- model description --------------------------------------------------------------------
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
-        root = super().to_xml(model_options or {})
+        # The slave that implements the state declares it, whoever builds the FMU.
+        options = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True, **(model_options or {})}
+        root = super().to_xml(options)
         variables = list(self.vars.values())
         index = {v.name: i + 1 for i, v in enumerate(variables)}  # FMI indices are 1-based
 

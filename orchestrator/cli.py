@@ -4,6 +4,7 @@
     orchestrate identify SCENARIO [--input valve.i --output cylinder.v] [--out DIR] [--set ...]
     orchestrate sweep SCENARIO --grid INSTANCE.PARAM[,...]=V1,V2,... [--workers N | --scheduler ADDRESS]
     orchestrate validate SCENARIO [--set ...]
+    orchestrate export-ssp SCENARIO -o FILE.ssp [--set ...]
     orchestrate list
 
 Exit codes: 0 success, 1 the simulation failed, 2 the scenario or the command line is wrong
@@ -151,6 +152,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--fmu-dir", type=Path, default=None, help="folder of FMUs (default: build/fmus, built on demand)")
     p.add_argument("--out", type=Path, default=Path("results/line-study"), help="result folder")
     p.add_argument("--backend", choices=("fmu", "in-process"), default="fmu", help=argparse.SUPPRESS)
+
+    p = sub.add_parser("export-ssp", help="write a scenario's system as an SSP 1.0 package (SystemStructure.ssd "
+                                          "and the FMUs) for other co-simulation masters")
+    _add_common(p)
+    p.add_argument("-o", "--output", dest="output", type=Path, required=True, metavar="FILE.ssp",
+                   help="the package to write")
 
     p = sub.add_parser("validate", help="check a scenario (and its parameters in the FMUs) without running it")
     _add_common(p)
@@ -568,8 +575,19 @@ def _list(args) -> int:
     return 0
 
 
+def _export_ssp(args) -> int:
+    from . import runner
+    from .ssp import export_ssp
+
+    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=_say)
+    done = export_ssp(system, args.output, say=_say)
+    print(f"{args.scenario}: {len(done.components)} components, {done.connections} connections, step "
+          f"{done.step:.9g} s (libcosim, which truncates to whole ns: {int(done.step * 1e9)} ns), stop time {done.stop_time:g} s -> {done.path}")
+    return 0
+
+
 COMMANDS = {"run": _run, "identify": _identify, "sweep": _sweep, "tune": _tune, "compare": _compare,
-            "vss-check": _vss_check, "line-study": _line_study, "validate": _validate, "list": _list}
+            "vss-check": _vss_check, "line-study": _line_study, "export-ssp": _export_ssp, "validate": _validate, "list": _list}
 """The function each subcommand runs."""
 
 

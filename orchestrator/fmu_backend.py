@@ -6,6 +6,9 @@ The master talks to an instance through a small interface (``set_parameters``, `
 ones (``get``, ``set``, ``do_step``) go straight to FMPy's ctypes functions with buffers made
 once, because the master makes about fifteen of them per step.
 
+For rollback, an FMU instance also gets, sets, frees, serialises and deserialises its FMU state
+(``get_state``, ``set_state``, ``free_state``, ``serialize_state``, ``deserialize_state``).
+
 Each instance logs into its own list (FMI logging on, every category), which failures quote.
 """
 
@@ -190,6 +193,35 @@ class FmuInstance:
             if message.startswith(prefix):
                 message = message.split(": ", 1)[-1]
             raise SimulationError(self.name, t, message, self.log[-10:])
+
+    # --- FMU state (for rollback: the FMUs declare canGetAndSetFMUstate, canSerializeFMUstate) --
+    def get_state(self):
+        """The instance's state now, an opaque FMI handle; release it with :meth:`free_state`."""
+        return self._state_call("fmi2GetFMUstate", self._fmu.getFMUstate)
+
+    def set_state(self, state) -> None:
+        """Restore a state of :meth:`get_state` or :meth:`deserialize_state` (it stays valid)."""
+        self._state_call("fmi2SetFMUstate", self._fmu.setFMUstate, state)
+
+    def free_state(self, state) -> None:
+        """Release a state; its handle must not be used again (pythonfmu leaves it set)."""
+        self._state_call("fmi2FreeFMUstate", self._fmu.freeFMUstate, state)
+
+    def serialize_state(self, state) -> bytes:
+        """The state as bytes, to keep beyond the instance (a file, another process)."""
+        return self._state_call("fmi2SerializeFMUstate", self._fmu.serializeFMUstate, state)
+
+    def deserialize_state(self, data: bytes):
+        """A new state handle from :meth:`serialize_state`'s bytes (of an instance of the same FMU)."""
+        return self._state_call("fmi2DeSerializeFMUstate", self._fmu.deSerializeFMUstate, data)
+
+    def _state_call(self, what: str, function, *args):
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            return function(*args)
+        except FMICallException:
+            raise SimulationError(self.name, None, f"{what} failed", self.log[-10:]) from None
 
     def close(self) -> None:
         _LOGS.pop(self._key, None)

@@ -151,6 +151,33 @@ def test_line_accepts_a_step_rounded_to_whole_nanoseconds(fmu_dir):
         inst.fmu.doStep(n * rounded, rounded)
 
 
+def test_outputs_in_initialisation_mode_follow_the_parameters_and_inputs(fmu_dir):
+    # FMI 2.0 lets a master read outputs in initialisation mode (libcosim does, to propagate start
+    # values); they come from the parameters and inputs set so far, and keep following them.
+    line = Instance(fmu_dir / "Line.fmu")
+    line.fmu.setupExperiment(startTime=0.0)
+    line.fmu.enterInitializationMode()
+    assert line.fmu.getReal([line.vr["a.c"]]) == [0.0]
+    line.fmu.setReal([line.vr["initial_pressure"]], [1e6])
+    assert line.fmu.getReal([line.vr["a.c"], line.vr["b.c"]]) == [1e6, 1e6]
+    line.fmu.exitInitializationMode()
+    assert line.fmu.getReal([line.vr["a.c"]]) == [1e6]
+    signal = Instance(fmu_dir / "SignalSource.fmu")
+    signal.fmu.setupExperiment(startTime=0.0)
+    signal.fmu.setReal([signal.vr["offset"], signal.vr["amplitude"]], [0.25, 1.0])
+    signal.fmu.enterInitializationMode()
+    assert signal.fmu.getReal([signal.vr["y"]]) == [1.25]  # a step at t = 0 (the default kind)
+    # a Q-type port: q = (c - p)/Zc from the wave set, before initialisation ends
+    cylinder = Instance(fmu_dir / "Cylinder.fmu")
+    cylinder.fmu.setupExperiment(startTime=0.0)
+    cylinder.fmu.enterInitializationMode()
+    cylinder.fmu.setReal([cylinder.vr["A.c"], cylinder.vr["A.Zc"]], [2e5, 1e9])
+    p, q = cylinder.fmu.getReal([cylinder.vr["A.p"], cylinder.vr["A.q"]])
+    assert q == pytest.approx((2e5 - p) / 1e9, rel=1e-12, abs=1e-18)
+    cylinder.fmu.exitInitializationMode()
+    assert cylinder.fmu.getReal([cylinder.vr["A.p"], cylinder.vr["A.q"]]) == [p, q]
+
+
 def test_many_instances_of_one_fmu_in_one_process(fmu_dir):
     """pythonfmu 0.7.0 frees a slave module's globals after one instance unless
     fmus/_component.keep_module_alive compensates; 30 instances, created and freed, must work."""

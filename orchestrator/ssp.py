@@ -1,0 +1,194 @@
+"""``orchestrate export-ssp``: a scenario as an SSP 1.0 package other masters can run.
+
+    orchestrate export-ssp SCENARIO -o FILE.ssp [--set INSTANCE.PARAM=VALUE ...]
+
+The package is the system and nothing else (recording and analyses stay in the orchestrator):
+
+- ``SystemStructure.ssd``: one ``Component`` per instance, its FMU under ``resources/``; every
+  parameter resolved as ``orchestrate run`` sets it (SI, the sections and ``time_step`` the step
+  choice gave the lines) as an inline ``ParameterBinding``; a ``Connector`` for every variable a
+  connection uses and every recorded output; every port connection as the plain variable
+  connections of DESIGN section 2 (``X.p``, ``X.q`` from the Q-type side, ``X.c``, ``X.Zc``
+  back, no sign change); the ``DefaultExperiment`` with start and stop time, and the step, which
+  SSP 1.0 has no element for, in the Open Simulation Platform's annotation
+  (``osp:FixedStepAlgorithm baseStepSize``) that libcosim reads. ``export.json`` beside the
+  ``.ssd`` says the same for a master that reads neither (FMPy's SSP master takes the step and
+  the parameters as arguments).
+- ``resources/<Type>.fmu``: each FMU the system uses, once.
+
+A master that exchanges values in one Jacobi stage per step reproduces ``orchestrate run``
+exactly when no output feeds through from an input at the same instant; a one-section line and
+a volume do, so a system with one is exported with a warning (another master adds one step of
+delay on that path).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+from xml.etree import ElementTree as ET
+
+from .errors import Location, Problem, ScenarioError
+from .master import prepare
+from .system import System
+
+SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+OSP = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+NAMESPACES = {"ssd": SSD, "ssc": SSC, "ssv": SSV, "osp": OSP}
+SSD_NAME = "SystemStructure.ssd"
+INFO_NAME = "export.json"
+
+for _prefix, _uri in NAMESPACES.items():
+    ET.register_namespace(_prefix, _uri)
+
+_SSV_TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String", "Enumeration": "Integer"}
+
+
+@dataclass(frozen=True)
+class Exported:
+    """What an export wrote."""
+
+    path: Path
+    step: float
+    stop_time: float
+    components: dict[str, str]
+    """Instance -> FMU type."""
+    connections: int
+    warnings: tuple[str, ...]
+
+
+def _tag(prefix: str, name: str) -> str:
+    return f"{{{NAMESPACES[prefix]}}}{name}"
+
+
+def _number(value: float) -> str:
+    """A double as text that reads back to the same double."""
+    return repr(float(value))
+
+
+def resolved_parameters(system: System) -> tuple[float, dict[str, dict]]:
+    """The master's step and every instance's parameters (SI) as ``orchestrate run`` sets them.
+
+    The set-up runs in-process (the models the FMUs wrap, with the same checks), so a scenario
+    the FMUs would reject fails here with the same located errors.
+    """
+    from .runner import backend
+
+    prepared = prepare(system, backend("in-process"))
+    try:
+        return prepared.step, {name: dict(values) for name, values in prepared.parameters.items()}
+    finally:
+        prepared.close()
+
+
+def system_structure(system: System, step: float, parameters: dict[str, dict]) -> ET.Element:
+    """The ``SystemStructureDescription`` element of ``system``."""
+    root = ET.Element(_tag("ssd", "SystemStructureDescription"),
+                      {"name": system.scenario.path.stem, "version": "1.0"})
+    description = system.scenario.description or system.scenario.path.stem
+    node = ET.SubElement(root, _tag("ssd", "System"), {"name": system.scenario.path.stem, "description": description})
+    elements = ET.SubElement(node, _tag("ssd", "Elements"))
+    used: dict[str, set[str]] = {name: set() for name in system.instances}
+    for link in system.links:
+        used[link.src[0]].add(link.src[1])
+        used[link.dst[0]].add(link.dst[1])
+    for name, variable in system.record:
+        if name in system.instances:
+            used[name].add(variable)
+
+    for name, inst in system.instances.items():
+        component = ET.SubElement(elements, _tag("ssd", "Component"),
+                                  {"name": name, "type": "application/x-fmu-sharedlibrary",
+                                   "source": f"resources/{inst.type.fmu.name}"})
+        connectors = ET.SubElement(component, _tag("ssd", "Connectors"))
+        for vname, var in inst.type.variables.items():  # model-description order
+            if vname not in used[name] or var.causality not in ("input", "output"):
+                continue
+            connector = ET.SubElement(connectors, _tag("ssd", "Connector"), {"name": vname, "kind": var.causality})
+            attributes = {"unit": var.unit.name} if var.type == "Real" and var.unit is not None else {}
+            ET.SubElement(connector, _tag("ssc", var.type if var.type != "Enumeration" else "Integer"), attributes)
+        bindings = ET.SubElement(component, _tag("ssd", "ParameterBindings"))
+        binding = ET.SubElement(bindings, _tag("ssd", "ParameterBinding"))
+        values = ET.SubElement(binding, _tag("ssd", "ParameterValues"))
+        parameter_set = ET.SubElement(values, _tag("ssv", "ParameterSet"), {"version": "1.0", "name": f"{name}"})
+        listed = ET.SubElement(parameter_set, _tag("ssv", "Parameters"))
+        for pname in inst.type.parameters:
+            var, value = inst.type.variables[pname], parameters[name][pname]
+            parameter = ET.SubElement(listed, _tag("ssv", "Parameter"), {"name": pname})
+            kind = _SSV_TYPES[var.type]
+            text = {"Real": lambda v: _number(v), "Integer": lambda v: str(int(v)),
+                    "Boolean": lambda v: "true" if v else "false", "String": str}[kind](value)
+            attributes = {"value": text}
+            if kind == "Real" and var.unit is not None:
+                attributes["unit"] = var.unit.name
+            ET.SubElement(parameter, _tag("ssv", kind), attributes)
+
+    connections = ET.SubElement(node, _tag("ssd", "Connections"))
+    for link in system.links:
+        ET.SubElement(connections, _tag("ssd", "Connection"),
+                      {"startElement": link.src[0], "startConnector": link.src[1],
+                       "endElement": link.dst[0], "endConnector": link.dst[1]})
+
+    units = sorted({v.unit for inst in system.instances.values() for v in inst.type.variables.values()
+                    if v.type == "Real" and v.unit is not None}, key=lambda u: u.name)
+    if units:
+        definitions = ET.SubElement(root, _tag("ssd", "Units"))
+        for unit in units:
+            element = ET.SubElement(definitions, _tag("ssc", "Unit"), {"name": unit.name})
+            base = {k: str(e) for k, e in unit.exponents if e}
+            if unit.factor != 1.0:
+                base["factor"] = _number(unit.factor)
+            ET.SubElement(element, _tag("ssc", "BaseUnit"), base)
+
+    experiment = ET.SubElement(root, _tag("ssd", "DefaultExperiment"),
+                               {"startTime": _number(system.start_time), "stopTime": _number(system.stop_time)})
+    annotations = ET.SubElement(experiment, _tag("ssd", "Annotations"))
+    annotation = ET.SubElement(annotations, _tag("ssc", "Annotation"), {"type": "com.opensimulationplatform"})
+    algorithm = ET.SubElement(annotation, _tag("osp", "Algorithm"))
+    ET.SubElement(algorithm, _tag("osp", "FixedStepAlgorithm"), {"baseStepSize": _number(step)})
+    return root
+
+
+def export_ssp(system: System, path: Path, say: Callable[[str], None] = print) -> Exported:
+    """Write ``system`` as the SSP package ``path`` (see the module docstring)."""
+    path = Path(path)
+    if path.suffix != ".ssp":
+        raise ScenarioError([Problem(Location("-o", None, str(path)), "the package's name must end in .ssp")])
+    if path.exists() and not path.is_file():
+        raise ScenarioError([Problem(Location("-o", None, str(path)), "exists and is not a file")])
+    step, parameters = resolved_parameters(system)
+    warnings = []
+    through = [name for name, inst in system.instances.items() if any(inst.type.feedthrough.values())
+               and not (inst.type.is_line and parameters[name].get("sections", 1) > 1)]
+    if through:
+        warnings.append(f"{', '.join(through)} feed{'s' if len(through) == 1 else ''} waves through from its other "
+                        f"port at the same instant (a one-section line or a volume); a master with one exchange "
+                        f"per step delays them by one step, so its results will differ from orchestrate run")
+    root = system_structure(system, step, parameters)
+    ET.indent(root)
+    info = {"scenario": str(system.scenario.path), "overrides": list(system.scenario.overrides),
+            "start_time": system.start_time, "stop_time": system.stop_time, "step": step,
+            "steps": max(1, math.ceil((system.stop_time - system.start_time) / step - 1e-9)),
+            "parameters": parameters, "warnings": warnings}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(path.name + ".partial")
+    try:
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr(SSD_NAME, ET.tostring(root, encoding="UTF-8", xml_declaration=True))
+            z.writestr(INFO_NAME, json.dumps(info, indent=2) + "\n")
+            for fmu in sorted({inst.type.fmu for inst in system.instances.values()}):
+                z.write(fmu, f"resources/{fmu.name}")
+        partial.replace(path)
+    except OSError as e:
+        partial.unlink(missing_ok=True)
+        raise ScenarioError([Problem(Location("-o", None, str(path)), f"cannot write it: {e.strerror or e}")])
+    for warning in warnings:
+        say(f"warning: {warning}")
+    return Exported(path, step, system.stop_time, {n: i.type.name for n, i in system.instances.items()},
+                    len(system.links), tuple(warnings))
