@@ -5,6 +5,7 @@
     orchestrate sweep SCENARIO --grid INSTANCE.PARAM[,...]=V1,V2,... [--workers N | --scheduler ADDRESS]
     orchestrate validate SCENARIO [--set ...]
     orchestrate export-ssp SCENARIO -o FILE.ssp [--set ...]
+    orchestrate export-fmu SCENARIO -o FILE.fmu [--set ...]
     orchestrate list
 
 Exit codes: 0 success, 1 the simulation failed, 2 the scenario or the command line is wrong
@@ -158,6 +159,12 @@ def parser() -> argparse.ArgumentParser:
     _add_common(p)
     p.add_argument("-o", "--output", dest="output", type=Path, required=True, metavar="FILE.ssp",
                    help="the package to write")
+
+    p = sub.add_parser("export-fmu", help="write a scenario's system as one FMU (FMPy's container FMU) for tools "
+                                          "that cannot wire TLM ports")
+    _add_common(p)
+    p.add_argument("-o", "--output", dest="output", type=Path, required=True, metavar="FILE.fmu",
+                   help="the FMU to write")
 
     p = sub.add_parser("validate", help="check a scenario (and its parameters in the FMUs) without running it")
     _add_common(p)
@@ -586,8 +593,20 @@ def _export_ssp(args) -> int:
     return 0
 
 
+def _export_fmu(args) -> int:
+    from . import runner
+    from .container import export_fmu
+
+    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=_say)
+    done = export_fmu(system, args.output, say=_say)
+    print(f"{args.scenario}: {len(system.instances)} components in one FMU, fixed step {done.step:.9g} s (step it "
+          f"at a multiple), outputs {', '.join(done.outputs)}, {done.parameters} parameters -> {done.path}")
+    return 0
+
+
 COMMANDS = {"run": _run, "identify": _identify, "sweep": _sweep, "tune": _tune, "compare": _compare,
-            "vss-check": _vss_check, "line-study": _line_study, "export-ssp": _export_ssp, "validate": _validate, "list": _list}
+            "vss-check": _vss_check, "line-study": _line_study, "export-ssp": _export_ssp, "export-fmu": _export_fmu,
+            "validate": _validate, "list": _list}
 """The function each subcommand runs."""
 
 

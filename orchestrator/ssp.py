@@ -87,6 +87,18 @@ def resolved_parameters(system: System) -> tuple[float, dict[str, dict]]:
         prepared.close()
 
 
+def feedthrough_warnings(system: System, parameters: dict[str, dict]) -> list[str]:
+    """What a master with one exchange per step does differently: components that pass waves
+    from one port to the other at the same instant (a one-section line, a volume)."""
+    through = [name for name, inst in system.instances.items() if any(inst.type.feedthrough.values())
+               and not (inst.type.is_line and parameters[name].get("sections", 1) > 1)]
+    if not through:
+        return []
+    return [f"{', '.join(through)} feed{'s' if len(through) == 1 else ''} waves through from its other port at "
+            f"the same instant (a one-section line or a volume); a master with one exchange per step delays them "
+            f"by one step, so its results will differ from orchestrate run"]
+
+
 def system_structure(system: System, step: float, parameters: dict[str, dict]) -> ET.Element:
     """The ``SystemStructureDescription`` element of ``system``."""
     root = ET.Element(_tag("ssd", "SystemStructureDescription"),
@@ -163,13 +175,7 @@ def export_ssp(system: System, path: Path, say: Callable[[str], None] = print) -
     if path.exists() and not path.is_file():
         raise ScenarioError([Problem(Location("-o", None, str(path)), "exists and is not a file")])
     step, parameters = resolved_parameters(system)
-    warnings = []
-    through = [name for name, inst in system.instances.items() if any(inst.type.feedthrough.values())
-               and not (inst.type.is_line and parameters[name].get("sections", 1) > 1)]
-    if through:
-        warnings.append(f"{', '.join(through)} feed{'s' if len(through) == 1 else ''} waves through from its other "
-                        f"port at the same instant (a one-section line or a volume); a master with one exchange "
-                        f"per step delays them by one step, so its results will differ from orchestrate run")
+    warnings = feedthrough_warnings(system, parameters)
     root = system_structure(system, step, parameters)
     ET.indent(root)
     info = {"scenario": str(system.scenario.path), "overrides": list(system.scenario.overrides),

@@ -1,0 +1,155 @@
+"""``orchestrate export-fmu``: a scenario's system as one FMU (FMPy's container FMU).
+
+    orchestrate export-fmu SCENARIO -o FILE.fmu [--set INSTANCE.PARAM=VALUE ...]
+
+For tools that cannot wire TLM ports by hand: FMPy's container FMU (``fmpy.container_fmu``,
+a compiled FMI 2.0 co-simulation FMU that runs nested FMUs) holds every component FMU, the
+connections, and the master's step as its fixed internal step. At each internal step it steps
+every component from the values set at the previous communication point and only then carries
+the outputs over: the Jacobi exchange of :mod:`orchestrator.master`, exact with TLM coupling.
+When initialisation ends it carries the values over once, in the order given: the connections
+are listed in the master's initialisation order (C-type components first, then each component
+after those that feed it), so each component's start outputs are read after its inputs were
+set, as the master does.
+
+The container's variables: ``time``, every recorded variable of the scenario as an output
+(``cylinder.v``), and every parameter of every component as a parameter (``line_a.length``)
+whose start value is the one ``orchestrate run`` sets (SI; the lines' sections and step as the
+step choice gave them). A host steps it at any multiple of the step (the container refuses
+others).
+
+The container cannot feed an output through within a step: a system with a one-section line or
+a volume (whose waves pass from one port to the other at the same instant) is exported with a
+warning, as for SSP (:mod:`orchestrator.ssp`).
+"""
+
+from __future__ import annotations
+
+import tempfile
+import uuid
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import attrs
+
+from .errors import Location, Problem, ScenarioError
+from .master import _initialisation_order
+from .ssp import feedthrough_warnings, resolved_parameters
+from .system import System
+
+
+_CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}
+
+
+@dataclass(frozen=True)
+class ExportedFmu:
+    path: Path
+    step: float
+    stop_time: float
+    outputs: tuple[str, ...]
+    parameters: int
+    warnings: tuple[str, ...]
+
+
+def _container_configuration(system: System, step: float, parameters: dict[str, dict]):
+    from fmpy import read_model_description
+    from fmpy.container_fmu.config import Component, Configuration, Connection
+    from fmpy.model_description import (BaseUnit, CoSimulation, DefaultExperiment, ModelDescription,
+                                        ModelVariable, Unit, Unknown)
+
+    descriptions = {name: read_model_description(str(inst.type.fmu)) for name, inst in system.instances.items()}
+    components = {name: Component(name=name, filename=Path(inst.type.fmu), modelDescription=descriptions[name])
+                  for name, inst in system.instances.items()}
+    variables = {name: {v.name: v for v in md.modelVariables} for name, md in descriptions.items()}
+
+    md = ModelDescription(fmiVersion="2.0", modelName=system.scenario.path.stem,
+                          description=system.scenario.description or system.scenario.path.stem)
+    md.guid = md.instantiationToken = "{" + str(uuid.uuid4()) + "}"
+    md.coSimulation = CoSimulation(modelIdentifier="container_fmu", fixedInternalStepSize=step,
+                                   canHandleVariableCommunicationStepSize=True)
+    md.defaultExperiment = DefaultExperiment(startTime=str(system.start_time), stopTime=str(system.stop_time),
+                                             stepSize=repr(step))
+    md.modelVariables.append(ModelVariable(name="time", valueReference=0, type="Real", causality="independent",
+                                           variability="continuous", description="simulation time [s]"))
+    units: dict[str, Unit] = {}
+    mappings = {}
+
+    def add(name: str, causality: str, variability: str, instance: str, source, start=None, initial=None):
+        variable = ModelVariable(name=name, valueReference=len(md.modelVariables), type=source.type,
+                                 causality=causality, variability=variability, initial=initial,
+                                 description=source.description)
+        variable.unit = source.unit
+        if start is not None:
+            variable.start = start
+        if source.unit and source.unit not in units:
+            base = next((u.baseUnit for u in descriptions[instance].unitDefinitions if u.name == source.unit), None)
+            units[source.unit] = Unit(name=source.unit, baseUnit=base or BaseUnit())
+        md.modelVariables.append(variable)
+        mappings[variable] = [(components[instance], source)]
+
+    for instance, vname in system.record:
+        add(f"{instance}.{vname}", "output", "continuous", instance, variables[instance][vname])
+    for name, inst in system.instances.items():
+        for pname in inst.type.parameters:
+            value = parameters[name][pname]
+            source = variables[name][pname]
+            text = {"Real": repr, "Integer": lambda v: str(int(v)),
+                    "Boolean": lambda v: "true" if v else "false"}.get(source.type, str)(value)
+            add(f"{name}.{pname}", "parameter", "fixed", name, source, start=text)
+    md.unitDefinitions = sorted(units.values(), key=lambda u: u.name)
+    # No output depends on a parameter-free input (the container has none): empty dependencies.
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
+    md.outputs = [Unknown(variable=v, dependencies=[]) for v in outputs]
+    md.initialUnknowns = [Unknown(variable=v) for v in outputs]
+
+    # FMPy 0.3.32 writes a connection's type as the FMI 2 one ("Real"), which its container
+    # refuses ("expected Float64"): the connected variables go in with the container's names.
+    def connector(instance: str, vname: str):
+        source = variables[instance][vname]
+        return attrs.evolve(source, type=_CONTAINER_TYPES.get(source.type, source.type))
+
+    order = {name: k for k, name in enumerate(_initialisation_order(system))}
+    links = sorted(system.links, key=lambda link: order[link.src[0]])
+    connections = [Connection(startElement=components[link.src[0]], startConnectors=[connector(*link.src)],
+                              endElement=components[link.dst[0]], endConnectors=[connector(*link.dst)])
+                   for link in links]
+    return Configuration(parallelDoStep=False, modelDescription=md, components=list(components.values()),
+                         connections=connections, variableMappings=mappings)
+
+
+def export_fmu(system: System, path: Path, say: Callable[[str], None] = print) -> ExportedFmu:
+    """Write ``system`` as the container FMU ``path`` (see the module docstring)."""
+    from fmpy.container_fmu.cli import create_container_fmu
+
+    path = Path(path)
+    if path.suffix != ".fmu":
+        raise ScenarioError([Problem(Location("-o", None, str(path)), "the FMU's name must end in .fmu")])
+    if path.exists() and not path.is_file():
+        raise ScenarioError([Problem(Location("-o", None, str(path)), "exists and is not a file")])
+    step, parameters = resolved_parameters(system)
+    warnings = feedthrough_warnings(system, parameters)
+    configuration = _container_configuration(system, step, parameters)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(path.name + ".partial")
+    try:
+        with tempfile.TemporaryDirectory(prefix="servo_container_") as tmp:
+            made, unzipped = Path(tmp) / "made.fmu", Path(tmp) / "unzipped"
+            unzipped.mkdir()  # create_container_fmu empties it first
+            create_container_fmu(configuration, unzipped, made)
+            # FMPy 0.3.32 zips its folder into a file inside that folder, so the FMU holds a stray
+            # partial copy of itself, "Container.zip": left out.
+            with zipfile.ZipFile(made) as source, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as target:
+                for item in source.infolist():
+                    if item.filename != "Container.zip":
+                        target.writestr(item, source.read(item))
+        partial.replace(path)
+    except OSError as e:
+        partial.unlink(missing_ok=True)
+        raise ScenarioError([Problem(Location("-o", None, str(path)), f"cannot write it: {e.strerror or e}")])
+    for warning in warnings:
+        say(f"warning: {warning}")
+    outputs = tuple(f"{i}.{v}" for i, v in system.record)
+    return ExportedFmu(path, step, system.stop_time, outputs,
+                       sum(len(inst.type.parameters) for inst in system.instances.values()), tuple(warnings))

@@ -1,0 +1,247 @@
+"""The Line and Cylinder FMUs outside any Python process: a C host (tests/c_host/fmi2_host.c) agrees
+with FMPy.
+
+The host is compiled here with the system ``cc`` against the FMI 2.0 headers FMPy ships, and runs
+each FMU with the recipe the README gives non-Python hosts on Linux: ``LD_PRELOAD`` the libpython
+the FMUs were built with, ``PYTHONHOME`` its ``sys.base_prefix``, ``PYTHONPATH`` the folder holding
+numpy (the only third-party package the models import at this configuration; pythonfmu travels
+in each FMU's resources). The same scenario then runs in FMPy in this process, and every output
+at every communication point must agree.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+pytestmark = pytest.mark.skipif(not (sys.platform.startswith("linux") and sys.maxsize > 2**32),
+                                reason="the C host loads the FMUs' linux64 binaries")
+
+HOST_SOURCE = Path(__file__).resolve().parent / "c_host" / "fmi2_host.c"
+REL_TOL = 1e-12
+"""Host and FMPy must agree to this fraction of each output's largest magnitude (they agree to
+the bit: same interpreter, same numpy, same model code)."""
+
+
+def _libpython() -> Path:
+    """The shared libpython of this interpreter (the one the FMUs' Python code runs on)."""
+    name = sysconfig.get_config_var("LDLIBRARY") or ""
+    path = Path(sysconfig.get_config_var("LIBDIR") or "", name)
+    if not (name.endswith(".so") or ".so." in name) or not path.is_file():
+        pytest.skip(f"this Python has no shared libpython ({path}): a non-Python host cannot load its FMUs")
+    return path
+
+
+def _dependency_path() -> str:
+    """PYTHONPATH for the FMUs' Python code: the folder numpy is installed in."""
+    return str(Path(np.__file__).resolve().parents[1])
+
+
+def host_environment(**changes: str | None) -> dict[str, str]:
+    """The environment of the C host: the three recipe variables and nothing else, as ``env -i``
+    would give (``changes`` overrides or, with None, removes them). Nothing is inherited from
+    this Python process, so the host's run shows what a foreign tool needs."""
+    env = {"LD_PRELOAD": str(_libpython()), "PYTHONHOME": sys.base_prefix, "PYTHONPATH": _dependency_path()}
+    for key, value in changes.items():
+        if value is None:
+            env.pop(key, None)
+        else:
+            env[key] = value
+    return env
+
+
+@pytest.fixture(scope="module")
+def host(tmp_path_factory) -> Path:
+    """The compiled C host (the test is skipped when there is no C compiler)."""
+    cc = shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler ('cc') on PATH to build the C FMI host")
+    import fmpy
+
+    include = Path(fmpy.__file__).parent / "c-code"
+    assert (include / "fmi2FunctionTypes.h").is_file(), f"FMPy ships no FMI 2.0 headers in {include}"
+    binary = tmp_path_factory.mktemp("c_host") / "fmi2_host"
+    done = subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-pedantic", "-O2", "-I", str(include),
+                           "-o", str(binary), str(HOST_SOURCE), "-ldl"], check=False, capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, f"the C host does not compile:\n{done.stderr}"
+    assert done.stderr.strip() == "", f"the C host compiles with warnings:\n{done.stderr}"
+    assert binary.read_bytes()[:4] == b"\x7fELF"
+    return binary
+
+
+@pytest.fixture(scope="module")
+def unzipped(fmu_dir, tmp_path_factory) -> dict[str, Path]:
+    """Line.fmu and Cylinder.fmu, unzipped (copied out of build/fmus at once)."""
+    root = tmp_path_factory.mktemp("fmus")
+    folders = {}
+    for name in ("Line", "Cylinder"):
+        folder = root / name
+        with zipfile.ZipFile(fmu_dir / f"{name}.fmu") as z:
+            z.extractall(folder)
+        folders[name] = folder
+    return folders
+
+
+class Scenario:
+    """One FMU, its parameters and constant inputs (by variable name) and the outputs compared."""
+
+    def __init__(self, folder: Path, step: float, n_steps: int, parameters: dict, inputs: dict, outputs: list[str]):
+        self.folder = folder
+        self.md = read_model_description(str(folder))
+        self.identifier = self.md.coSimulation.modelIdentifier
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.step, self.n_steps = step, n_steps
+        self.parameters, self.inputs, self.outputs = parameters, inputs, outputs
+
+    def vr(self, name: str) -> int:
+        return self.variables[name].valueReference
+
+    def typed_parameters(self):
+        for name, value in self.parameters.items():
+            yield self.variables[name].type, self.vr(name), value
+
+    # --- the C host -----------------------------------------------------------------------------
+    def spec(self) -> str:
+        lines = ["# written by tests/test_c_host.py"]
+        for kind, vr, value in self.typed_parameters():
+            text = repr(float(value)) if kind == "Real" else str(value)
+            lines.append(f"{kind.lower()} {vr} {text}")
+        lines += [f"input {self.vr(name)} {float(value)!r}" for name, value in self.inputs.items()]
+        lines += [f"output {self.vr(name)}" for name in self.outputs]
+        return "\n".join(lines) + "\n"
+
+    def run_host(self, host: Path, workdir: Path, **env_changes) -> subprocess.CompletedProcess:
+        spec = workdir / f"{self.identifier}.spec"
+        spec.write_text(self.spec())
+        return subprocess.run([str(host), str(self.folder), self.identifier, self.md.guid, repr(self.step),
+                               str(self.n_steps), str(spec)], check=False, capture_output=True, text=True, timeout=120,
+                              env=host_environment(**env_changes), cwd=workdir)
+
+    # --- FMPy -------------------------------------------------------------------------------------
+    def instantiate(self) -> FMU2Slave:
+        slave = FMU2Slave(guid=self.md.guid, unzipDirectory=str(self.folder), modelIdentifier=self.identifier,
+                          instanceName=self.identifier)
+        slave.instantiate(loggingOn=True)  # as the C host
+        for kind, vr, value in self.typed_parameters():
+            {"Real": slave.setReal, "Integer": slave.setInteger, "String": slave.setString}[kind]([vr], [value])
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        return slave
+
+    def run_fmpy(self) -> np.ndarray:
+        slave = self.instantiate()
+        inputs = [self.vr(name) for name in self.inputs]
+        values = [float(v) for v in self.inputs.values()]
+        outputs = [self.vr(name) for name in self.outputs]
+        slave.setReal(inputs, values)
+        slave.exitInitializationMode()
+        rows = [[0.0] + slave.getReal(outputs)]
+        for k in range(self.n_steps):  # the host's sequence and time arithmetic
+            slave.setReal(inputs, values)
+            slave.doStep(currentCommunicationPoint=0.0 + k * self.step, communicationStepSize=self.step)
+            rows.append([0.0 + (k + 1) * self.step] + slave.getReal(outputs))
+        slave.terminate()
+        slave.freeInstance()
+        return np.array(rows)
+
+
+def run_both(scenario: Scenario, host: Path, workdir: Path) -> tuple[np.ndarray, np.ndarray]:
+    done = scenario.run_host(host, workdir)
+    assert done.returncode == 0, f"C host failed ({done.returncode}):\n{done.stderr}"
+    header = done.stdout.splitlines()[0]
+    # The outputs come from the compiled host's own process, not from a Python executable.
+    assert header.startswith("# fmi2_host: executable "), header
+    executable = Path(header.split("executable ", 1)[1].rsplit(", FMU", 1)[0])
+    assert executable == host.resolve() and "python" not in executable.name.lower()
+    assert executable.read_bytes()[:4] == b"\x7fELF"
+    c_rows = np.loadtxt(done.stdout.splitlines(), comments="#", ndmin=2)
+    py_rows = scenario.run_fmpy()
+    assert c_rows.shape == py_rows.shape == (scenario.n_steps + 1, len(scenario.outputs) + 1)
+    return c_rows, py_rows
+
+
+def assert_agree(c_rows: np.ndarray, py_rows: np.ndarray, names: list[str]) -> float:
+    """Every column within REL_TOL of its largest magnitude; return the largest relative difference."""
+    worst = 0.0
+    for j, name in enumerate(["time"] + names):
+        scale = max(np.max(np.abs(py_rows[:, j])), np.finfo(float).tiny)
+        difference = np.max(np.abs(c_rows[:, j] - py_rows[:, j])) / scale
+        assert difference <= REL_TOL, f"{name}: C host and FMPy differ by {difference:.3g} of max |{name}|"
+        worst = max(worst, difference)
+    print(f"C host vs FMPy: largest difference {worst:.3g} (relative), "
+          f"bit-identical: {np.array_equal(c_rows, py_rows)}")
+    return worst
+
+
+LINE_OUTPUTS = ["a.c", "a.Zc", "b.c", "b.Zc"]
+LINE_PARAMETERS = {"length": 0.254, "sections": 4, "friction": "steady"}  # the 10-inch line, 4 sections
+# end a: a 1 MPa pressure step with some outflow; end b: blocked (q = 0) at 0.5 MPa
+LINE_INPUTS = {"a.p": 1.0e6, "a.q": 2.0e-5, "b.p": 5.0e5, "b.q": 0.0}
+
+
+def line_step(folder: Path) -> float:
+    """The line's communication_step, from the FMU (checked against L/(N c0) of its defaults)."""
+    probe = Scenario(folder, 0.0, 0, LINE_PARAMETERS, {}, [])
+    slave = probe.instantiate()
+    step = slave.getReal([probe.vr("communication_step")])[0]
+    slave.terminate()
+    slave.freeInstance()
+    beta, rho = (float(probe.variables[n].start) for n in ("bulk_modulus", "density"))
+    assert step == pytest.approx(0.254 / (4 * np.sqrt(beta / rho)), rel=1e-12)
+    return step
+
+
+def test_line_fmu_in_the_c_host_agrees_with_fmpy(host, unzipped, tmp_path):
+    step = line_step(unzipped["Line"])
+    assert step == pytest.approx(57.0e-6, rel=1e-3)
+    scenario = Scenario(unzipped["Line"], step, 200, LINE_PARAMETERS, LINE_INPUTS, LINE_OUTPUTS)
+    c_rows, py_rows = run_both(scenario, host, tmp_path)
+    assert_agree(c_rows, py_rows, LINE_OUTPUTS)
+    a_c, b_c = c_rows[:, 1], c_rows[:, 3]
+    # not a trivial run: the 1 MPa at a shows in the wave leaving b after N - 1 = 3 steps, not before
+    assert abs(b_c[2]) < 1e3 and b_c[3] > 4e5 and a_c[-1] > 4e5
+
+
+CYLINDER_OUTPUTS = ["A.p", "A.q", "B.p", "B.q", "x", "v"]
+ZC = 29333800280.606449  # [Pa s/m^3] a 10-inch line's impedance seen at its ends
+CYLINDER_INPUTS = {"A.c": 3.0e6, "A.Zc": ZC, "B.c": 1.0e6, "B.Zc": ZC}
+
+
+def test_cylinder_fmu_in_the_c_host_agrees_with_fmpy(host, unzipped, tmp_path):
+    scenario = Scenario(unzipped["Cylinder"], 57.0e-6, 2000, {"viscous_friction": 20.0}, CYLINDER_INPUTS,
+                        CYLINDER_OUTPUTS)
+    c_rows, py_rows = run_both(scenario, host, tmp_path)
+    assert_agree(c_rows, py_rows, CYLINDER_OUTPUTS)
+    x, v = c_rows[:, 5], c_rows[:, 6]
+    assert v[-1] > 0.01 and np.all(np.diff(x) >= 0) and 0 < x[-1] < 0.0381  # driven towards B, short of the stop
+
+
+def test_c_host_needs_libpython_preloaded(host, unzipped, tmp_path):
+    scenario = Scenario(unzipped["Line"], 57.0e-6, 1, LINE_PARAMETERS, LINE_INPUTS, LINE_OUTPUTS)
+    done = scenario.run_host(host, tmp_path, LD_PRELOAD=None)
+    assert done.returncode == 2
+    assert "undefined symbol" in done.stderr and "LD_PRELOAD" in done.stderr
+
+
+def test_c_host_takes_numpy_from_pythonpath(host, unzipped, tmp_path):
+    """The embedded interpreter finds the FMUs' dependencies through PYTHONPATH, ahead of its own
+    site-packages: a decoy numpy there is the one the line model imports, and the host reports
+    the failed fmi2Instantiate with the FMU's message."""
+    decoy = tmp_path / "decoy" / "numpy"
+    decoy.mkdir(parents=True)
+    (decoy / "__init__.py").write_text("raise ImportError('decoy numpy from PYTHONPATH')\n")
+    scenario = Scenario(unzipped["Line"], 57.0e-6, 1, LINE_PARAMETERS, LINE_INPUTS, LINE_OUTPUTS)
+    done = scenario.run_host(host, tmp_path, PYTHONPATH=os.pathsep.join([str(decoy.parent), _dependency_path()]))
+    assert done.returncode == 1
+    assert "decoy numpy from PYTHONPATH" in done.stderr and "fmi2Instantiate of Line failed" in done.stderr
