@@ -289,8 +289,11 @@ class ComponentSlave(Fmi2Slave):
 
     # --- model description --------------------------------------------------------------------
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
-        # The slave that implements the state declares it, whoever builds the FMU.
-        options = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True, **(model_options or {})}
+        # The slave that implements the state declares it, whoever builds the FMU; a component
+        # with a fixed step (a line, a volume: its time_step) cannot change it between steps.
+        fixed_step = any(f.name == "time_step" for f in self._parameters_type.declarations())
+        options = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True,
+                   "canHandleVariableCommunicationStepSize": not fixed_step, **(model_options or {})}
         root = super().to_xml(options)
         variables = list(self.vars.values())
         index = {v.name: i + 1 for i, v in enumerate(variables)}  # FMI indices are 1-based

@@ -162,7 +162,7 @@ class FmuInstance:
                     problems.append((rest.split(" = ", 1)[0], rest))
             if not problems:
                 problems = [(None, "; ".join(lines) or "the FMU refused to initialise (no reason logged)")]
-            self._instantiated = False  # after fmi2Fatal the instance must not be called again
+            self._failed(STATUS.index("FATAL"))  # pythonfmu fails here only with fmi2Fatal
             raise InitializationFailed(problems) from None
         self._in_init = False
 
@@ -174,19 +174,31 @@ class FmuInstance:
 
     def get(self, handles) -> list[float]:
         vrs, n, buffer = handles
-        if self._get_real(self._component, vrs, n, buffer) > 1:
+        status = self._get_real(self._component, vrs, n, buffer)
+        if status > 1:
+            self._failed(status)
             raise SimulationError(self.name, None, "fmi2GetReal failed", self.log)
         return buffer[:]
 
     def set(self, handles, values) -> None:
         vrs, n, buffer = handles
         buffer[:] = values
-        if self._set_real(self._component, vrs, n, buffer) > 1:
+        status = self._set_real(self._component, vrs, n, buffer)
+        if status > 1:
+            self._failed(status)
             raise SimulationError(self.name, None, "fmi2SetReal failed", self.log)
+
+    def _failed(self, status: int) -> None:
+        """After fmi2Fatal the instance must not be called again, not even freed: pythonfmu 0.7.0
+        has released the slave's Python objects already, and fmi2FreeInstance would release them
+        a second time (a double decrement that corrupts the interpreter's heap)."""
+        if status >= STATUS.index("FATAL"):
+            self._instantiated = False
 
     def do_step(self, t: float, h: float) -> None:
         status = self._do_step(self._component, t, h, 1)
         if status > 1:
+            self._failed(status)
             errors = [line.split("] ", 1)[-1] for line in self.log if line.startswith(("[ERROR]", "[FATAL]"))]
             message = errors[-1] if errors else f"fmi2DoStep returned {STATUS[status]}"
             prefix = f"{self.name} at t = "
@@ -220,7 +232,8 @@ class FmuInstance:
 
         try:
             return function(*args)
-        except FMICallException:
+        except FMICallException as e:
+            self._failed(e.status)
             raise SimulationError(self.name, None, f"{what} failed", self.log[-10:]) from None
 
     def close(self) -> None:

@@ -240,7 +240,9 @@ def test_a_state_of_another_fmu_is_refused_naming_both(instances, fmu_dir):
         cylinder.fmu.deSerializeFMUstate(data)
     assert "not a state of this FMU: a Cylinder state begins" in cylinder.log[-1]
     assert "servo-line FMU state Line" in cylinder.log[-1]
-    cylinder.fmu.freeInstance()  # after fmi2Fatal only freeing is allowed
+    # Not freed: after fmi2Fatal pythonfmu 0.7.0 has already released the slave's Python objects,
+    # and fmi2FreeInstance would release them a second time (a double decrement that corrupts the
+    # interpreter's heap later); the instance is left as it is.
 
 
 @pytest.mark.parametrize("save_at", [4, 300], ids=["before-break-away", "mid-run"])

@@ -151,6 +151,14 @@ def test_line_accepts_a_step_rounded_to_whole_nanoseconds(fmu_dir):
         inst.fmu.doStep(n * rounded, rounded)
 
 
+@pytest.mark.parametrize("name", sorted(SLAVES))
+def test_only_fixed_step_components_refuse_a_variable_step(fmu_dir, name):
+    md = read_model_description(str(fmu_dir / f"{name}.fmu"))
+    fixed = any(v.name == "time_step" for v in md.modelVariables)
+    assert md.coSimulation.canHandleVariableCommunicationStepSize is (not fixed)
+    assert fixed == (name in ("Line", "Volume"))
+
+
 def test_outputs_in_initialisation_mode_follow_the_parameters_and_inputs(fmu_dir):
     # FMI 2.0 lets a master read outputs in initialisation mode (libcosim does, to propagate start
     # values); they come from the parameters and inputs set so far, and keep following them.
@@ -176,6 +184,28 @@ def test_outputs_in_initialisation_mode_follow_the_parameters_and_inputs(fmu_dir
     assert q == pytest.approx((2e5 - p) / 1e9, rel=1e-12, abs=1e-18)
     cylinder.fmu.exitInitializationMode()
     assert cylinder.fmu.getReal([cylinder.vr["A.p"], cylinder.vr["A.q"]]) == [p, q]
+
+
+def test_a_failed_instance_left_alone_keeps_the_slave_class_alive(fmu_dir):
+    # pythonfmu 0.7.0 releases the slave's Python objects when a call fails with fmi2Fatal and
+    # again in fmi2FreeInstance: each failed instance that is freed takes one reference from the
+    # slave class, until the class is freed under the module's feet and the process crashes. A
+    # failed instance must be left alone (the orchestrator does); then nothing is lost.
+    import gc
+
+    def fail_once():
+        inst = Instance(fmu_dir / "Line.fmu")
+        with pytest.raises(FMICallException):
+            inst.start({"length": -1.0})
+
+    fail_once()
+    gc.collect()
+    slave_class = sys.modules["line_slave"].Line
+    before = sys.getrefcount(slave_class)
+    for _ in range(20):
+        fail_once()
+    gc.collect()
+    assert sys.getrefcount(slave_class) >= before
 
 
 def test_many_instances_of_one_fmu_in_one_process(fmu_dir):
