@@ -186,26 +186,35 @@ def test_outputs_in_initialisation_mode_follow_the_parameters_and_inputs(fmu_dir
     assert cylinder.fmu.getReal([cylinder.vr["A.p"], cylinder.vr["A.q"]]) == [p, q]
 
 
-def test_a_failed_instance_left_alone_keeps_the_slave_class_alive(fmu_dir):
-    # pythonfmu 0.7.0 releases the slave's Python objects when a call fails with fmi2Fatal and
-    # again in fmi2FreeInstance: each failed instance that is freed takes one reference from the
-    # slave class, until the class is freed under the module's feet and the process crashes. A
-    # failed instance must be left alone (the orchestrator does); then nothing is lost.
+def test_a_failed_instance_is_left_alone(fmu_dir):
+    # pythonfmu 0.7.0 releases a slave's Python object as soon as a call fails with fmi2Fatal
+    # but keeps the pointer, and fmi2FreeInstance releases it again: freeing a failed instance
+    # writes into freed memory and corrupts the interpreter's heap (crashes in the garbage
+    # collector later). The orchestrator's backend never calls a failed instance again.
     import gc
 
-    def fail_once():
-        inst = Instance(fmu_dir / "Line.fmu")
-        with pytest.raises(FMICallException):
-            inst.start({"length": -1.0})
+    from orchestrator import fmu_backend, runner
+    from orchestrator.errors import InitializationFailed
 
-    fail_once()
-    gc.collect()
-    slave_class = sys.modules["line_slave"].Line
-    before = sys.getrefcount(slave_class)
-    for _ in range(20):
-        fail_once()
-    gc.collect()
-    assert sys.getrefcount(slave_class) >= before
+    def live_slaves() -> int:
+        gc.collect()
+        return sum(1 for o in gc.get_objects() if type(o).__module__ == "line_slave" and type(o).__name__ == "Line")
+
+    before = live_slaves()
+    inst = Instance(fmu_dir / "Line.fmu")
+    assert live_slaves() == before + 1
+    with pytest.raises(FMICallException):
+        inst.start({"length": -1.0})
+    assert live_slaves() == before  # gone already, though the FMU instance was not freed
+
+    system = runner.load(ROOT / "scenarios" / "step_response.yaml", build=False)
+    line = fmu_backend.FmuBackend().instantiate(system.instances["line_a"])
+    line.set_parameters({"length": -1.0})
+    line.enter_initialization(0.0, 0.1)
+    with pytest.raises(InitializationFailed):
+        line.initialize()
+    assert not line._instantiated
+    line.close()  # calls nothing
 
 
 def test_many_instances_of_one_fmu_in_one_process(fmu_dir):
