@@ -582,30 +582,29 @@ def _list(args) -> int:
     return 0
 
 
-def _export_ssp(args) -> int:
+def _export(args) -> int:
+    """``export-ssp`` and ``export-fmu``: the scenario's system for other FMI tools."""
     from . import runner
-    from .ssp import export_ssp
 
     system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=_say)
-    done = export_ssp(system, args.output, say=_say)
-    print(f"{args.scenario}: {len(done.components)} components, {done.connections} connections, step "
-          f"{done.step:.9g} s (libcosim, which truncates to whole ns: {int(done.step * 1e9)} ns), stop time {done.stop_time:g} s -> {done.path}")
-    return 0
+    if args.command == "export-ssp":
+        from .ssp import export_ssp
 
+        done = export_ssp(system, args.output, say=_say)
+        print(f"{args.scenario}: {len(done.components)} components, {done.connections} connections, step "
+              f"{done.step:.9g} s (libcosim, which truncates to whole ns: {int(done.step * 1e9)} ns), stop time "
+              f"{done.stop_time:g} s -> {done.path}")
+    else:
+        from .container import export_fmu
 
-def _export_fmu(args) -> int:
-    from . import runner
-    from .container import export_fmu
-
-    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=_say)
-    done = export_fmu(system, args.output, say=_say)
-    print(f"{args.scenario}: {len(system.instances)} components in one FMU, fixed step {done.step:.9g} s (step it "
-          f"at a multiple), outputs {', '.join(done.outputs)}, {done.parameters} parameters -> {done.path}")
+        done = export_fmu(system, args.output, say=_say)
+        print(f"{args.scenario}: {len(system.instances)} components in one FMU, fixed step {done.step:.9g} s (step "
+              f"it at a multiple), outputs {', '.join(done.outputs)}, {done.parameters} parameters -> {done.path}")
     return 0
 
 
 COMMANDS = {"run": _run, "identify": _identify, "sweep": _sweep, "tune": _tune, "compare": _compare,
-            "vss-check": _vss_check, "line-study": _line_study, "export-ssp": _export_ssp, "export-fmu": _export_fmu,
+            "vss-check": _vss_check, "line-study": _line_study, "export-ssp": _export, "export-fmu": _export,
             "validate": _validate, "list": _list}
 """The function each subcommand runs."""
 

@@ -25,6 +25,7 @@ warning, as for SSP (:mod:`orchestrator.ssp`).
 
 from __future__ import annotations
 
+import copy
 import tempfile
 import uuid
 import zipfile
@@ -32,11 +33,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-import attrs
-
-from .errors import Location, Problem, ScenarioError
-from .master import _initialisation_order
-from .ssp import feedthrough_warnings, resolved_parameters
+from .master import initialisation_order
+from .ssp import checked_output, feedthrough_warnings, resolved_parameters, write_atomically
 from .system import System
 
 
@@ -107,10 +105,11 @@ def _container_configuration(system: System, step: float, parameters: dict[str, 
     # FMPy 0.3.32 writes a connection's type as the FMI 2 one ("Real"), which its container
     # refuses ("expected Float64"): the connected variables go in with the container's names.
     def connector(instance: str, vname: str):
-        source = variables[instance][vname]
-        return attrs.evolve(source, type=_CONTAINER_TYPES.get(source.type, source.type))
+        variable = copy.copy(variables[instance][vname])
+        variable.type = _CONTAINER_TYPES.get(variable.type, variable.type)
+        return variable
 
-    order = {name: k for k, name in enumerate(_initialisation_order(system))}
+    order = {name: k for k, name in enumerate(initialisation_order(system))}
     links = sorted(system.links, key=lambda link: order[link.src[0]])
     connections = [Connection(startElement=components[link.src[0]], startConnectors=[connector(*link.src)],
                               endElement=components[link.dst[0]], endConnectors=[connector(*link.dst)])
@@ -123,31 +122,24 @@ def export_fmu(system: System, path: Path, say: Callable[[str], None] = print) -
     """Write ``system`` as the container FMU ``path`` (see the module docstring)."""
     from fmpy.container_fmu.cli import create_container_fmu
 
-    path = Path(path)
-    if path.suffix != ".fmu":
-        raise ScenarioError([Problem(Location("-o", None, str(path)), "the FMU's name must end in .fmu")])
-    if path.exists() and not path.is_file():
-        raise ScenarioError([Problem(Location("-o", None, str(path)), "exists and is not a file")])
+    path = checked_output(path, ".fmu", "the FMU")
     step, parameters = resolved_parameters(system)
     warnings = feedthrough_warnings(system, parameters)
     configuration = _container_configuration(system, step, parameters)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(path.name + ".partial")
-    try:
+
+    def write(target: Path) -> None:
         with tempfile.TemporaryDirectory(prefix="servo_container_") as tmp:
             made, unzipped = Path(tmp) / "made.fmu", Path(tmp) / "unzipped"
             unzipped.mkdir()  # create_container_fmu empties it first
             create_container_fmu(configuration, unzipped, made)
             # FMPy 0.3.32 zips its folder into a file inside that folder, so the FMU holds a stray
             # partial copy of itself, "Container.zip": left out.
-            with zipfile.ZipFile(made) as source, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as target:
+            with zipfile.ZipFile(made) as source, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as copy:
                 for item in source.infolist():
                     if item.filename != "Container.zip":
-                        target.writestr(item, source.read(item))
-        partial.replace(path)
-    except OSError as e:
-        partial.unlink(missing_ok=True)
-        raise ScenarioError([Problem(Location("-o", None, str(path)), f"cannot write it: {e.strerror or e}")])
+                        copy.writestr(item, source.read(item))
+
+    write_atomically(path, write)
     for warning in warnings:
         say(f"warning: {warning}")
     outputs = tuple(f"{i}.{v}" for i, v in system.record)

@@ -119,7 +119,7 @@ def _initialise(system: System, backend, instances: dict) -> Prepared:
 
     problems: list[Problem] = []
     done: set[str] = set()
-    for name in _initialisation_order(system):
+    for name in initialisation_order(system):
         inst = system.instances[name]
         # Inputs from components already initialised, so that the start outputs agree with them.
         for link in system.links:
@@ -185,7 +185,7 @@ def _choose_step(system: System, instances: dict) -> tuple[float, dict[str, Line
     return step, setups
 
 
-def _initialisation_order(system: System) -> list[str]:
+def initialisation_order(system: System) -> list[str]:
     """C-type components first (their start waves depend on their own state only), then the
     others, each after the components that feed its inputs where that order exists."""
     order = [n for n, i in system.instances.items() if "C" in i.type.ports.values()]

@@ -167,13 +167,32 @@ def system_structure(system: System, step: float, parameters: dict[str, dict]) -
     return root
 
 
-def export_ssp(system: System, path: Path, say: Callable[[str], None] = print) -> Exported:
-    """Write ``system`` as the SSP package ``path`` (see the module docstring)."""
+def checked_output(path: Path, suffix: str, what: str) -> Path:
+    """``path`` for ``-o``, if it names a file ending in ``suffix`` that may be written."""
     path = Path(path)
-    if path.suffix != ".ssp":
-        raise ScenarioError([Problem(Location("-o", None, str(path)), "the package's name must end in .ssp")])
+    if path.suffix != suffix:
+        raise ScenarioError([Problem(Location("-o", None, str(path)), f"{what}'s name must end in {suffix}")])
     if path.exists() and not path.is_file():
         raise ScenarioError([Problem(Location("-o", None, str(path)), "exists and is not a file")])
+    return path
+
+
+def write_atomically(path: Path, write: Callable[[Path], None]) -> None:
+    """``write`` a file beside ``path``, then put it in its place: a failed export leaves no file
+    that looks finished and keeps an earlier one."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(path.name + ".partial")
+    try:
+        write(partial)
+        partial.replace(path)
+    except OSError as e:
+        partial.unlink(missing_ok=True)
+        raise ScenarioError([Problem(Location("-o", None, str(path)), f"cannot write it: {e.strerror or e}")])
+
+
+def export_ssp(system: System, path: Path, say: Callable[[str], None] = print) -> Exported:
+    """Write ``system`` as the SSP package ``path`` (see the module docstring)."""
+    path = checked_output(path, ".ssp", "the package")
     step, parameters = resolved_parameters(system)
     warnings = feedthrough_warnings(system, parameters)
     root = system_structure(system, step, parameters)
@@ -182,18 +201,15 @@ def export_ssp(system: System, path: Path, say: Callable[[str], None] = print) -
             "start_time": system.start_time, "stop_time": system.stop_time, "step": step,
             "steps": max(1, math.ceil((system.stop_time - system.start_time) / step - 1e-9)),
             "parameters": parameters, "warnings": warnings}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(path.name + ".partial")
-    try:
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+
+    def write(target: Path) -> None:
+        with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr(SSD_NAME, ET.tostring(root, encoding="UTF-8", xml_declaration=True))
             z.writestr(INFO_NAME, json.dumps(info, indent=2) + "\n")
             for fmu in sorted({inst.type.fmu for inst in system.instances.values()}):
                 z.write(fmu, f"resources/{fmu.name}")
-        partial.replace(path)
-    except OSError as e:
-        partial.unlink(missing_ok=True)
-        raise ScenarioError([Problem(Location("-o", None, str(path)), f"cannot write it: {e.strerror or e}")])
+
+    write_atomically(path, write)
     for warning in warnings:
         say(f"warning: {warning}")
     return Exported(path, step, system.stop_time, {n: i.type.name for n, i in system.instances.items()},
