@@ -244,7 +244,8 @@ class ComponentSlave(Fmi2Slave):
     # --- FMU state ----------------------------------------------------------------------------
     def _get_fmu_state(self) -> bytes:
         """The slave's state for ``fmi2GetFMUstate``: its header line, then the pickled
-        parameter values, start time, inputs set so far, model object and whether initialisation ended.
+        parameter values, start time, inputs set so far, model object and whether initialisation
+        has ended.
 
         pythonfmu's C++ keeps the returned object itself as the ``fmi2FMUstate`` (and releases it
         in ``fmi2FreeFMUstate``), so it must not change when the slave steps on. Pickled bytes
@@ -258,7 +259,8 @@ class ComponentSlave(Fmi2Slave):
         """Restore a state of :meth:`_get_fmu_state`. Unpickling makes new objects, so a state
         can be restored any number of times."""
         header = self._checked_header(state)
-        self._values, self._start_time, self._inputs_set, self._model, self._started = pickle.loads(state[len(header):])
+        payload = pickle.loads(state[len(header):])
+        self._values, self._start_time, self._inputs_set, self._model, self._started = payload
         self._stale = False
 
     @classmethod

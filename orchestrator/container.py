@@ -37,8 +37,8 @@ from .master import initialisation_order
 from .ssp import checked_output, feedthrough_warnings, resolved_parameters, write_atomically
 from .system import System
 
-
 _CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}
+"""FMI 2 type -> the container's name for it (connections)."""
 
 
 @dataclass(frozen=True)
@@ -74,10 +74,9 @@ def _container_configuration(system: System, step: float, parameters: dict[str, 
     units: dict[str, Unit] = {}
     mappings = {}
 
-    def add(name: str, causality: str, variability: str, instance: str, source, start=None, initial=None):
+    def add(name: str, causality: str, variability: str, instance: str, source, start=None):
         variable = ModelVariable(name=name, valueReference=len(md.modelVariables), type=source.type,
-                                 causality=causality, variability=variability, initial=initial,
-                                 description=source.description)
+                                 causality=causality, variability=variability, description=source.description)
         variable.unit = source.unit
         if start is not None:
             variable.start = start
@@ -97,7 +96,7 @@ def _container_configuration(system: System, step: float, parameters: dict[str, 
                     "Boolean": lambda v: "true" if v else "false"}.get(source.type, str)(value)
             add(f"{name}.{pname}", "parameter", "fixed", name, source, start=text)
     md.unitDefinitions = sorted(units.values(), key=lambda u: u.name)
-    # No output depends on a parameter-free input (the container has none): empty dependencies.
+    # The container has no inputs, so its outputs depend on none.
     outputs = [v for v in md.modelVariables if v.causality == "output"]
     md.outputs = [Unknown(variable=v, dependencies=[]) for v in outputs]
     md.initialUnknowns = [Unknown(variable=v) for v in outputs]
@@ -134,10 +133,10 @@ def export_fmu(system: System, path: Path, say: Callable[[str], None] = print) -
             create_container_fmu(configuration, unzipped, made)
             # FMPy 0.3.32 zips its folder into a file inside that folder, so the FMU holds a stray
             # partial copy of itself, "Container.zip": left out.
-            with zipfile.ZipFile(made) as source, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as copy:
+            with zipfile.ZipFile(made) as source, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as written:
                 for item in source.infolist():
                     if item.filename != "Container.zip":
-                        copy.writestr(item, source.read(item))
+                        written.writestr(item, source.read(item))
 
     write_atomically(path, write)
     for warning in warnings:

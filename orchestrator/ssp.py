@@ -44,6 +44,7 @@ NAMESPACES = {"ssd": SSD, "ssc": SSC, "ssv": SSV, "osp": OSP}
 SSD_NAME = "SystemStructure.ssd"
 INFO_NAME = "export.json"
 
+# libcosim reads the SSD with a parser that matches these prefixes literally ("ssd:System").
 for _prefix, _uri in NAMESPACES.items():
     ET.register_namespace(_prefix, _uri)
 
