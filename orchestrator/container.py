@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Callable
 
 from .master import initialisation_order
-from .ssp import checked_output, feedthrough_warnings, resolved_parameters, write_atomically
+from .ssp import checked_output, feedthrough_warnings, literal, resolved_parameters, write_atomically
 from .system import System
 
 _CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}
@@ -90,11 +90,9 @@ def _container_configuration(system: System, step: float, parameters: dict[str, 
         add(f"{instance}.{vname}", "output", "continuous", instance, variables[instance][vname])
     for name, inst in system.instances.items():
         for pname in inst.type.parameters:
-            value = parameters[name][pname]
             source = variables[name][pname]
-            text = {"Real": repr, "Integer": lambda v: str(int(v)),
-                    "Boolean": lambda v: "true" if v else "false"}.get(source.type, str)(value)
-            add(f"{name}.{pname}", "parameter", "fixed", name, source, start=text)
+            start = literal(source.type, parameters[name][pname])
+            add(f"{name}.{pname}", "parameter", "fixed", name, source, start=start)
     md.unitDefinitions = sorted(units.values(), key=lambda u: u.name)
     # The container has no inputs, so its outputs depend on none.
     outputs = [v for v in md.modelVariables if v.causality == "output"]

@@ -73,6 +73,17 @@ def _number(value: float) -> str:
     return repr(float(value))
 
 
+def literal(fmi_type: str, value) -> str:
+    """A parameter value as the text of an XML start value or SSV value of ``fmi_type``."""
+    if fmi_type == "Real":
+        return _number(value)
+    if fmi_type in ("Integer", "Enumeration"):
+        return str(int(value))
+    if fmi_type == "Boolean":
+        return "true" if value else "false"
+    return str(value)
+
+
 def resolved_parameters(system: System) -> tuple[float, dict[str, dict]]:
     """The master's step and every instance's parameters (SI) as ``orchestrate run`` sets them.
 
@@ -135,9 +146,7 @@ def system_structure(system: System, step: float, parameters: dict[str, dict]) -
             var, value = inst.type.variables[pname], parameters[name][pname]
             parameter = ET.SubElement(listed, _tag("ssv", "Parameter"), {"name": pname})
             kind = _SSV_TYPES[var.type]
-            text = {"Real": lambda v: _number(v), "Integer": lambda v: str(int(v)),
-                    "Boolean": lambda v: "true" if v else "false", "String": str}[kind](value)
-            attributes = {"value": text}
+            attributes = {"value": literal(var.type, value)}
             if kind == "Real" and var.unit is not None:
                 attributes["unit"] = var.unit.name
             ET.SubElement(parameter, _tag("ssv", kind), attributes)
