@@ -111,6 +111,7 @@ class ComponentSlave(Fmi2Slave):
         # to propagate start values), with the defaults while the parameters are invalid.
         self._model = cls(cls.Parameters())
         self._inputs_set: set[str] = set()
+        self._warned = 0  # the model's warnings logged so far
         self._started = False
         self._stale = True
         self._get: dict[int, Any] = {}
@@ -224,10 +225,16 @@ class ComponentSlave(Fmi2Slave):
             setattr(model, attr, value)
         model.start(self._start_time)
         self._model = model
+        self._warned = 0
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        model = self._model
         try:
-            self._model.step(current_time, step_size)
+            model.step(current_time, step_size)
+            if len(model.warnings) > self._warned:  # once each, at warning level
+                for warning in model.warnings[self._warned:]:
+                    self.log(f"{self.instance_name}: {warning}".replace("%", "%%"), Fmi2Status.warning)
+                self._warned = len(model.warnings)
         except StepError as e:
             self._error(f"{self.instance_name} at t = {current_time:.9g} s: {e}")
             return False
@@ -262,6 +269,7 @@ class ComponentSlave(Fmi2Slave):
         payload = pickle.loads(state[len(header):])
         self._values, self._start_time, self._inputs_set, self._model, self._started = payload
         self._stale = False
+        self._warned = len(self._model.warnings)
 
     @classmethod
     def _fmu_state_to_bytes(cls, state: bytes) -> bytes:
@@ -300,10 +308,17 @@ class ComponentSlave(Fmi2Slave):
         variables = list(self.vars.values())
         index = {v.name: i + 1 for i, v in enumerate(variables)}  # FMI indices are 1-based
 
+        bounds = {f.name: f.metadata["rule"] for f in self._parameters_type.declarations()}
         for element, variable in zip(root.find("ModelVariables"), variables):
             unit = self._units.get(variable.name)
             if unit is not None:
                 element.find("Real").set("unit", unit)
+            rule = bounds.get(variable.name)
+            typed = element.find("Real") if element.find("Real") is not None else element.find("Integer")
+            if rule is not None and typed is not None:  # the rule's inclusive bounds, for hosts
+                for attribute, limit in (("min", rule.minimum), ("max", rule.maximum)):
+                    if limit is not None:
+                        typed.set(attribute, f"{limit:.16g}" if typed.tag == "Real" else str(int(limit)))
 
         definitions = Element("UnitDefinitions")
         for name in sorted(set(self._units.values())):

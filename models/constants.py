@@ -22,6 +22,8 @@ CUBIC_INCH = INCH**3
 """[m^3] one cubic inch."""
 MILLIAMPERE = 1e-3
 """[A] one milliampere."""
+ATMOSPHERIC_PRESSURE = 101325.0
+"""[Pa] the standard atmosphere. Pressures here are gauge (0 is atmospheric), so -1 atm is vacuum."""
 
 # --- fluid (Table II) ----------------------------------------------------------------------
 BULK_MODULUS = 1.5e5 * PSI

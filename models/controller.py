@@ -70,7 +70,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import constants as k
-from .interface import Model, StepError, Var
+from .interface import Model, StepError, Var, non_finite_outputs
 from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, Rule, one_of, param
 
 FORMS = ("incremental", "positional")
@@ -132,6 +132,8 @@ class SampledController(Model):
             self._sample(t)
             self._next += 1
         self.current = self.control + p.offset
+        if not math.isfinite(self.current):
+            raise non_finite_outputs(self, t, h)
 
     def _sample(self, t: float) -> None:
         """One sample with the inputs held since ``t`` (when the measurement was taken)."""

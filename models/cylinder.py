@@ -36,7 +36,8 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import Model, StepError, Var, non_finite_inputs, ports, q_port, require_connected
+from .interface import (VACUUM, Model, StepError, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
+                        require_connected)
 from .numerics import locate_crossing, rk4_step, substeps
 from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, param
 
@@ -216,8 +217,12 @@ class Cylinder(Model):
         self.stuck, self.direction = stuck, d
         drive = ap * (y[2] - y[3]) + F_ext
         self.F_friction = -max(-fs, min(fs, drive)) if stuck else -d * fc - b * y[1]
-        self.q_A = (cA - y[2]) * inv_za
-        self.q_B = (cB - y[3]) * inv_zb
+        self.q_A = qa = (cA - y[2]) * inv_za
+        self.q_B = qb = (cB - y[3]) * inv_zb
+        if not math.isfinite(qa + qb + self.F_friction):
+            raise non_finite_outputs(self, t, h)
+        if y[2] < VACUUM or y[3] < VACUUM:
+            note_vacuum(self, t + h)
 
     def _event(self, f, s0, y, y1, tau, stuck, d, margin):
         """``(s, state after the event, stuck)`` for the first mode change within the substep

@@ -26,7 +26,7 @@ import math
 from dataclasses import dataclass
 from typing import Iterable
 
-from .constants import LINE_IMPEDANCE
+from .constants import ATMOSPHERIC_PRESSURE, LINE_IMPEDANCE
 
 PA = "Pa"
 FLOW = "m3/s"
@@ -109,7 +109,9 @@ class Model:
     Subclasses set ``Parameters`` (a :class:`~models.parameters.Parameters` dataclass),
     ``INPUTS``, ``OUTPUTS``, optionally ``CALCULATED`` (values computed from the parameters
     alone, read from the ``Parameters`` object) and ``FEEDTHROUGH`` (outputs that depend on
-    inputs at the same instant), and implement ``step``.
+    inputs at the same instant), and implement ``step``. A step checks what it produced: a
+    non-finite output raises :class:`StepError` (:func:`non_finite_outputs` says which, from what
+    inputs), a Q-type port below vacuum is noted in :attr:`warnings` (:func:`note_vacuum`).
     """
 
     Parameters: type
@@ -123,6 +125,9 @@ class Model:
         self.params = params.check()
         for v in self.INPUTS:
             setattr(self, v.attr, v.start)
+        self.warnings: list[str] = []
+        """What the component saw that its physics does not cover (a pressure below vacuum)."""
+        self._below_vacuum: set[str] = set()
 
     def start(self, t0: float) -> None:
         """Set the outputs for the start time ``t0`` [s], from the inputs held then: a master
@@ -137,6 +142,40 @@ class Model:
     def ports(cls) -> dict[str, str]:
         """``{port: "C" | "Q"}`` for the model's TLM ports."""
         return port_kinds(cls.INPUTS, cls.OUTPUTS)
+
+
+VACUUM = -ATMOSPHERIC_PRESSURE
+"""[Pa] gauge: a port pressure below it is below absolute zero (the oil would cavitate first)."""
+
+
+def note_vacuum(model: "Model", t: float) -> None:
+    """Note in ``model.warnings``, once per port, each Q-type port whose pressure is below
+    :data:`VACUUM` at ``t`` [s]; a model calls it when one of its port pressures is (there is no
+    cavitation model, so the results from then on are not physical)."""
+    for v in model.OUTPUTS:
+        port, _, var = v.name.rpartition(".")
+        if var != "p" or model.ports().get(port) != "Q" or v.name in model._below_vacuum:
+            continue
+        p = getattr(model, v.attr)
+        if p < VACUUM:
+            model._below_vacuum.add(v.name)
+            model.warnings.append(f"{v.name} = {p / 1e6:.4g} MPa gauge at t = {t:.6g} s, below vacuum "
+                                  f"({VACUUM / 1e6:.4g} MPa gauge): the oil would cavitate there, which no model "
+                                  f"here represents, so the results from then on are not physical")
+
+
+def non_finite_outputs(model: "Model", t: float, h: float) -> "StepError":
+    """The error for a step that produced a non-finite output: which, and from what inputs."""
+    bad = [f"{v.name} = {getattr(model, v.attr)!r}" for v in model.OUTPUTS
+           if not math.isfinite(getattr(model, v.attr))]
+    if not bad:  # finite each, but so large that their sum overflows
+        bad = [f"{v.name} = {getattr(model, v.attr):.3g}" for v in model.OUTPUTS
+               if abs(getattr(model, v.attr)) > 1e300]
+    values = [getattr(model, v.attr) for v in model.INPUTS]
+    inputs = ", ".join(f"{v.name} = {x:.6g}" for v, x in zip(model.INPUTS, values)) or "none"
+    finite = "finite" if all(math.isfinite(x) for x in values) else "non-finite"
+    return StepError(f"{', '.join(bad)} after the step from t = {t:.9g} s to {t + h:.9g} s, from {finite} inputs "
+                     f"({inputs}): the state overflowed; a parameter or an input is far outside its physical range")
 
 
 class StepError(RuntimeError):

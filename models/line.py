@@ -55,11 +55,14 @@ import numpy as np
 
 from . import constants as k
 from .friction import WEIGHTINGS, weighting
-from .interface import Model, Var, c_port, non_finite_inputs, ports, require_step
-from .parameters import NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, one_of, param
+from .interface import Model, Var, c_port, non_finite_inputs, non_finite_outputs, ports, require_step
+from .parameters import NONNEGATIVE, POSITIVE, Parameters, Problem, between, one_of, param
 
 MAX_WAVE_SPEED_DEVIATION = 0.5
 """Largest |c/c0 - 1| a ``time_step`` may impose before the line refuses it."""
+MAX_SECTIONS = 10_000
+"""The most sections a line takes: its state is ``2 N`` numbers (``N (terms + 3)`` with unsteady
+friction) and its step a few microseconds per thousand sections; the thesis uses 2 to 32."""
 
 FRICTION_MODELS = ("steady", "none", "unsteady")
 
@@ -72,7 +75,8 @@ class LineParameters(Parameters):
 
     length: float = param(k.LINE_LENGTH, "m", "length L of the line", POSITIVE)
     diameter: float = param(k.LINE_DIAMETER, "m", "inner diameter D of the tube", POSITIVE)
-    sections: int = param(k.SECTIONS, "", "number N of MOC sections (the step is L/(N*c0))", at_least(1))
+    sections: int = param(k.SECTIONS, "", "number N of MOC sections (the step is L/(N*c0))",
+                          between(1, MAX_SECTIONS))
     bulk_modulus: float = param(k.BULK_MODULUS, "Pa", "effective bulk modulus beta of the oil", POSITIVE)
     density: float = param(k.DENSITY, "kg/m3", "oil density rho", POSITIVE)
     viscosity: float = param(k.VISCOSITY, "Pa.s", "absolute viscosity mu of the oil", NONNEGATIVE)
@@ -161,9 +165,12 @@ class LineParameters(Parameters):
             dev = self.wave_speed_deviation
         if abs(dev) > MAX_WAVE_SPEED_DEVIATION:
             best = max(1, round(self.wave_travel_time / self.time_step))
+            remedy = (f"use sections = {best} for this step" if best <= MAX_SECTIONS else
+                      f"this step would need {best:.3g} sections (at most {MAX_SECTIONS}): use a longer step")
             found.append(Problem("time_step", self.time_step, "s",
-                                 f"with {self.sections} sections this makes the wave speed {100 * dev:+.0f} % off "
-                                 f"c0 = {self.wave_speed:.6g} m/s; use sections = {best} for this step"))
+                                 f"with {self.sections} sections this makes the wave speed "
+                                 f"{100 * dev:+.0f}{'' if abs(dev) < 1e4 else f' (= {100 * dev:+.3g})'} % off "
+                                 f"c0 = {self.wave_speed:.6g} m/s; {remedy}"))
         if self.friction == "unsteady":
             if self.sections < 2:
                 found.append(Problem("sections", self.sections, "", "unsteady friction needs at least 2 sections"))
@@ -174,10 +181,13 @@ class LineParameters(Parameters):
                 return found
         half_friction = self.resistance * self.length / self.sections / 2
         if half_friction >= self.impedance:
-            need = math.ceil(self.resistance * self.length / (2 * self.impedance)) + 1
+            need = self.resistance * self.length / (2 * self.impedance) + 1
+            remedy = (f"use at least {math.ceil(need)} sections" if need <= MAX_SECTIONS else
+                      f"no count up to {MAX_SECTIONS} sections is enough: the tube is far too narrow or long for "
+                      f"its oil's viscosity")
             found.append(Problem("sections", self.sections, "",
                                  f"one section's friction R*dx/2 = {half_friction:.4g} Pa.s/m3 exceeds the "
-                                 f"impedance Zc = {self.impedance:.4g} Pa.s/m3; use at least {need} sections"))
+                                 f"impedance Zc = {self.impedance:.4g} Pa.s/m3; {remedy}"))
         return found
 
 
@@ -194,6 +204,8 @@ class Line(Model):
     Parameters = LineParameters
     DESCRIPTION = "Hydraulic line by the method of characteristics (C-type TLM ports a and b)"
     INPUTS, OUTPUTS = ports(c_port("a", "end a"), c_port("b", "end b"))
+    OUTPUTS = OUTPUTS + (Var("p_mid", "Pa", "pressure at the middle of the line, x = L/2 (node N/2; for an odd N "
+                             "the mean of the two nodes beside the middle)"),)
     CALCULATED = (
         Var("communication_step", "s", "communication step the line needs: time_step, or L/(sections*c0)"),
         Var("wave_travel_time", "s", "time a wave takes from end to end, L/c0"),
@@ -222,7 +234,7 @@ class Line(Model):
         self.u = np.full(n - 1, p0)
         self.w = np.full(n - 1, p0)
         self.p_a = self.p_b = p0
-        self._c_a = self._c_b = p0
+        self._c_a = self._c_b = self._p_ends = p0
         self.unsteady = p.friction == "unsteady"
         if self.unsteady:
             self._setup_unsteady(p0)
@@ -253,6 +265,21 @@ class Line(Model):
     def c_b(self) -> float:
         return self.p_a - self.Bm * self.q_a if self.sections == 1 else self._c_b
 
+    @property
+    def p_mid(self) -> float:
+        """[Pa] pressure at ``x = L/2``: node ``N/2``, or for an odd ``N`` the mean of the two
+        nodes beside the middle. With one section those are the ends, taken as they were at the
+        start of the last step (so that the output does not feed through from the inputs)."""
+        n = self.sections
+        if n == 1:
+            return self._p_ends
+        return 0.5 * (self._node_pressure(n // 2) + self._node_pressure(n - n // 2))
+
+    def _node_pressure(self, i: int) -> float:
+        if self.unsteady:
+            return float(self.P[i])
+        return 0.5 * float(self.u[i - 1] + self.w[i - 1])
+
     def step(self, t: float, h: float) -> None:
         require_step(h, self.h, self._why, "set the line's time_step to the master's step (and sections to "
                      "about wave_travel_time/step)")
@@ -261,8 +288,11 @@ class Line(Model):
             raise non_finite_inputs(self, t)
         if self.unsteady:
             self._step_unsteady(pa, -qa, pb, qb)
+            if not math.isfinite(self._c_a + self._c_b):
+                raise non_finite_outputs(self, t, h)
             return
         if self.sections == 1:
+            self._p_ends = 0.5 * (pa + pb)
             return  # the line is entirely in the waves: c_a, c_b follow from the inputs
         u, w, alpha, bm = self.u, self.w, self.alpha, self.Bm
         d = alpha * (u - w)
@@ -275,6 +305,8 @@ class Line(Model):
         u0, w0, un, wn = float(u[0]), float(w[0]), float(u[-1]), float(w[-1])
         self._c_a = u0 - alpha * (u0 - w0)
         self._c_b = wn + alpha * (un - wn)
+        if not math.isfinite(self._c_a + self._c_b):
+            raise non_finite_outputs(self, t, h)
 
     def _step_unsteady(self, pa: float, qa: float, pb: float, qb: float) -> None:
         """One step with unsteady friction; ``qa``, ``qb`` are the end flows towards b.

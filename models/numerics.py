@@ -18,6 +18,8 @@ from __future__ import annotations
 import math
 from typing import Callable, Sequence
 
+from .interface import StepError
+
 Vector = list
 
 
@@ -55,12 +57,24 @@ its one-step growth factor for the fastest mode is within 5e-4 of ``exp(-0.5)``.
 test, 0.5 and 0.25 differ from 0.02 by the same 2e-5 of the peak velocity."""
 
 
-def substeps(h: float, rate: float, limit: int = 1000) -> int:
+MAX_SUBSTEPS = 1000
+"""The most RK4 substeps one communication step may take. A component that needs more is far
+stiffer than any physical one at these steps (a mass of micrograms, a volume of a cubic
+millimetre): RK4 with fewer would be unstable, so the step is refused instead."""
+
+
+def substeps(h: float, rate: float, limit: int = MAX_SUBSTEPS) -> int:
     """Number of RK4 substeps for a step ``h`` [s] of an ODE whose fastest rate is ``rate``
     [1/s] (the largest eigenvalue magnitude): ``ceil(h*rate/RK4_STIFFNESS_TARGET)``, at least
-    one and at most ``limit``."""
-    n = math.ceil(h * rate / RK4_STIFFNESS_TARGET) if rate > 0 and math.isfinite(rate) else 1
-    return max(1, min(limit, n))
+    one; more than ``limit`` raises :class:`~models.interface.StepError`, which says why."""
+    if not rate > 0:
+        return 1
+    need = h * rate / RK4_STIFFNESS_TARGET
+    if not need <= limit:
+        raise StepError(f"its dynamics are too fast for the step: the fastest rate {rate:.3g} 1/s needs "
+                        f"{need:.3g} RK4 substeps of the step {h:.3g} s (at most {limit}); a parameter (a mass, "
+                        f"a volume, a leakage) is far outside its physical range")
+    return max(1, math.ceil(need))
 
 
 def integrate(f: Callable[[float, Sequence[float]], Sequence[float]], rate: Callable[[Sequence[float]], float],

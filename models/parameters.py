@@ -18,13 +18,22 @@ from typing import Any, Callable, ClassVar, Sequence
 
 @dataclass(frozen=True)
 class Rule:
-    """A condition a parameter value must meet, with the text that explains it."""
+    """A condition a parameter value must meet, with the text that explains it, and the bounds
+    it implies where they are inclusive (an FMU declares them as ``min``/``max``)."""
 
     test: Callable[[Any], bool]
     text: str
+    minimum: float | None = None
+    maximum: float | None = None
 
     def __call__(self, value: Any) -> bool:
         return bool(self.test(value))
+
+    def explain(self, value: Any) -> str:
+        """What ``value`` breaks: the bound it is beyond, where the rule has two."""
+        if self.minimum is not None and self.maximum is not None and _finite(value):
+            return f"must be >= {self.minimum:g}" if value < self.minimum else f"must be <= {self.maximum:g}"
+        return self.text
 
 
 def _finite(v: Any) -> bool:
@@ -32,13 +41,18 @@ def _finite(v: Any) -> bool:
 
 
 POSITIVE = Rule(lambda v: _finite(v) and v > 0, "must be > 0")
-NONNEGATIVE = Rule(lambda v: _finite(v) and v >= 0, "must be >= 0")
+NONNEGATIVE = Rule(lambda v: _finite(v) and v >= 0, "must be >= 0", minimum=0)
 FINITE = Rule(_finite, "must be a finite number")
 
 
 def at_least(limit: float) -> Rule:
     """Rule: the value is a finite number >= ``limit``."""
-    return Rule(lambda v: _finite(v) and v >= limit, f"must be >= {limit:g}")
+    return Rule(lambda v: _finite(v) and v >= limit, f"must be >= {limit:g}", minimum=limit)
+
+
+def between(low: float, high: float) -> Rule:
+    """Rule: the value is a finite number from ``low`` to ``high``."""
+    return Rule(lambda v: _finite(v) and low <= v <= high, f"must be from {low:g} to {high:g}", low, high)
 
 
 def one_of(*choices: str) -> Rule:
@@ -97,7 +111,7 @@ class Parameters:
             if kind is int and not (isinstance(value, int) and not isinstance(value, bool)):
                 found.append(Problem(f.name, value, f.metadata["unit"], "must be an integer"))
             elif not rule(value):
-                found.append(Problem(f.name, value, f.metadata["unit"], rule.text))
+                found.append(Problem(f.name, value, f.metadata["unit"], rule.explain(value)))
         if not found:
             found.extend(self._cross_checks())
         return found

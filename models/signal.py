@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import Model, Var
+from .interface import Model, Var, non_finite_outputs
 from .parameters import FINITE, NONNEGATIVE, Parameters, Problem, one_of, param
 
 KINDS = ("constant", "step", "ramp", "sine", "trapezoid")
@@ -86,3 +86,5 @@ class SignalSource(Model):
 
     def step(self, t: float, h: float) -> None:
         self.y = self.params.value(t + h)
+        if not math.isfinite(self.y):
+            raise non_finite_outputs(self, t, h)

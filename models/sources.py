@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import Model, non_finite_inputs, ports, q_port, require_connected
+from .interface import VACUUM, Model, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port, require_connected
 from .parameters import FINITE, Parameters, param
 
 
@@ -27,6 +27,13 @@ def _check_port(model: Model, t: float) -> tuple[float, float]:
         raise non_finite_inputs(model, t)
     require_connected(t, port=z)
     return c, z
+
+
+def _check_result(model: Model, t: float, h: float) -> None:
+    if not math.isfinite(model.p_port + model.q_port):
+        raise non_finite_outputs(model, t, h)
+    if model.p_port < VACUUM:
+        note_vacuum(model, t + h)
 
 
 @dataclass(frozen=True)
@@ -59,6 +66,7 @@ class PressureSource(Model):
         c, z = _check_port(self, t)
         self.p_port = self.params.value(t + h)
         self.q_port = (c - self.p_port) / z
+        _check_result(self, t, h)
 
 
 @dataclass(frozen=True)
@@ -91,3 +99,4 @@ class FlowSource(Model):
         c, z = _check_port(self, t)
         self.q_port = -self.params.value(t + h)
         self.p_port = c - z * self.q_port
+        _check_result(self, t, h)

@@ -36,7 +36,7 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import Model, Var, non_finite_inputs, ports, q_port, require_connected
+from .interface import VACUUM, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port, require_connected
 from .numerics import integrate, orifice_conductance, orifice_flow
 from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, param
 
@@ -143,8 +143,13 @@ class Servovalve(Model):
         else:
             self.p_A = self._port_pressure(self.p_A, ca0, cA, zA, sa, kv, ga, h)
             self.p_B = self._port_pressure(self.p_B, cb0, cB, zB, sb, kv, gb, h)
-        self.q_A = (cA - self.p_A) * iza
-        self.q_B = (cB - self.p_B) * izb
+        pa, pb = self.p_A, self.p_B
+        self.q_A = qa = (cA - pa) * iza
+        self.q_B = qb = (cB - pb) * izb
+        if not math.isfinite(pa + pb + qa + qb):
+            raise non_finite_outputs(self, t, h)
+        if pa < VACUUM or pb < VACUUM:
+            note_vacuum(self, t + h)
 
     def _port_pressure(self, p0: float, c0: float, c: float, z: float, source: float, kv: float, gain: float,
                        h: float) -> float:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from models import ParameterError, SignalSource, SignalSourceParameters
+from models import ParameterError, SignalSource, SignalSourceParameters, StepError
 from models.numerics import locate_crossing, rk4_step, substeps
 from models.parameters import Problem
 
@@ -83,7 +83,14 @@ def test_substeps_follow_the_stiffness():
     assert substeps(1e-4, 0.0) == 1
     assert substeps(1e-4, 5e3) == 1
     assert substeps(1e-4, 1e4) == 2
-    assert substeps(1e-4, 1e12) == 1000
+    assert substeps(1e-4, 5e6) == 1000
+
+
+def test_a_step_that_needs_more_substeps_than_rk4_may_take_is_refused():
+    # Fewer substeps than the stiffness needs would make RK4 unstable: garbage, not a result.
+    with pytest.raises(StepError, match=r"too fast for the step: the fastest rate 1e\+12 1/s needs 2e\+08 RK4 "
+                                        r"substeps of the step 0\.0001 s \(at most 1000\)"):
+        substeps(1e-4, 1e12)
 
 
 def test_problem_text_names_value_and_unit():
