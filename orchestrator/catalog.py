@@ -35,6 +35,9 @@ class Variable:
     unit: Unit | None
     start: object
     description: str
+    minimum: float | None = None
+    maximum: float | None = None
+    """The bounds the model description declares (``min``, ``max``), if any."""
 
 
 @dataclass(frozen=True)
@@ -66,6 +69,11 @@ class ComponentType:
     @property
     def calculated(self) -> list[str]:
         return self.names("calculatedParameter")
+
+    def max_of(self, name: str, default: float) -> float:
+        """The declared maximum of variable ``name``, or ``default``."""
+        v = self.variables.get(name)
+        return v.maximum if v is not None and v.maximum is not None else default
 
     def port_of(self, name: str) -> str | None:
         """The TLM port a variable belongs to (``"A.p"`` -> ``"A"``), or ``None``."""
@@ -150,7 +158,8 @@ def read_component_type(fmu: Path) -> ComponentType:
             start = float(start)
         elif v.type == "Integer" and start is not None:
             start = int(start)
-        variables[v.name] = Variable(v.name, v.causality, v.type, unit, start, v.description or "")
+        bounds = [float(b) if b is not None else None for b in (v.min, v.max)]
+        variables[v.name] = Variable(v.name, v.causality, v.type, unit, start, v.description or "", *bounds)
     ports = {}
     for name in variables:
         port, _, var = name.rpartition(".")

@@ -21,16 +21,18 @@ master runs the stages in order, then steps every FMU from the same values (Jaco
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any
 
 from .catalog import Catalog, ComponentType
 from .errors import Location, Problem, ScenarioError
-from .schema import Scenario, Value, choices_text, suggest
-from .units import Unit, UnitProblem, templated, to_si
+from .schema import DEFAULT_MAX_STEPS, Scenario, Value, choices_text, suggest
+from .units import MAX_MAGNITUDE, Unit, UnitProblem, short_repr, templated, to_si
 
 SECONDS = Unit("s", (("s", 1),))
 WAVE_VARIABLES = ("c", "Zc")
+FMI_INTEGER = (-2**31, 2**31 - 1)
 
 
 def resolved_unit(t: ComponentType, variable: str, signal_unit: Unit | None) -> Unit | None:
@@ -89,6 +91,10 @@ class System:
     stop_time: float
     step: float | None
     """The step the scenario asks for, or ``None`` for ``auto``."""
+    output_interval: float | None = None
+    """Record every ``round(output_interval / step)``-th communication point (``None``: every one)."""
+    max_steps: int = DEFAULT_MAX_STEPS
+    """The most communication steps the run may take (the master refuses a longer one)."""
 
     def recording(self, refs) -> "System":
         """The same system recording ``refs`` (``(instance, variable)`` pairs) too."""
@@ -113,7 +119,8 @@ def resolve(scenario: Scenario, catalog: Catalog) -> System:
                                                      f"{suggest(spec.type, list(catalog.types))}; "
                                                      f"types: {choices_text(sorted(catalog.types))}"))
 
-    links, port_uses = _connections(scenario, types, problems)
+    broken: set[str] = set()
+    links, port_uses = _connections(scenario, types, problems, broken)
     for name, t in types.items():
         for port in t.ports:
             if (name, port) not in port_uses:
@@ -133,13 +140,21 @@ def resolve(scenario: Scenario, catalog: Catalog) -> System:
                                                      f"{suggest(pname, t.parameters)}; parameters: "
                                                      f"{choices_text(t.parameters)}"))
                 continue
-            converted = _convert(t, pname, value, signal_units.get(name), problems)
+            # An instance in a wrong connection has no signal unit to follow: its templated values
+            # are not reported again.
+            converted = _convert(t, pname, value, signal_units.get(name), [] if name in broken else problems)
             if converted is not None:
                 params[pname] = converted
                 given[pname] = value.where
         if t.is_line and params.get("sections", 1) < 0:
             problems.append(Problem(given.get("sections", spec.where),
                                     f"sections = {params['sections']} must be >= 0 (0: chosen from the step)"))
+        for pname in given:
+            if t.is_line and pname == "sections" and params[pname] <= 0:
+                continue  # 0: chosen from the step, reported above if negative
+            problem = _outside_bounds(name, t, pname, params[pname])
+            if problem:
+                problems.append(Problem(given[pname], problem))
         instances[name] = Instance(name, t, params, given, spec.where, signal_units.get(name))
 
     start = _time(scenario.start_time, problems, "start_time")
@@ -154,103 +169,156 @@ def resolve(scenario: Scenario, catalog: Catalog) -> System:
             problems.append(Problem(scenario.step.where, f"step = {step:g} s must be > 0 (or 'auto')"))
             step = None
 
+    output_interval = None
+    if scenario.output_interval is not None:
+        output_interval = _time(scenario.output_interval, problems, "output_interval", hint="a time such as '1 ms'")
+        if output_interval is not None and not output_interval > 0:
+            problems.append(Problem(scenario.output_interval.where, f"output_interval = {output_interval:g} s must "
+                                                                     f"be > 0"))
+            output_interval = None
+    max_steps = DEFAULT_MAX_STEPS
+    if scenario.max_steps is not None:
+        max_steps = _count(scenario.max_steps, problems)
+
     record = _record(scenario, types, problems)
     stages = _stages(links, types, problems) if not problems else ()
     if problems:
         raise ScenarioError(problems)
-    return System(scenario, instances, tuple(links), stages, record, start, stop, step)
+    return System(scenario, instances, tuple(links), stages, record, start, stop, step, output_interval, max_steps)
 
 
-def _connections(scenario: Scenario, types: dict[str, ComponentType], problems: list[Problem]):
+def _count(value: Value, problems: list[Problem]) -> int:
+    """``max_steps``: a whole number >= 1 (``1e8`` and ``"1e8"`` too)."""
+    raw = value.raw
+    try:
+        number = float(raw) if isinstance(raw, (int, float, str)) and not isinstance(raw, bool) else math.nan
+    except ValueError:
+        number = math.nan
+    if not (math.isfinite(number) and number >= 1 and number == int(number) and number <= MAX_MAGNITUDE):
+        problems.append(Problem(value.where, f"max_steps = {raw!r} must be a whole number of steps, >= 1"))
+        return DEFAULT_MAX_STEPS
+    return int(number)
+
+
+def _outside_bounds(name: str, t: ComponentType, pname: str, value) -> str | None:
+    """The FMU's message for a value outside the ``min``/``max`` its model description declares
+    (found here, before the FMU allocates anything: a line of 10^8 sections)."""
+    v = t.variables[pname]
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return None
+    for limit, below, sign in ((v.minimum, True, ">="), (v.maximum, False, "<=")):
+        if limit is not None and (value < limit if below else value > limit):
+            unit = f" {v.unit.name}" if v.unit is not None and v.unit.name not in ("", "1") else ""
+            shown = str(value) if isinstance(value, int) else f"{value:g}"
+            return f"{name} ({t.name}) rejects {pname} = {shown}{unit}: must be {sign} {limit:g}"
+    return None
+
+
+def _connections(scenario: Scenario, types: dict[str, ComponentType], problems: list[Problem], broken: set[str]):
+    """The links of the connections. A connection with a problem is reported once: its instances
+    go in ``broken`` (their values that depend on the connection are not reported again) and its
+    ports count as connected (they are not reported as unconnected, but may be connected by
+    another connection)."""
     links: list[Link] = []
     port_uses: dict[tuple[str, str], Location] = {}
     input_uses: dict[tuple[str, str], Location] = {}
+    mentioned: dict[tuple[str, str], Location] = {}
     for conn in scenario.connections:
-        ends = []
-        for ref in conn.ends:
-            instance, rest = _split(ref)
-            if instance not in scenario.components:
-                problems.append(Problem(conn.where, f"{ref!r}: no component {instance!r} in the scenario"
-                                                    f"{suggest(instance, scenario.components)}; components: "
-                                                    f"{choices_text(scenario.components)}"))
-                ends.append(None)
-                continue
-            t = types.get(instance)
-            if t is None:
-                ends.append(None)  # its unknown type is reported already
-                continue
-            if rest in t.ports:
-                ends.append(("port", instance, rest, t))
-            elif rest in t.variables and t.variables[rest].causality in ("input", "output") \
-                    and t.port_of(rest) is None:
-                ends.append(("signal", instance, rest, t))
-            elif t.port_of(rest) is not None:
-                problems.append(Problem(conn.where, f"{ref!r} is a variable of port {t.port_of(rest)}; connect the "
-                                                    f"port itself, e.g. [{instance}.{t.port_of(rest)}, ...]"))
-                ends.append(None)
-            else:
-                names = list(t.ports) + t.signal_inputs + t.signal_outputs
-                problems.append(Problem(conn.where, f"{ref!r} is not a port or signal of {instance} ({t.name})"
-                                                    f"{suggest(rest, names)}; ports: {choices_text(t.ports)}; "
-                                                    f"signals: {choices_text(t.signal_inputs + t.signal_outputs)}"))
-                ends.append(None)
-        if None in ends:
-            for end in ends:  # the connection is reported; its valid port is not "unconnected" too
-                if end is not None and end[0] == "port":
-                    port_uses.setdefault((end[1], end[2]), conn.where)
+        if not _connect(conn, scenario, types, problems, links, port_uses, input_uses):
+            for ref in conn.ends:
+                instance, rest = _split(ref)
+                broken.add(instance)
+                if instance in types and rest in types[instance].ports:
+                    mentioned.setdefault((instance, rest), conn.where)
+    return links, {**mentioned, **port_uses}
+
+
+def _connect(conn, scenario, types, problems, links, port_uses, input_uses) -> bool:
+    """Check one connection and add its links; ``False`` if it has a problem (reported here, or for
+    an end of an unknown type, already)."""
+    ends = []
+    for ref in conn.ends:
+        instance, rest = _split(ref)
+        if instance not in scenario.components:
+            problems.append(Problem(conn.where, f"{ref!r}: no component {instance!r} in the scenario"
+                                                f"{suggest(instance, scenario.components)}; components: "
+                                                f"{choices_text(scenario.components)}"))
+            ends.append(None)
             continue
-        (kind1, i1, n1, t1), (kind2, i2, n2, t2) = ends
-        a, b = conn.ends
-        if kind1 != kind2:
-            port, signal = (a, b) if kind1 == "port" else (b, a)
-            problems.append(Problem(conn.where, f"{port!r} is a hydraulic port and {signal!r} a signal; a "
-                                                "connection joins two ports or an output and an input"))
+        t = types.get(instance)
+        if t is None:
+            ends.append(None)  # its unknown type is reported already
             continue
-        if kind1 == "port":
-            k1, k2 = t1.ports[n1], t2.ports[n2]
-            if k1 == k2:
-                kind = "C-type (lines, volumes)" if k1 == "C" else "Q-type (valves, cylinders, sources)"
-                other = "volume or a line" if k1 == "Q" else "valve, cylinder or source"
-                problems.append(Problem(conn.where, f"{a!r} and {b!r} are both {kind} ports; a connection joins a "
-                                                    f"C-type and a Q-type port: put a {other} between them"))
-                continue
-            if (i1, n1) == (i2, n2):
-                problems.append(Problem(conn.where, f"{a!r} is connected to itself"))
-                continue
-            clash = False
-            for inst, port, ref in ((i1, n1, a), (i2, n2, b)):
-                if (inst, port) in port_uses:
-                    problems.append(Problem(conn.where, f"port {ref!r} is already connected at "
-                                                        f"{port_uses[(inst, port)]}; a port takes one connection"))
-                    clash = True
-            if clash:
-                continue
-            port_uses[(i1, n1)] = port_uses[(i2, n2)] = conn.where
-            (qi, qn), (ci, cn) = ((i1, n1), (i2, n2)) if k1 == "Q" else ((i2, n2), (i1, n1))
-            for v in ("p", "q"):
-                links.append(Link((qi, f"{qn}.{v}"), (ci, f"{cn}.{v}"), conn.where))
-            for v in WAVE_VARIABLES:
-                links.append(Link((ci, f"{cn}.{v}"), (qi, f"{qn}.{v}"), conn.where))
+        if rest in t.ports:
+            ends.append(("port", instance, rest, t))
+        elif rest in t.variables and t.variables[rest].causality in ("input", "output") \
+                and t.port_of(rest) is None:
+            ends.append(("signal", instance, rest, t))
+        elif t.port_of(rest) is not None:
+            problems.append(Problem(conn.where, f"{ref!r} is a variable of port {t.port_of(rest)}; connect the "
+                                                f"port itself, e.g. [{instance}.{t.port_of(rest)}, ...]"))
+            ends.append(None)
         else:
-            c1, c2 = t1.variables[n1].causality, t2.variables[n2].causality
-            if c1 == c2:
-                problems.append(Problem(conn.where, f"{a!r} and {b!r} are both {c1}s; a signal connection joins an "
-                                                    f"output to an input"))
-                continue
-            (si, sn), (di, dn) = ((i1, n1), (i2, n2)) if c1 == "output" else ((i2, n2), (i1, n1))
-            if (di, dn) in input_uses:
-                problems.append(Problem(conn.where, f"input '{di}.{dn}' is already connected at "
-                                                    f"{input_uses[(di, dn)]}; an input takes one connection"))
-                continue
-            su, du = types[si].variables[sn].unit, types[di].variables[dn].unit
-            generic = (types[si].unit_generic and su is not None and su.name == "1") or types[di].unit_template(dn)
-            if not generic and su is not None and du is not None and not su.same_dimension(du):
-                problems.append(Problem(conn.where, f"'{si}.{sn}' is in {su.name} but '{di}.{dn}' in {du.name}; "
-                                                    f"a signal connection joins variables of the same unit"))
-                continue
-            input_uses[(di, dn)] = conn.where
-            links.append(Link((si, sn), (di, dn), conn.where))
-    return links, port_uses
+            names = list(t.ports) + t.signal_inputs + t.signal_outputs
+            problems.append(Problem(conn.where, f"{ref!r} is not a port or signal of {instance} ({t.name})"
+                                                f"{suggest(rest, names)}; ports: {choices_text(t.ports)}; "
+                                                f"signals: {choices_text(t.signal_inputs + t.signal_outputs)}"))
+            ends.append(None)
+    if None in ends:
+        return False
+    (kind1, i1, n1, t1), (kind2, i2, n2, t2) = ends
+    a, b = conn.ends
+    if (i1, n1) == (i2, n2):
+        problems.append(Problem(conn.where, f"{a!r} is connected to itself; a connection joins two different "
+                                            f"{'ports' if kind1 == 'port' else 'signals'}"))
+        return False
+    if kind1 != kind2:
+        port, signal = (a, b) if kind1 == "port" else (b, a)
+        problems.append(Problem(conn.where, f"{port!r} is a hydraulic port and {signal!r} a signal; a "
+                                            "connection joins two ports or an output and an input"))
+        return False
+    if kind1 == "port":
+        k1, k2 = t1.ports[n1], t2.ports[n2]
+        if k1 == k2:
+            kind = "C-type (lines, volumes)" if k1 == "C" else "Q-type (valves, cylinders, sources)"
+            other = "volume or a line" if k1 == "Q" else "valve, cylinder or source"
+            problems.append(Problem(conn.where, f"{a!r} and {b!r} are both {kind} ports; a connection joins a "
+                                                f"C-type and a Q-type port: put a {other} between them"))
+            return False
+        clash = False
+        for inst, port, ref in ((i1, n1, a), (i2, n2, b)):
+            if (inst, port) in port_uses:
+                problems.append(Problem(conn.where, f"port {ref!r} is already connected at "
+                                                    f"{port_uses[(inst, port)]}; a port takes one connection"))
+                clash = True
+        if clash:
+            return False
+        port_uses[(i1, n1)] = port_uses[(i2, n2)] = conn.where
+        (qi, qn), (ci, cn) = ((i1, n1), (i2, n2)) if k1 == "Q" else ((i2, n2), (i1, n1))
+        for v in ("p", "q"):
+            links.append(Link((qi, f"{qn}.{v}"), (ci, f"{cn}.{v}"), conn.where))
+        for v in WAVE_VARIABLES:
+            links.append(Link((ci, f"{cn}.{v}"), (qi, f"{qn}.{v}"), conn.where))
+    else:
+        c1, c2 = t1.variables[n1].causality, t2.variables[n2].causality
+        if c1 == c2:
+            problems.append(Problem(conn.where, f"{a!r} and {b!r} are both {c1}s; a signal connection joins an "
+                                                f"output to an input"))
+            return False
+        (si, sn), (di, dn) = ((i1, n1), (i2, n2)) if c1 == "output" else ((i2, n2), (i1, n1))
+        if (di, dn) in input_uses:
+            problems.append(Problem(conn.where, f"input '{di}.{dn}' is already connected at "
+                                                f"{input_uses[(di, dn)]}; an input takes one connection"))
+            return False
+        su, du = types[si].variables[sn].unit, types[di].variables[dn].unit
+        generic = (types[si].unit_generic and su is not None and su.name == "1") or types[di].unit_template(dn)
+        if not generic and su is not None and du is not None and not su.same_dimension(du):
+            problems.append(Problem(conn.where, f"'{si}.{sn}' is in {su.name} but '{di}.{dn}' in {du.name}; "
+                                                f"a signal connection joins variables of the same unit"))
+            return False
+        input_uses[(di, dn)] = conn.where
+        links.append(Link((si, sn), (di, dn), conn.where))
+    return True
 
 
 def _signal_units(scenario, types, links, problems) -> dict[str, Unit]:
@@ -311,16 +379,20 @@ def _convert(t: ComponentType, pname: str, value: Value, signal_unit: Unit | Non
             problems.append(Problem(value.where, f"{e}{hint}"))
     elif v.type == "Integer":
         if isinstance(raw, int) and not isinstance(raw, bool):
-            return raw
-        problems.append(Problem(value.where, f"{raw!r} is not a whole number"))
+            if FMI_INTEGER[0] <= raw <= FMI_INTEGER[1]:
+                return raw
+            problems.append(Problem(value.where, f"{raw} is outside the range of an FMI Integer "
+                                                 f"({FMI_INTEGER[0]} to {FMI_INTEGER[1]})"))
+            return None
+        problems.append(Problem(value.where, f"{short_repr(raw)} is not a whole number"))
     elif v.type == "Boolean":
         if isinstance(raw, bool):
             return raw
-        problems.append(Problem(value.where, f"{raw!r} is not true or false"))
+        problems.append(Problem(value.where, f"{short_repr(raw)} is not true or false"))
     elif v.type == "String":
         if isinstance(raw, str):
             return raw
-        problems.append(Problem(value.where, f"{raw!r} is not text: {v.description}"))
+        problems.append(Problem(value.where, f"{short_repr(raw)} is not text: {v.description}"))
     return None
 
 

@@ -3,14 +3,31 @@
 An FMU declares each variable's unit by name and defines the name by SI base-unit exponents
 (``UnitDefinitions/Unit/BaseUnit``); the target of a conversion is built from those exponents,
 so any FMU that defines its units is understood, whatever it calls them.
+
+pint evaluates what it is given as an expression, so a value is first checked against a small
+grammar (:func:`check_quantity`): an optional number, then unit names, numbers, ``*``, ``/``,
+``^`` or ``**`` with a small exponent, and balanced parentheses, at most :data:`MAX_TEXT`
+characters. Numbers are finite, exponents at most :data:`MAX_EXPONENT`, and a value in SI at
+most :data:`MAX_MAGNITUDE` in size: anything else gets a clear error and never reaches pint.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 import re
+import reprlib
 from dataclasses import dataclass
 from typing import Any
+
+MAX_TEXT = 200
+MAX_EXPONENT = 12
+MAX_PARENTHESES = 8
+MAX_MAGNITUDE = 1e15
+"""Largest size of a value in SI: beyond it no quantity of a servo system lies, and the
+physics (``dp**2`` in the orifice law, say) would overflow or lose every digit."""
+_TOKEN = re.compile(r"\s*(?:(?P<number>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[^\W\d]\w*)"
+                    r"|(?P<op>\*\*|[*/^()+-]))")
 
 BASE_UNITS = {"kg": "kilogram", "m": "meter", "s": "second", "A": "ampere", "K": "kelvin", "mol": "mole",
               "cd": "candela", "rad": "radian"}
@@ -67,6 +84,103 @@ class UnitProblem(ValueError):
     """A value that is not a quantity of the expected dimension; the message says why."""
 
 
+def _tokens(text: str) -> list[tuple[str, str]]:
+    tokens, at = [], 0
+    while at < len(text):
+        m = _TOKEN.match(text, at)
+        if not m or m.end() == at:
+            if text[at:].strip() == "":
+                break
+            where = at + len(text[at:]) - len(text[at:].lstrip())
+            raise UnitProblem(f"{text!r} is not a quantity: unexpected {text[where]!r} at character {where + 1} "
+                              f"(a value is a number and a unit such as '10 in' or '0.5 in^3')")
+        kind = m.lastgroup
+        tokens.append((kind, m.group(kind)))
+        at = m.end()
+    return tokens
+
+
+def check_quantity(text: str) -> None:
+    """Raise :class:`UnitProblem` unless ``text`` is ``[sign] [number] [unit expression]`` in the
+    grammar of the module docstring."""
+    if len(text) > MAX_TEXT:
+        raise UnitProblem(f"a value is at most {MAX_TEXT} characters; this one is {len(text)}")
+    tokens = _tokens(text)
+    if not tokens:
+        raise UnitProblem("the value is empty: give a number or a quantity such as '10 in'")
+    at = 0
+    if at < len(tokens) and tokens[at] in (("op", "-"), ("op", "+")):
+        at += 1
+    depth, expect_term, after_power = 0, True, False
+    while at < len(tokens):
+        kind, value = tokens[at]
+        if kind in ("number", "name"):
+            if kind == "number" and not math.isfinite(float(value)):
+                raise UnitProblem(f"{text!r}: the number {value} is not finite")
+            after_power = False
+            expect_term = False
+        elif value == "(":
+            depth += 1
+            if depth > MAX_PARENTHESES:
+                raise UnitProblem(f"{text!r}: parentheses nested more than {MAX_PARENTHESES} deep")
+            expect_term = True
+        elif value == ")":
+            if depth == 0 or expect_term:
+                raise UnitProblem(f"{text!r} is not a quantity: unbalanced or empty parentheses")
+            depth -= 1
+            after_power = False
+        elif value in ("^", "**"):
+            if expect_term or after_power:
+                raise UnitProblem(f"{text!r} is not a quantity: {value!r} must follow a unit, once")
+            at = _exponent(text, tokens, at + 1)
+            after_power = True
+            continue
+        elif value in ("*", "/"):
+            if expect_term:
+                raise UnitProblem(f"{text!r} is not a quantity: {value!r} must stand between two units")
+            expect_term = True
+        else:  # a sign inside the expression
+            raise UnitProblem(f"{text!r} is not a quantity: {value!r} is allowed only before the number")
+        at += 1
+    if depth:
+        raise UnitProblem(f"{text!r} is not a quantity: unbalanced parentheses")
+    if expect_term and len(tokens) > 1:
+        raise UnitProblem(f"{text!r} is not a quantity: it ends in an operator")
+
+
+def _exponent(text: str, tokens: list[tuple[str, str]], at: int) -> int:
+    """Check the exponent after ``^``/``**`` (a number, signed, or ``(a/b)``); return the index after it."""
+    closing = False
+    if at < len(tokens) and tokens[at] == ("op", "("):
+        closing, at = True, at + 1
+    if at < len(tokens) and tokens[at] in (("op", "-"), ("op", "+")):
+        at += 1
+    if at >= len(tokens) or tokens[at][0] != "number":
+        raise UnitProblem(f"{text!r} is not a quantity: an exponent must be a number, e.g. 'in^3'")
+    if abs(float(tokens[at][1])) > MAX_EXPONENT:
+        raise UnitProblem(f"{text!r}: the exponent {tokens[at][1]} is larger than {MAX_EXPONENT}")
+    at += 1
+    if closing:
+        if at + 1 < len(tokens) and tokens[at] == ("op", "/") and tokens[at + 1][0] == "number":
+            if float(tokens[at + 1][1]) == 0:
+                raise UnitProblem(f"{text!r}: an exponent divides by zero")
+            at += 2
+        if at >= len(tokens) or tokens[at] != ("op", ")"):
+            raise UnitProblem(f"{text!r} is not a quantity: unbalanced parentheses in an exponent")
+        at += 1
+    return at
+
+
+def bounded(value: float, text: object) -> float:
+    """``value`` if it is finite and at most :data:`MAX_MAGNITUDE` in size, else :class:`UnitProblem`."""
+    if not math.isfinite(value):
+        raise UnitProblem(f"{text!r} is not a finite number")
+    if abs(value) > MAX_MAGNITUDE:
+        raise UnitProblem(f"{text!r} is {value:.3g} in SI units, beyond the range of this tool "
+                          f"(at most {MAX_MAGNITUDE:g} in size)")
+    return value
+
+
 def to_si(value: Any, unit: Unit) -> float:
     """The number, in ``unit``, that ``value`` means.
 
@@ -76,26 +190,34 @@ def to_si(value: Any, unit: Unit) -> float:
     """
     if isinstance(value, bool):
         raise UnitProblem(f"{value!r} is not a number")
-    if isinstance(value, (int, float)):
+    if isinstance(value, int):
+        if abs(value) > MAX_MAGNITUDE:
+            raise UnitProblem(f"{value!r} is beyond the range of this tool (at most {MAX_MAGNITUDE:g} in size)")
         return float(value)
+    if isinstance(value, float):
+        return bounded(value, value)
     if not isinstance(value, str):
-        raise UnitProblem(f"{value!r} is not a number or a quantity such as '10 in'")
+        raise UnitProblem(f"{short_repr(value)} is not a number or a quantity such as '10 in'")
+    check_quantity(value.strip())
     import pint
 
     ureg = registry()
     try:
         quantity = ureg.Quantity(value.strip())
-    except (pint.errors.PintError, SyntaxError, ValueError, TypeError, AttributeError) as e:
+    except (pint.errors.PintError, SyntaxError, ValueError, TypeError, AttributeError, ArithmeticError,
+            AssertionError) as e:
         raise UnitProblem(f"{value!r} is not a quantity pint understands ({type(e).__name__}: {e})") from None
     if not isinstance(quantity, ureg.Quantity):
-        return float(quantity)
+        return bounded(float(quantity), value)
     if quantity.unitless:  # "1e-3": a number YAML read as text (it wants "1.0e-3"), in SI
-        return float(quantity.magnitude)
+        return bounded(float(quantity.magnitude), value)
     target = unit.pint_unit()
     try:
         # 15 significant digits drop the binary noise of the decimal factors ("57 us" is 5.7e-05,
         # not 5.6999999999999996e-05); they change a value by less than 1e-15 of itself.
-        return float(f"{float(quantity.to(target).magnitude) / unit.factor:.15g}")
+        si = float(f"{float(quantity.to(target).magnitude) / unit.factor:.15g}")
+    except (OverflowError, ValueError, ArithmeticError) as e:
+        raise UnitProblem(f"{value!r} cannot be converted to {unit.name}: {e}") from None
     except pint.errors.DimensionalityError:
         expected = f"{unit.name}" if unit.name not in ("", "1") else "no unit"
         raise UnitProblem(f"{value!r} has the dimension {quantity.dimensionality}, but {expected} "
@@ -103,3 +225,10 @@ def to_si(value: Any, unit: Unit) -> float:
                           f"is expected") from None
     except pint.errors.PintError as e:
         raise UnitProblem(f"{value!r} cannot be converted to {unit.name}: {e}") from None
+    return bounded(si, value)
+
+
+def short_repr(value: object) -> str:
+    """``repr(value)``, cut short: a value as written can be large (a nested YAML list)."""
+    text = reprlib.repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
