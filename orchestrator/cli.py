@@ -1,15 +1,24 @@
 """``orchestrate``: the command line.
 
-    orchestrate run SCENARIO [--out DIR] [--set INSTANCE.PARAM=VALUE ...]
+    orchestrate run SCENARIO [--out DIR] [--set INSTANCE.PARAM=VALUE | KEY=VALUE ...]
     orchestrate identify SCENARIO [--input valve.i --output cylinder.v] [--out DIR] [--set ...]
     orchestrate sweep SCENARIO --grid INSTANCE.PARAM[,...]=V1,V2,... [--workers N | --scheduler ADDRESS]
+    orchestrate tune SCENARIO --method powell|ziegler-nichols [--out DIR] [--set ...]
+    orchestrate compare FILE [--out DIR]
+    orchestrate vss-check SCENARIO --model identified.json | --plant NUM/DEN [--out DIR]
+    orchestrate line-study [--length 200 in ...] [--out DIR]
     orchestrate validate SCENARIO [--set ...]
     orchestrate export-ssp SCENARIO -o FILE.ssp [--set ...]
     orchestrate export-fmu SCENARIO -o FILE.fmu [--set ...]
     orchestrate list
 
 Exit codes: 0 success, 1 the simulation failed, 2 the scenario or the command line is wrong
-(every problem is listed, with file, line and key; no traceback).
+(every problem is listed, with file, line and key; no traceback), 130 / 143 interrupted by
+SIGINT / SIGTERM (no results written; an earlier result in the same place is kept).
+
+Every command that writes a result folder claims it first (:mod:`orchestrator.output`): a new
+or empty folder, or an earlier result of this tool; never a file, never a folder holding other
+files; checked before anything runs.
 """
 
 from __future__ import annotations
@@ -17,6 +26,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import os
 import sys
 from pathlib import Path
@@ -29,19 +39,40 @@ def _say(message: str) -> None:
     print(message, file=sys.stderr)
 
 
-def _progress():
-    """A one-line progress bar on a terminal, nothing otherwise."""
-    if not sys.stderr.isatty():
-        return None
-    width = 40
+def _progress(what: str = "simulating", unit: str = "s"):
+    """A progress bar on a terminal for work longer than a few seconds (:mod:`orchestrator.progress`)."""
+    from .progress import Progress
 
-    def show(fraction: float) -> None:
-        filled = int(round(width * fraction))
-        sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f} %")
-        if fraction >= 1.0:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-    return show
+    return Progress(what, unit)
+
+
+def _warn(warnings) -> None:
+    for warning in warnings:
+        _say(f"warning: {warning}")
+
+
+class _Claimed:
+    """The result folder of the running command, for the message when it is interrupted."""
+
+    folder = None
+    what = ""
+
+
+def _claim(out: Path, command: str):
+    from .output import claim
+
+    _Claimed.folder = claim(out, command)
+    return _Claimed.folder
+
+
+def _commit(folder, out: Path) -> Path:
+    """Put the claimed result in place; the folder as the user wrote it (or where it went instead)."""
+    done = folder.commit()
+    if done != folder.target:
+        _say(f"warning: {out} changed while the command ran (files this tool did not write appeared there); "
+             f"the results went to {done} instead")
+        return done
+    return out
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:
@@ -176,9 +207,14 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    from . import interrupt
     from .errors import ScenarioError, SimulationError
+    from .output import remove_stale_temporary
 
+    interrupt.install()
+    _Claimed.folder = None
     try:
+        remove_stale_temporary()
         return COMMANDS[args.command](args)
     except ScenarioError as e:
         _say(f"error: the scenario has {len(e.problems)} problem{'s' if len(e.problems) != 1 else ''}:")
@@ -186,37 +222,61 @@ def main(argv: list[str] | None = None) -> int:
             _say(f"  {problem}")
         return EXIT_SCENARIO
     except SimulationError as e:
+        if interrupt.state.pending is not None:  # a signal an FMU saw before the master did
+            return _interrupted(interrupt.Interrupted(interrupt.state.pending, e.time))
         _say(f"error: the simulation failed: {e}")
         return EXIT_SIMULATION
-    except KeyboardInterrupt:
-        _say("interrupted; no results written")
-        return 130
+    except interrupt.Interrupted as e:
+        return _interrupted(e)
+    except KeyboardInterrupt:  # before the handler was installed
+        return _interrupted(interrupt.Interrupted(2))
     except BrokenPipeError:  # output piped into e.g. head
         sys.stderr.close()
         return 0
+    finally:
+        folder, _Claimed.folder = _Claimed.folder, None
+        if folder is not None and folder.committed is None:
+            folder.discard()
+        interrupt.uninstall()
+
+
+def _interrupted(e) -> int:
+    """Say what an interrupted command left, and exit with 128 + the signal."""
+    folder = _Claimed.folder
+    if folder is not None and folder.committed is None:
+        folder.discard()
+        kept = (f"; {folder.target} is unchanged" if folder.target.exists()
+                else f"; {folder.target} was not created")
+    else:
+        kept = ""
+    _say(f"interrupted ({e}){e.where()}; no results written{kept}")
+    return e.exit_code
 
 
 def _run(args) -> int:
     from . import runner
+    from .recording import CsvRecorder
     from .results import write_run
 
-    from .errors import Location, Problem, ScenarioError
-
     out = args.out if args.out is not None else Path("results") / args.scenario.stem
-    if out.exists() and not out.is_dir():
-        raise ScenarioError([Problem(Location("--out", None, str(out)), "exists and is not a folder")])
+    folder = _claim(out, "run")
     system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=_say)
-    prepared, result = runner.simulate(system, args.backend, _progress())
+    prepared, result = runner.simulate(system, args.backend, _progress(),
+                                       CsvRecorder(folder.path / "results.csv"))
     try:
-        write_run(out, prepared, result, args.backend)
+        write_run(folder.path, prepared, result, args.backend)
+        out = _commit(folder, out)
     except OSError as e:
         _say(f"error: cannot write the results to {out}: {e.strerror or e}")
         return EXIT_SIMULATION
+    _warn(result.warnings)
     lines = ", ".join(f"{n}: {s.sections} sections" + (f" (wave speed {100 * s.wave_speed_deviation:+.2f} %)"
                                                        if s.wave_speed_deviation else "")
                       for n, s in prepared.lines.items())
-    print(f"{args.scenario}: {result.n_steps} steps of {prepared.step * 1e6:.4g} us to t = {result.time[-1]:.6g} s "
-          f"in {result.wall_time:.2f} s ({result.n_steps / result.wall_time:.0f} steps/s)"
+    end = system.start_time + result.n_steps * prepared.step
+    every = f", every {result.output_every} recorded" if result.output_every > 1 else ""
+    print(f"{args.scenario}: {result.n_steps} steps of {prepared.step * 1e6:.4g} us to t = {end:.6g} s "
+          f"in {result.wall_time:.2f} s ({result.n_steps / max(result.wall_time, 1e-9):.0f} steps/s{every})"
           + (f"; {lines}" if lines else ""))
     print(f"results: {out}/results.csv, {out}/run.json, {out}/plot.png")
     return 0
@@ -273,8 +333,10 @@ def _identify(args) -> int:
                         current=q["--current"], initial=initial, p0=args.p0,
                         gain_offset=0.0 if args.exact_projection else 1.0)
     out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-identify"
+    folder = _claim(out, "identify")
     system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=_say)
-    summary = identify(system, settings, out, args.backend, _progress())
+    summary = identify(system, settings, folder.path, args.backend, _progress())
+    out = _commit(folder, out)
     band = summary["pulse_test"]["band_end_hz"]
     print(f"{args.scenario}: {summary['output']} / {summary['input']}: trusted band up to "
           f"{f'{band:.0f} Hz' if band is not None else 'the top of the grid'}")
@@ -296,16 +358,16 @@ def _identify(args) -> int:
 def _sweep(args) -> int:
     import dataclasses
 
-    import yaml
-
     from .errors import Location, Problem, ScenarioError
     from .sweep import Sweep, load_sweep_file, parse_grid, run_sweep
 
     if args.workers is not None and args.workers < 1:
         raise ScenarioError([Problem(Location("--workers", None, str(args.workers)), "must be at least 1")])
+    from .schema import read_yaml
+
     try:
-        text = yaml.safe_load(args.scenario.read_text())
-    except (OSError, yaml.YAMLError):
+        text, _, _ = read_yaml(args.scenario, "scenario")
+    except ScenarioError:
         text = None  # the scenario loader says what is wrong with it
     axes = parse_grid(args.grid)
     if isinstance(text, dict) and "grid" in text:
@@ -319,7 +381,10 @@ def _sweep(args) -> int:
     sweep = dataclasses.replace(sweep, fixed=tuple(args.overrides), input=args.input or sweep.input,
                                 output=args.output or sweep.output)
     out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-sweep"
-    records = run_sweep(sweep, out, args.workers, args.scheduler, args.fmu_dir, _progress(), say=_say)
+    folder = _claim(out, "sweep")
+    records = run_sweep(sweep, folder.path, args.workers, args.scheduler, args.fmu_dir, _progress("sweep", "points"),
+                        say=_say)
+    out = _commit(folder, out)
     failed = [r for r in records if r["status"] != "ok"]
     print(f"{args.scenario}: {len(records)} points, {len(records) - len(failed)} ok, {len(failed)} failed; "
           f"table: {out}/sweep.csv, plot: {out}/sweep.png, runs: {out}/point-NNN/")
@@ -380,6 +445,8 @@ def _tune(args) -> int:
         found.append(ev)
 
     found: list = []
+    out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-tune"
+    folder = _claim(out, "tune")
     _say(f"{args.scenario}: open-loop {q['--step-current'] * 1e3:g} mA step, Ziegler-Nichols gains, "
          + ("then Powell" if args.method == "powell" else "their ISE"))
     with contextlib.ExitStack() as stack:
@@ -413,8 +480,8 @@ def _tune(args) -> int:
         changes = {(loop.controller, g): v for g, v in ev.gains.items()}
         keep[label] = control.evaluate(system, loop, changes, args.backend, keep=True)
     t, y = control.open_loop_step(system, loop, q["--step-current"], args.backend)
-    out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-tune"
-    data = tuning.write(out, system, loop, result, args.method, keep, (t, y))
+    data = tuning.write(folder.path, system, loop, result, args.method, keep, (t, y))
+    out = _commit(folder, out)
     units = data["units"]
     rc = data["reaction_curve"]
     print(f"{args.scenario}: reaction curve R_s = {rc['R_s']:.6g} {inst.unit_of('error')}/(s A), "
@@ -439,11 +506,13 @@ def _tune(args) -> int:
 def _compare(args) -> int:
     from . import compare
 
-    comparison = compare.load(args.comparison)
     out = args.out if args.out is not None else Path("results") / args.comparison.stem
+    folder = _claim(out, "compare")
+    comparison = compare.load(args.comparison)
     _say(f"{args.comparison}: {len(comparison.cases)} cases")
-    rows = compare.run(comparison, out, args.fmu_dir, args.backend, say=_say)
-    unit = json.loads((out / "compare.json").read_text())["unit"]
+    rows = compare.run(comparison, folder.path, args.fmu_dir, args.backend, say=_say)
+    unit = json.loads((folder.path / "compare.json").read_text())["unit"]
+    out = _commit(folder, out)
     print(f"{args.comparison}: {comparison.variable}")
     print(compare.table(rows, unit))
     print(f"results: {out}/ (compare.png, compare.csv, compare.json, one folder per case)")
@@ -467,26 +536,42 @@ def _plant(args, system):
         where = Location("--plant", None, args.plant)
         try:
             num, den = args.plant.split("/")
-            numerator = [float(v) for v in num.split(",")]
-            denominator = [float(v) for v in den.split(",")]
+            numerator = _coefficients(num.split(","))
+            denominator = _coefficients(den.split(","))
         except ValueError:
             raise ScenarioError([Problem(where, "expected NUM/DEN, comma-separated coefficients, highest power "
                                                 "first: '1.45e6/1,35,4.69e5'")]) from None
         return numerator, denominator, None, f"--plant {args.plant}"
+    from .schema import read_text
+
     where = Location(str(args.model), None, "continuous")
+    text = read_text(args.model, "model file")
     try:
-        data = json.loads(args.model.read_text())
-    except OSError as e:
-        raise ScenarioError([Problem(Location(str(args.model), None, ""), f"cannot read: {e.strerror or e}")]) from None
+        data = json.loads(text)
     except json.JSONDecodeError as e:
         raise ScenarioError([Problem(Location(str(args.model), e.lineno, ""), f"not JSON: {e.msg}")]) from None
+    except RecursionError:
+        raise ScenarioError([Problem(Location(str(args.model), None, ""), "not JSON: nested too deeply")]) from None
     block = data.get("continuous") if isinstance(data, dict) else None
-    if not isinstance(block, dict) or "numerator" not in block or "denominator" not in block:
+    try:
+        numerator, denominator = _coefficients(block["numerator"]), _coefficients(block["denominator"])
+    except (TypeError, KeyError, ValueError):
         raise ScenarioError([Problem(where, "no continuous model here: give the identified.json of "
-                                            "'orchestrate identify' whose estimate has a continuous form")])
-    unit = data.get("units", {}).get("output")
+                                            "'orchestrate identify' whose estimate has a continuous form")]) from None
+    units = data.get("units")
+    unit = units.get("output") if isinstance(units, dict) else None
     known = {"m/s": Unit("m/s", (("m", 1), ("s", -1))), "m": Unit("m", (("m", 1),))}
-    return block["numerator"], block["denominator"], known.get(unit), f"{args.model} ({data.get('output')} per A)"
+    return numerator, denominator, known.get(unit), f"{args.model} ({data.get('output')} per A)"
+
+
+def _coefficients(values) -> list[float]:
+    """A transfer function's coefficients: a non-empty list of finite numbers, else ValueError."""
+    if not isinstance(values, (list, tuple)) or not values or len(values) > 20:
+        raise ValueError(values)
+    found = [float(v) for v in values if not isinstance(v, bool)]
+    if len(found) != len(values) or not all(math.isfinite(v) for v in found):
+        raise ValueError(values)
+    return found
 
 
 def _vss_check(args) -> int:
@@ -508,7 +593,9 @@ def _vss_check(args) -> int:
     except ValueError as e:
         raise ScenarioError([Problem(where, str(e))]) from None
     out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-vss"
-    vss_report.write(out, system, loop, conditions, numerator, denominator, source, note, args.backend)
+    folder = _claim(out, "vss-check")
+    vss_report.write(folder.path, system, loop, conditions, numerator, denominator, source, note, args.backend)
+    out = _commit(folder, out)
     print(f"{args.scenario}: sliding plane of {loop.controller} against {source}" + (f", {note}" if note else ""))
     for c in conditions:
         print(f"  {'holds ' if c.holds else 'FAILS '} {c.equation}: {c.text}: {c.value:.6g} vs {c.bound:.6g}")
@@ -538,11 +625,14 @@ def _line_study(args) -> int:
     study = line_study.Study(length=values["--length"], diameter=values["--diameter"], sections=args.sections,
                              fdm_sections=args.fdm_sections, fdm_step=values["--fdm-step"],
                              stop_time=values["--stop-time"])
-    data = line_study.run(study, args.out, args.fmu_dir, args.backend, say=_say)
+    out = args.out
+    folder = _claim(out, "line-study")
+    data = line_study.run(study, folder.path, args.fmu_dir, args.backend, say=_say)
+    out = _commit(folder, out)
     print(f"line study: {study.length / 0.0254:g}-inch line, {study.diameter / 0.0254:g}-inch bore, c0/(4L) = "
           f"{data['study']['c0_over_4L_hz']:.2f} Hz; the inlet pressure's oscillation:")
     print(line_study.table(data))
-    print(f"results: {args.out}/ (line_study.png, line_study.csv, line_study.json)")
+    print(f"results: {out}/ (line_study.png, line_study.csv, line_study.json)")
     return 0
 
 

@@ -32,7 +32,7 @@ import numpy as np
 
 from . import control
 from .errors import Location, Problem, ScenarioError
-from .results import display, pyplot, write_run
+from .results import LEGEND_OUTSIDE, display, pyplot, write_run
 from .schema import _Mapping, read_yaml, suggest
 
 KEYS = ("description", "variable", "current", "reference", "cases")
@@ -118,7 +118,6 @@ def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend:
         say=print) -> list[dict]:
     """Run every case (all are loaded and checked first) and write the comparison into ``out``."""
     from . import runner
-    from .results import atomic_folder
     from .units import Unit, UnitProblem, to_si
 
     systems, problems = {}, []
@@ -174,27 +173,28 @@ def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend:
                      **{k: _clean(figures.get(k)) for k in METRICS}})
         curves[case.label] = (t, r, y, u, result, prepared)
         say(f"  {case.label}: done ({result.n_steps} steps, {result.wall_time:.2f} s)")
-    with atomic_folder(out) as work:
-        used: set[str] = set()
-        for case in comparison.cases:
-            *_, result, prepared = curves[case.label]
-            folder = _folder(case.label)
-            while folder in used:  # two labels that read alike as folder names
-                folder += "-"
-            used.add(folder)
-            write_run(work / folder, prepared, result, backend)
-        with open(work / "compare.csv", "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(["case"] + [f"{k} [{METRIC_UNITS.get(k, unit if k == 'steady_error' else f'({unit})^2*s')}]"
-                                   for k in METRICS])
-            for row in rows:
-                w.writerow([row["case"]] + ["" if row[k] is None else f"{row[k]:.6g}" for k in METRICS])
-        (work / "compare.json").write_text(json.dumps({
-            "description": comparison.description, "variable": comparison.variable, "unit": unit,
-            "metric_units": {**METRIC_UNITS, "steady_error": unit, "ise": f"({unit})^2*s"},
-            "settling_band": control.SETTLING_BAND, "delay_fraction": control.DELAY_FRACTION,
-            "steady_fraction": control.STEADY_FRACTION, "cases": rows}, indent=2) + "\n")
-        _plot(work / "compare.png", comparison, curves, unit)
+    work = Path(out)
+    work.mkdir(parents=True, exist_ok=True)
+    used: set[str] = set()
+    for case in comparison.cases:
+        *_, result, prepared = curves[case.label]
+        folder = _folder(case.label)
+        while folder in used:  # two labels that read alike as folder names
+            folder += "-"
+        used.add(folder)
+        write_run(work / folder, prepared, result, backend)
+    with open(work / "compare.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["case"] + [f"{k} [{METRIC_UNITS.get(k, unit if k == 'steady_error' else f'({unit})^2*s')}]"
+                               for k in METRICS])
+        for row in rows:
+            w.writerow([row["case"]] + ["" if row[k] is None else f"{row[k]:.6g}" for k in METRICS])
+    (work / "compare.json").write_text(json.dumps({
+        "description": comparison.description, "variable": comparison.variable, "unit": unit,
+        "metric_units": {**METRIC_UNITS, "steady_error": unit, "ise": f"({unit})^2*s"},
+        "settling_band": control.SETTLING_BAND, "delay_fraction": control.DELAY_FRACTION,
+        "steady_fraction": control.STEADY_FRACTION, "cases": rows}, indent=2) + "\n")
+    _plot(work / "compare.png", comparison, curves, rows, unit)
     return rows
 
 
@@ -215,7 +215,7 @@ def _folder(label: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", label).strip("-") or "case"
 
 
-def _plot(path: Path, comparison: Comparison, curves, unit: str) -> None:
+def _plot(path: Path, comparison: Comparison, curves, rows: list[dict], unit: str) -> None:
     plt = pyplot()
     shown, scale = display(unit)
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 6.4), gridspec_kw={"height_ratios": [3, 2]})
@@ -227,18 +227,24 @@ def _plot(path: Path, comparison: Comparison, curves, unit: str) -> None:
             axes[0].plot(t * ts, r * scale, "--", color=str(0.2 + 0.25 * min(len(drawn), 2)), linewidth=1,
                          label="reference" if not drawn else f"reference ({label})")
             drawn.append((t, r))
+    # The busiest traces (a chattering VSS current) go underneath and a little transparent, the
+    # smooth ones on top, so that none hides another; the legend keeps the file's order.
+    busy = {row["case"]: row["chattering"] or 0.0 for row in rows}
+    rank = {label: k for k, label in enumerate(sorted(curves, key=lambda lb: -busy[lb]))}
+    noisy = max(busy.values()) if busy else 0.0
     for label, (t, r, y, u, *_) in curves.items():
-        axes[0].plot(t * ts, y * scale, linewidth=1.1, label=label)
-        axes[1].plot(t * ts, u * 1e3, linewidth=0.9, label=label)
+        style = {"zorder": 2 + rank[label], "alpha": 0.55 if busy[label] > 0.5 * noisy > 0 and len(curves) > 1 else 1.0}
+        axes[0].plot(t * ts, y * scale, linewidth=1.1, label=label, **style)
+        axes[1].plot(t * ts, u * 1e3, linewidth=0.9, label=label, **style)
     axes[0].set_ylabel(f"{comparison.variable} [{shown}]")
     axes[1].set_ylabel(f"{comparison.current} [mA]")
     axes[1].set_xlabel(f"time [{tu}]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, loc="best")
+        ax.legend(**LEGEND_OUTSIDE)
     fig.suptitle(comparison.description or comparison.path.stem, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
 

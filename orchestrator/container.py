@@ -26,6 +26,8 @@ warning, as for SSP (:mod:`orchestrator.ssp`).
 from __future__ import annotations
 
 import copy
+import json
+import os
 import tempfile
 import uuid
 import zipfile
@@ -34,7 +36,8 @@ from pathlib import Path
 from typing import Callable
 
 from .master import initialisation_order
-from .ssp import checked_output, feedthrough_warnings, literal, resolved_parameters, write_atomically
+from .output import TEMPORARY_PREFIX, TOOL
+from .ssp import MARKER_NAME, checked_output, feedthrough_warnings, literal, resolved_parameters, write_atomically
 from .system import System
 
 _CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}
@@ -125,7 +128,7 @@ def export_fmu(system: System, path: Path, say: Callable[[str], None] = print) -
     configuration = _container_configuration(system, step, parameters)
 
     def write(target: Path) -> None:
-        with tempfile.TemporaryDirectory(prefix="servo_container_") as tmp:
+        with tempfile.TemporaryDirectory(prefix=f"{TEMPORARY_PREFIX}{os.getpid()}-container-") as tmp:
             made, unzipped = Path(tmp) / "made.fmu", Path(tmp) / "unzipped"
             unzipped.mkdir()  # create_container_fmu empties it first
             create_container_fmu(configuration, unzipped, made)
@@ -135,6 +138,7 @@ def export_fmu(system: System, path: Path, say: Callable[[str], None] = print) -
                 for item in source.infolist():
                     if item.filename != "Container.zip":
                         written.writestr(item, source.read(item))
+                written.writestr(MARKER_NAME, json.dumps({"tool": TOOL, "scenario": str(system.scenario.path)}) + "\n")
 
     write_atomically(path, write)
     for warning in warnings:

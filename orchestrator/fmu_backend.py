@@ -17,7 +17,6 @@ from __future__ import annotations
 import atexit
 import ctypes
 import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -25,12 +24,14 @@ from .errors import InitializationFailed, SimulationError
 from .system import Instance
 
 LOG_LINES_KEPT = 200
+WARNINGS_KEPT = 50
 STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
 
 # FMPy's C logger proxy (which formats the printf-style messages) keeps one Python logger for
 # the whole process, so there is one logger, and each instance's callbacks carry a key in
 # componentEnvironment that says whose log a message belongs to.
 _LOGS: dict[int, list[str]] = {}
+_WARNINGS: dict[int, list[str]] = {}
 _next_key = iter(range(1, 1 << 62))
 _logger_function = None
 
@@ -42,6 +43,9 @@ def _log_message(environment, instance_name, status, category, message):
     text = message.decode("utf-8", "replace") if message else ""
     log.append(f"[{STATUS[status] if 0 <= status < len(STATUS) else status}] {text}")
     del log[:-LOG_LINES_KEPT]
+    warnings = _WARNINGS.get(environment or 0)
+    if status == 1 and warnings is not None and len(warnings) < WARNINGS_KEPT:
+        warnings.append(text)
 
 
 def _callbacks(key: int):
@@ -75,7 +79,9 @@ def _unzipped(fmu: Path) -> tuple[Any, Path]:
     key = (str(fmu.resolve()), stat.st_mtime_ns, stat.st_size)
     if key not in _UNZIPPED:
         if not _UNZIP_ROOT:
-            _UNZIP_ROOT.append(Path(tempfile.mkdtemp(prefix="servo_fmus_")))
+            from .output import temporary_folder
+
+            _UNZIP_ROOT.append(temporary_folder("fmus"))
             atexit.register(shutil.rmtree, _UNZIP_ROOT[0], True)
         md = read_model_description(str(fmu))
         folder = extract(str(fmu), unzipdir=str(_UNZIP_ROOT[0] / f"{fmu.stem}-{len(_UNZIPPED)}"))
@@ -104,9 +110,11 @@ class FmuInstance:
 
         self.name = instance.name
         self.log: list[str] = []
+        self._warnings: list[str] = []
         self._variables = {v.name: v for v in md.modelVariables}
         self._key = next(_next_key)
         _LOGS[self._key] = self.log
+        _WARNINGS[self._key] = self._warnings
         self._callbacks = _callbacks(self._key)  # kept: the FMU holds a pointer to it
         self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(folder),
                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance.name)
@@ -236,8 +244,15 @@ class FmuInstance:
             self._failed(e.status)
             raise SimulationError(self.name, None, f"{what} failed", self.log[-10:]) from None
 
+    @property
+    def warnings(self) -> list[str]:
+        """The FMU's warnings (logged at warning level), without its instance-name prefix."""
+        prefix = f"{self.name}: "
+        return [w[len(prefix):] if w.startswith(prefix) else w for w in self._warnings]
+
     def close(self) -> None:
         _LOGS.pop(self._key, None)
+        _WARNINGS.pop(self._key, None)
         if self._instantiated:
             try:
                 if not self._in_init:

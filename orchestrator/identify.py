@@ -31,7 +31,7 @@ from . import identification as ident
 from . import runner
 from .analysis import NotAServoSystem, servo_parts
 from .errors import Location, Problem, ScenarioError
-from .results import display, pyplot, write_run
+from .results import LEGEND_OUTSIDE, display, pyplot, title, write_run
 from .system import System
 
 LINEAR_OUTPUTS = {"v": "velocity", "x": "position"}
@@ -138,7 +138,7 @@ def identify(system: System, settings: Settings, out: Path, backend: str = "fmu"
                    np.column_stack([np.arange(1, len(estimation.history) + 1), estimation.history]),
                    delimiter=",", header="k,a1,a2,b", comments="", fmt=["%d", "%.10g", "%.10g", "%.10g"])
         (folder / "identified.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
-        _bode(folder / "bode.png", response, curves, resonances, summary)
+        _bode(folder / "bode.png", response, curves, resonances, summary, title(system))
         _estimation_plot(folder / "estimation.png", ys, us, estimation.model, summary)
         _linear_plot(folder / "linear_vs_cosim.png", t, u, y, linear_block, system, settings, summary)
 
@@ -189,7 +189,7 @@ def _linear_models(system, settings, current, variable, frequency_hz):
     return block, curves
 
 
-def _bode(path, response, curves, resonances, summary):
+def _bode(path, response, curves, resonances, summary, heading: str):
     plt = pyplot()
     fig, (mag, phase) = plt.subplots(2, 1, sharex=True, figsize=(9, 7))
     band = response.band()
@@ -215,10 +215,10 @@ def _bode(path, response, curves, resonances, summary):
     phase.set_xlabel("frequency [Hz]")
     for ax in (mag, phase):
         ax.grid(True, which="both", alpha=0.3)
-    mag.legend(fontsize=8)
-    fig.suptitle(f"{summary['output']} / {summary['input']}: {test} and linear models", fontsize=10)
+    mag.legend(**LEGEND_OUTSIDE)
+    fig.suptitle(f"{summary['output']} / {summary['input']}: {test} and linear models\n{heading}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
 
@@ -248,12 +248,12 @@ def _estimation_plot(path, ys, us, model, summary):
     ax.set_xlabel("time [ms]")
     ax.set_ylabel(f"{summary['output']} [{shown}]")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(**LEGEND_OUTSIDE)
     zeta = summary.get("damping_ratio")
-    title = f"Parameter estimation (Figure 70): f_n = {summary.get('natural_frequency_hz') or float('nan'):.1f} Hz"
-    ax.set_title(title + (f", zeta = {zeta:.3f}" if zeta is not None else ""), fontsize=10)
+    heading = f"Parameter estimation (Figure 70): f_n = {summary.get('natural_frequency_hz') or float('nan'):.1f} Hz"
+    ax.set_title(heading + (f", zeta = {zeta:.3f}" if zeta is not None else ""), fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
 
@@ -274,8 +274,8 @@ def _linear_plot(path, t, u, y, linear_block, system, settings, summary):
     ax.set_xlabel("time [ms]")
     ax.set_ylabel(f"{settings.output} [{shown}]")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(**LEGEND_OUTSIDE)
     ax.set_title(f"{settings.output} for the input {settings.input}: co-simulation and linear theory", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)

@@ -87,5 +87,10 @@ class InProcessInstance:
         except StepError as e:
             raise SimulationError(self.name, t, str(e)) from None
 
+    @property
+    def warnings(self) -> list[str]:
+        """What the model noted (a pressure below vacuum), as the FMU logs it."""
+        return list(self._model.warnings) if self._model is not None else []
+
     def close(self) -> None:
         self._model = None

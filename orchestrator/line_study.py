@@ -11,20 +11,23 @@ outlet is held at atmospheric pressure. Four answers, on one plot per quantity a
 
 For each: the dominant frequency and damping ratio of the inlet pressure's oscillation about its
 final value (spectrum's peak; logarithmic decrement over three periods), and its RMS error
-against the exact inlet pressure in % of the exact one's peak. The middle of the line is shown
-for the FDM and the exact line (the FMU has no interior outputs).
+against the exact inlet pressure in % of the exact one's peak. The plot shows the inlet
+pressure, the pressure at the middle of the line (the Line FMU's ``p_mid``) and the outlet flow;
+pressures are gauge.
 """
 
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .control import oscillation
-from .results import atomic_folder, pyplot
+from .output import TEMPORARY_PREFIX
+from .results import LEGEND_OUTSIDE, pyplot
 
 INCH = 0.0254
 
@@ -57,7 +60,7 @@ def run(study: Study, out: Path, fmu_dir: Path | None = None, backend: str = "fm
         fdm = LineParameters(length=study.length, diameter=study.diameter, sections=study.fdm_sections)
         t, p, q = fdm_line(fdm, flow, 0.0, study.fdm_step, study.stop_time, order)
         curves[label] = {"t": t, "p_in": p[:, 0], "p_mid": p[:, p.shape[1] // 2], "q_out": q[:, -1]}
-    with tempfile.TemporaryDirectory(prefix="servo_line_study_") as tmp:
+    with tempfile.TemporaryDirectory(prefix=f"{TEMPORARY_PREFIX}{os.getpid()}-line-study-") as tmp:
         for friction in ("steady", "unsteady"):
             text = f"""\
 description: line study, {friction} friction
@@ -72,13 +75,13 @@ components:
 connections:
   - [source.port, line.a]
   - [line.b, end.port]
-record: [source.port.p, end.port.q]
+record: [source.port.p, line.p_mid, end.port.q]
 """
             path = Path(tmp) / f"line_{friction}.yaml"
             path.write_text(text)
             _, result = runner.simulate(runner.load(path, fmu_dir=fmu_dir, say=say), backend)
             curves[f"MOC, {friction} friction (FMU)"] = {"t": result.time, "p_in": result["source.port.p"],
-                                                         "q_out": result["end.port.q"]}
+                                                         "p_mid": result["line.p_mid"], "q_out": result["end.port.q"]}
 
     def transfer(s, what):
         t_full = four_pole(base, s, "laminar")
@@ -113,22 +116,23 @@ record: [source.port.p, end.port.q]
                       "moc_sections": study.sections, "fdm_sections": study.fdm_sections, "fdm_step_s": study.fdm_step,
                       "stop_time_s": study.stop_time, "c0_over_4L_hz": base.wave_speed / (4 * study.length)},
             "methods": rows}
-    with atomic_folder(out) as work:
-        (work / "line_study.json").write_text(json.dumps(data, indent=2) + "\n")
-        with open(work / "line_study.csv", "w") as f:
-            f.write("method,frequency_hz,damping_ratio,frequency_error_percent,rms_error_percent\n")
-            for r in rows:
-                f.write(",".join([r["method"]] + ["" if r[k] is None else f"{r[k]:.6g}" for k in
-                                                  ("frequency_hz", "damping_ratio", "frequency_error_percent",
-                                                   "rms_error_percent")]) + "\n")
-        _plot(work / "line_study.png", curves, data)
+    work = Path(out)
+    work.mkdir(parents=True, exist_ok=True)
+    (work / "line_study.json").write_text(json.dumps(data, indent=2) + "\n")
+    with open(work / "line_study.csv", "w") as f:
+        f.write("method,frequency_hz,damping_ratio,frequency_error_percent,rms_error_percent\n")
+        for r in rows:
+            f.write(",".join([r["method"]] + ["" if r[k] is None else f"{r[k]:.6g}" for k in
+                                              ("frequency_hz", "damping_ratio", "frequency_error_percent",
+                                               "rms_error_percent")]) + "\n")
+    _plot(work / "line_study.png", curves, data)
     return data
 
 
 def _plot(path: Path, curves: dict, data: dict) -> None:
     plt = pyplot()
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 8.5))
-    panels = (("p_in", "inlet pressure [MPa]", 1e-6), ("p_mid", "middle pressure [MPa]", 1e-6),
+    panels = (("p_in", "inlet pressure, gauge [MPa]", 1e-6), ("p_mid", "middle pressure, gauge [MPa]", 1e-6),
               ("q_out", "outlet flow [cm^3/s]", 1e6))
     for ax, (key, label, scale) in zip(axes, panels):
         for name, c in curves.items():
@@ -137,13 +141,14 @@ def _plot(path: Path, curves: dict, data: dict) -> None:
                 ax.plot(c["t"] * 1e3, c[key] * scale, style, linewidth=1.0, label=name)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
+    axes[0].legend(**LEGEND_OUTSIDE)
     axes[-1].set_xlabel("time [ms]")
     s = data["study"]
     fig.suptitle(f"Line study: {s['length_m'] / INCH:g}-inch line, {s['diameter_m'] / INCH:g}-inch bore, "
-                 f"inlet flow step, outlet open (thesis Figures 18-26)", fontsize=10)
+                 f"inlet flow step, outlet open (thesis Figures 18-26)\nMOC {s['moc_sections']} sections, FDM "
+                 f"{s['fdm_sections']} sections at {s['fdm_step_s'] * 1e3:g} ms", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
 

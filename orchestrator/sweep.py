@@ -32,7 +32,7 @@ import numpy as np
 import yaml
 
 from .errors import Location, Problem, ScenarioError
-from .schema import suggest
+from .schema import Override, suggest
 
 SWEEP_KEYS = ("description", "scenario", "grid", "input", "output")
 COLUMNS = ("steady_output", "delay_s", "first_peak_time_s", "overshoot", "identified_frequency_hz", "identified_damping_ratio",
@@ -59,9 +59,11 @@ class Sweep:
     """``--set`` overrides applied to every point."""
 
     def points(self) -> list[list[str]]:
-        """Each point's ``--set`` overrides, in grid order (the last axis varies fastest)."""
+        """Each point's overrides, in grid order (the last axis varies fastest); each axis's
+        value carries the axis's place (``--grid ...`` or the sweep file's line)."""
         combos = itertools.product(*[axis.values for axis in self.axes])
-        return [list(self.fixed) + [f"{p}={_text(v)}" for axis, v in zip(self.axes, combo) for p in axis.parameters]
+        return [list(self.fixed) + [Override(f"{p}={_text(v)}", axis.where)
+                                    for axis, v in zip(self.axes, combo) for p in axis.parameters]
                 for combo in combos]
 
     @property
@@ -171,18 +173,21 @@ def run_point(scenario: str, overrides: list[str], out: str, fmu_dir: str | None
               output_ref: str) -> dict:
     """Run one point into ``out`` and summarise it; never raises (a failure is a result)."""
     from . import runner
+    from .output import subfolder
     from .results import write_run
 
     started = time.perf_counter()
-    record = {"overrides": overrides, "out": out, "status": "ok", "error": ""}
+    record = {"overrides": [str(o) for o in overrides], "out": out, "status": "ok", "error": ""}
     try:
         system = runner.load(scenario, overrides, Path(fmu_dir) if fmu_dir else None, build=False,
                              say=lambda message: None)
         system = system.recording([tuple(r.split(".", 1)) for r in (input_ref, output_ref)])
         prepared, result = runner.simulate(system, "fmu")
-        write_run(Path(out), prepared, result, "fmu")
-        record["values"] = {f"{i}.{p}": system.instances[i].parameters[p]
-                            for i, p in (o.split("=", 1)[0].split(".", 1) for o in overrides)}
+        with subfolder(Path(out)) as folder:
+            write_run(folder, prepared, result, "fmu")
+        targets = [o.split("=", 1)[0].strip().split(".", 1) for o in overrides]
+        record["values"] = {f"{i}.{p}": system.instances[i].parameters[p] for i, p in (t for t in targets if len(t) == 2)
+                            if i in system.instances and p in system.instances[i].parameters}
         record.update(summarise(system, result, input_ref, output_ref))
         record["steps"] = result.n_steps
     except Exception as e:  # noqa: BLE001 - a failed point is recorded, the sweep goes on
@@ -239,7 +244,9 @@ def summarise(system, result, input_ref: str, output_ref: str) -> dict:
 def run_sweep(sweep: Sweep, out: Path, workers: int | None = None, scheduler: str | None = None,
               fmu_dir: Path | None = None, progress: Callable[[float], None] | None = None,
               say: Callable[[str], None] = print) -> list[dict]:
-    """Run every point on Dask, write ``sweep.csv`` and ``sweep.png``; return the point records."""
+    """Run every point on Dask into the folder ``out`` (``OUT/point-NNN``), write ``sweep.csv``,
+    ``sweep.json`` and ``sweep.png``; return the point records. ``progress(done, total)`` gets the
+    points done."""
     from dask.distributed import as_completed
 
     from .parallel import dask_client
@@ -264,7 +271,7 @@ def run_sweep(sweep: Sweep, out: Path, workers: int | None = None, scheduler: st
                 records[k] = {"overrides": points[k], "out": str(out / f"point-{k:03d}"), "status": "failed",
                               "error": f"worker failed: {e!r}"}
             if progress is not None:
-                progress(done / len(points))
+                progress(done, len(points))
     write_table(out / "sweep.csv", sweep, records)
     (out / "sweep.json").write_text(json.dumps({"scenario": str(sweep.scenario), "description": sweep.description,
                                                 "input": sweep.input, "output": sweep.output,
@@ -303,7 +310,7 @@ def _axis_name(axis: Axis) -> str:
 def plot_sweep(path: Path, sweep: Sweep, records: list[dict], units: dict[str, str]) -> None:
     """The summary figures against the last axis, one curve per combination of the others
     (Figures 16-17 for a length x current grid): linear theory solid, co-simulation markers."""
-    from .results import display, pyplot
+    from .results import LEGEND_OUTSIDE, display, pyplot
 
     plt = pyplot()
     last = sweep.axes[-1]
@@ -345,7 +352,7 @@ def plot_sweep(path: Path, sweep: Sweep, records: list[dict], units: dict[str, s
                     label=f"{name}: co-simulation" + (" (pulse test)" if pulse else " (step test)"))
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
-    axes[0, 0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    axes[0, 0].legend(**{**LEGEND_OUTSIDE, "fontsize": 7})
     axes[-1, 0].set_xlabel(f"{_axis_name(last)} [{x_unit}]" if x_unit else _axis_name(last))
     fig.suptitle(sweep.description or f"sweep of {sweep.scenario.name}", fontsize=10)
     fig.tight_layout()

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from . import control
-from .results import atomic_folder, display, pyplot
+from .results import LEGEND_OUTSIDE, display, pyplot, title
 
 
 def gain_units(system, loop: control.Loop) -> dict[str, str]:
@@ -64,19 +64,20 @@ def summary(system, loop: control.Loop, tuning: control.Tuning, method: str) -> 
 
 def write(out: Path, system, loop: control.Loop, tuning: control.Tuning, method: str,
           curves: dict[str, control.Evaluation], reaction: tuple[np.ndarray, np.ndarray]) -> dict:
-    """Write the tuning into ``out`` (atomically); ``curves`` are kept evaluations to plot."""
+    """Write the tuning into the folder ``out``; ``curves`` are kept evaluations to plot."""
     data = summary(system, loop, tuning, method)
-    with atomic_folder(out) as work:
-        (work / "gains.json").write_text(json.dumps(data, indent=2) + "\n")
-        with open(work / "history.csv", "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(["n", "phase", *control.GAINS, "ise", "status"])
-            rows = [("seed", ev) for ev in tuning.seeds] + [("powell", ev) for ev in tuning.history]
-            for n, (phase, ev) in enumerate(rows, start=1):
-                w.writerow([n, phase, *(f"{ev.gains[g]:.10g}" for g in control.GAINS),
-                            f"{ev.figures['ise']:.10g}" if math.isfinite(ev.figures["ise"]) else "", ev.status])
-        _reaction_plot(work / "reaction.png", system, loop, tuning, *reaction)
-        _tune_plot(work / "tune.png", system, loop, tuning, curves, method)
+    work = Path(out)
+    work.mkdir(parents=True, exist_ok=True)
+    (work / "gains.json").write_text(json.dumps(data, indent=2) + "\n")
+    with open(work / "history.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["n", "phase", *control.GAINS, "ise", "status"])
+        rows = [("seed", ev) for ev in tuning.seeds] + [("powell", ev) for ev in tuning.history]
+        for n, (phase, ev) in enumerate(rows, start=1):
+            w.writerow([n, phase, *(f"{ev.gains[g]:.10g}" for g in control.GAINS),
+                        f"{ev.figures['ise']:.10g}" if math.isfinite(ev.figures["ise"]) else "", ev.status])
+    _reaction_plot(work / "reaction.png", system, loop, tuning, *reaction)
+    _tune_plot(work / "tune.png", system, loop, tuning, curves, method)
     return data
 
 
@@ -95,9 +96,9 @@ def _reaction_plot(path: Path, system, loop, tuning, t, y) -> None:
     ax.set_ylabel(f"{'.'.join(loop.measurement)} [{shown}]")
     ax.set_title("Open-loop step response and its steepest tangent (Ziegler-Nichols, thesis Figure 12)", fontsize=10)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(**LEGEND_OUTSIDE)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
 
@@ -120,9 +121,9 @@ def _tune_plot(path: Path, system, loop, tuning, curves, method) -> None:
         ax.plot(t * 1e3, ev.result[".".join(loop.measurement)] * scale, linewidth=1.1, label=f"{label} (ISE {ise:.3g})")
     ax.set_xlabel("time [ms]")
     ax.set_ylabel(f"{'.'.join(loop.measurement)} [{shown}]")
-    ax.set_title(f"Closed-loop responses, {system.scenario.description or system.scenario.path.stem}", fontsize=10)
+    ax.set_title(f"Closed-loop responses: {title(system)}", fontsize=9)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(**LEGEND_OUTSIDE)
     if panels == 2:
         ax = axes[1, 0]
         j = [ev.figures["ise"] for ev in tuning.history]
@@ -136,8 +137,8 @@ def _tune_plot(path: Path, system, loop, tuning, curves, method) -> None:
         ax.set_xlabel("evaluation")
         ax.set_ylabel(f"ISE [({system.instances[loop.controller].unit_of('error')})^2 s]")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.legend(**LEGEND_OUTSIDE)
         ax.set_title("ISE of each co-simulation (thesis Tables X-XI)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)

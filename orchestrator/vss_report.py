@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from . import control
-from .results import display, pyplot, write_run
+from .results import LEGEND_OUTSIDE, display, pyplot, title, write_run
 
 
 def write(out: Path, system, loop: control.Loop, conditions, numerator, denominator, source: str, note: str,
@@ -63,7 +63,7 @@ def _phase_plot(path: Path, system, loop, result, params, data) -> None:
     if order == 2:
         line = np.array([np.min(x1), np.max(x1)])
         ax.plot(line, -params["c1"] * line, "k--", linewidth=1, label=f"sliding line x2 = -{params['c1']:g} x1")
-        ax.legend(fontsize=8)
+        ax.legend(**LEGEND_OUTSIDE)
     ax.set_xlabel(f"x1 = r - c [{u1}]")
     ax.set_ylabel(f"x2 [{u1}/s]")
     ax.set_title("x1 against x2 (thesis Figure 78)", fontsize=10)
@@ -83,12 +83,12 @@ def _phase_plot(path: Path, system, loop, result, params, data) -> None:
     ax.set_xlabel("time [ms]")
     ax.set_ylabel(f"sigma / c1 [{u1}]")
     ax.set_title(f"sigma crosses 0 {data['sigma_crossings_per_second']:.0f} times per second", fontsize=10)
-    ax.legend(fontsize=8)
+    ax.legend(**LEGEND_OUTSIDE)
     for a in axes[0]:
         a.grid(True, alpha=0.3)
     verdict = "exists" if data["exists"] else "conditions fail: " + "; ".join(
         x["text"] for x in data["conditions"] if not x["holds"])
-    fig.suptitle(f"{system.scenario.description or system.scenario.path.stem}\nsliding plane {verdict}", fontsize=9)
+    fig.suptitle(f"{title(system)}\nsliding plane {verdict}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)

@@ -1,0 +1,109 @@
+"""SIGINT and SIGTERM: end a command cleanly, between two FMU calls, never inside one.
+
+Python delivers a signal by running its handler in the main thread at the next bytecode, which
+may be inside an FMU's Python code (pythonfmu's slaves run in this interpreter): an exception
+raised there turns into ``fmi2Fatal`` and the run fails blaming the FMU. So :func:`install`
+sets a handler that only *notes* a signal while the master talks to the FMUs (inside
+:func:`shielded`), and the master calls :func:`check` between steps; outside such a section the
+handler raises :class:`Interrupted` at once. The first signal raises; signals during the
+clean-up that follows are noted but do not interrupt it.
+
+:class:`Interrupted` derives from ``BaseException``, like ``KeyboardInterrupt``, so that a
+``except Exception`` (a sweep point recorded as failed) does not swallow it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+from typing import Iterator
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class Interrupted(BaseException):
+    """The command was interrupted by ``signum``; ``time`` is the simulated time reached, if a
+    co-simulation was running."""
+
+    def __init__(self, signum: int, time: float | None = None, stop_time: float | None = None):
+        self.signum = signum
+        self.time = time
+        self.stop_time = stop_time
+        super().__init__(signal.Signals(signum).name)
+
+    @property
+    def exit_code(self) -> int:
+        """128 + the signal number, as a shell reports a process ended by it (130, 143)."""
+        return 128 + self.signum
+
+    def where(self) -> str:
+        if self.time is None:
+            return ""
+        of = f" of {self.stop_time:.6g} s" if self.stop_time is not None else ""
+        return f" at t = {self.time:.6g} s{of}"
+
+
+class _State:
+    pending: int | None = None
+    """The first signal received and not yet raised."""
+    raised = False
+    shield = 0
+    installed = False
+
+
+state = _State()
+
+
+def _handler(signum, frame) -> None:
+    if state.pending is None and not state.raised:
+        state.pending = signum
+    if state.shield == 0 and not state.raised:
+        state.raised = True
+        raise Interrupted(state.pending)
+
+
+def install() -> None:
+    """Handle SIGINT and SIGTERM as this module says (the CLI calls it once)."""
+    state.pending, state.raised, state.shield = None, False, 0
+    for s in SIGNALS:
+        signal.signal(s, _handler)
+    state.installed = True
+
+
+def uninstall() -> None:
+    """Restore the default handlers."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    state.installed = False
+    state.pending, state.raised, state.shield = None, False, 0
+
+
+def check(time: float | None = None, stop_time: float | None = None) -> None:
+    """Raise :class:`Interrupted` if a signal came (at simulated ``time``, if given)."""
+    if state.pending is not None and not state.raised:
+        state.raised = True
+        raise Interrupted(state.pending, time, stop_time)
+
+
+@contextlib.contextmanager
+def shielded() -> Iterator[None]:
+    """A section in which a signal is only noted (FMU calls); :func:`check` raises it."""
+    state.shield += 1
+    try:
+        yield
+    finally:
+        state.shield -= 1
+
+
+@contextlib.contextmanager
+def ignored_in_children() -> Iterator[None]:
+    """Start child processes (Dask workers) with SIGINT ignored, so that a Ctrl-C at the terminal,
+    which reaches the whole process group, stops only this process, which then closes them."""
+    if not state.installed:
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
