@@ -23,17 +23,26 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
-from .errors import InitializationFailed, Problem, ScenarioError, SimulationError
+from . import interrupt
+from .errors import InitializationFailed, Problem, ScenarioError
+from .recording import MemoryRecorder
 from .system import System
 
 DEFAULT_SECTIONS = 4
 STEP_CHECK_TOLERANCE = 1e-9
 """Relative tolerance of the check that every fixed-step component runs at the master's step."""
+WAVE_SPEED_WARNING = 0.01
+"""A line whose effective wave speed is further than this fraction off ``c0`` gets a warning."""
+REPORT_EVERY = 512
+"""Steps between two progress reports (and interrupt checks are every step)."""
+TYPICAL_STEPS_PER_SECOND = 8000
+"""Roughly how many steps per wall second the servo system runs through the FMUs (README,
+Speed): for the estimate in the message that refuses a run longer than ``max_steps``."""
 
 
 @dataclass
@@ -59,11 +68,21 @@ class Prepared:
     lines: dict[str, LineSetup]
     parameters: dict[str, dict]
     """Every parameter of every instance as set, SI."""
+    output_every: int = 1
+    """Record every this many communication points (``output_interval``), and the last."""
+    warnings: list[str] = field(default_factory=list)
+    """What the set-up found questionable but ran (a wave-speed deviation above 1 %)."""
+
+    @property
+    def rows(self) -> int:
+        """Recorded rows: every ``output_every``-th communication point, and the last."""
+        return self.n_steps // self.output_every + 1 + (1 if self.n_steps % self.output_every else 0)
 
     def close(self) -> None:
-        for inst in self.instances.values():
-            inst.close()
-        self.backend.close()
+        with interrupt.shielded():
+            for inst in self.instances.values():
+                inst.close()
+            self.backend.close()
 
 
 @dataclass
@@ -73,8 +92,15 @@ class Result:
     columns: list[str]
     units: list[str]
     data: np.ndarray
+    """The record; for a record streamed to a file (``streamed_to``), the copy for the plot."""
     wall_time: float
     n_steps: int
+    rows: int = 0
+    streamed_to: object = None
+    """The ``results.csv`` the rows were written to as they came (:class:`~orchestrator.recording.CsvRecorder`)."""
+    output_every: int = 1
+    warnings: list[str] = field(default_factory=list)
+    """The set-up's warnings and those the components logged (a pressure below vacuum)."""
 
     def __getitem__(self, column: str) -> np.ndarray:
         return self.data[:, self.columns.index(column)]
@@ -87,15 +113,17 @@ class Result:
 def prepare(system: System, backend) -> Prepared:
     """Instantiate and initialise every component of ``system`` with ``backend``."""
     instances = {}
-    try:
-        for name, inst in system.instances.items():
-            instances[name] = backend.instantiate(inst)
-        return _initialise(system, backend, instances)
-    except BaseException:
-        for inst in instances.values():
-            inst.close()
-        backend.close()
-        raise
+    with interrupt.shielded():
+        try:
+            for name, inst in system.instances.items():
+                instances[name] = backend.instantiate(inst)
+                interrupt.check()
+            return _initialise(system, backend, instances)
+        except BaseException:
+            for inst in instances.values():
+                inst.close()
+            backend.close()
+            raise
 
 
 def _initialise(system: System, backend, instances: dict) -> Prepared:
@@ -109,6 +137,7 @@ def _initialise(system: System, backend, instances: dict) -> Prepared:
         parameters[name] = dict(inst.parameters)
 
     step, setups = _choose_step(system, instances)
+    n_steps = _check_work(system, step)
     for name, setup in setups.items():
         instances[name].set_parameters({"sections": setup.sections, "time_step": step})
         parameters[name].update(sections=setup.sections, time_step=step)
@@ -120,6 +149,7 @@ def _initialise(system: System, backend, instances: dict) -> Prepared:
     problems: list[Problem] = []
     done: set[str] = set()
     for name in initialisation_order(system):
+        interrupt.check()
         inst = system.instances[name]
         # Inputs from components already initialised, so that the start outputs agree with them.
         for link in system.links:
@@ -145,9 +175,39 @@ def _initialise(system: System, backend, instances: dict) -> Prepared:
                 raise ScenarioError([Problem(inst.where, f"{name} needs a step of {needed:.9g} s, the master uses "
                                                          f"{step:.9g} s")])
 
+    output_every, warnings = 1, []
+    if system.output_interval is not None:
+        output_every = max(1, round(system.output_interval / step))
+        if abs(output_every * step / system.output_interval - 1) > 0.01:
+            warnings.append(f"output_interval = {system.output_interval:.6g} s is not a whole number of steps of "
+                            f"{step:.6g} s: every {output_every} step{'s' if output_every > 1 else ''} "
+                            f"({output_every * step:.6g} s) is recorded")
+    for name, s in setups.items():
+        if math.isfinite(s.wave_speed_deviation) and abs(s.wave_speed_deviation) > WAVE_SPEED_WARNING:
+            warnings.append(f"{name}: the wave speed is {100 * s.wave_speed_deviation:+.1f} % off c0 with "
+                            f"{s.sections} sections at the step of {step:.6g} s (its natural step is "
+                            f"{s.wave_travel_time / s.sections:.6g} s); 'step: auto' or sections = "
+                            f"{max(1, round(s.wave_travel_time / step))} bring it within 1 %")
+    return Prepared(system, backend, instances, step, n_steps, setups, parameters, output_every, warnings)
+
+
+def _check_work(system: System, step: float) -> int:
+    """The number of steps, if the scenario allows that many (``max_steps``): refused before any
+    component allocates its state or any record is allocated."""
     span = system.stop_time - system.start_time
-    n_steps = max(1, math.ceil(span / step - 1e-9))
-    return Prepared(system, backend, instances, step, n_steps, setups, parameters)
+    steps = span / step
+    if not math.isfinite(steps) or steps > system.max_steps:
+        shown = f"{steps:.4g}" if steps >= 1e9 else f"{math.ceil(steps):,}".replace(",", " ")
+        hours = steps / TYPICAL_STEPS_PER_SECOND / 3600
+        took = f"{hours:.3g} h" if hours >= 1 else f"{hours * 60:.3g} min"
+        ask = min(10 ** 15, math.ceil(steps * 1.001))
+        raise ScenarioError([Problem(system.scenario.stop_time.where,
+                                     f"stop_time = {system.stop_time:.6g} s at the step of {step:.6g} s is {shown} "
+                                     f"steps, more than max_steps = {system.max_steps} (roughly {took} at "
+                                     f"{TYPICAL_STEPS_PER_SECOND} steps/s); shorten the run, or run it on purpose "
+                                     f"with 'max_steps: {ask}' in the scenario or --set max_steps={ask} "
+                                     f"(with output_interval to record fewer rows)")])
+    return max(1, math.ceil(steps - 1e-9))
 
 
 def _choose_step(system: System, instances: dict) -> tuple[float, dict[str, LineSetup]]:
@@ -172,7 +232,14 @@ def _choose_step(system: System, instances: dict) -> tuple[float, dict[str, Line
         if name not in valid:
             setups[name] = LineSetup(given or 1, travel[name], step, math.nan, not given)
             continue
-        n = given or max(0 if system.step is not None else 1, round(travel[name] / step))
+        wanted = travel[name] / step
+        if not given and wanted > inst.type.max_of("sections", math.inf):
+            problems.append(Problem(system.scenario.step.where,
+                                    f"step = {step:.6g} s would need {wanted:.4g} sections in {name} (wave travel "
+                                    f"time {travel[name]:.6g} s), more than the Line's maximum of "
+                                    f"{inst.type.max_of('sections', math.inf):g}; use a longer step or 'step: auto'"))
+            continue
+        n = given or max(0 if system.step is not None else 1, round(wanted))
         if n == 0:
             problems.append(Problem(system.scenario.step.where,
                                     f"step = {step:.6g} s is longer than twice the wave travel time of {name} "
@@ -245,49 +312,74 @@ def _exchange_plan(system: System, inst: dict):
     return plan, final_reads, columns, units
 
 
-def run(prepared: Prepared, progress: Callable[[float], None] | None = None) -> Result:
-    """Co-simulate ``prepared`` from its start to its stop time; raise :class:`SimulationError`."""
+def run(prepared: Prepared, progress: Callable[[float, float], None] | None = None,
+        recorder=None) -> Result:
+    """Co-simulate ``prepared`` from its start to its stop time; raise :class:`SimulationError`.
+
+    ``progress(done, total)`` gets the simulated time done and the whole [s] every few hundred
+    steps; ``recorder`` (default: :class:`~orchestrator.recording.MemoryRecorder`) takes the
+    recorded rows. A SIGINT or SIGTERM ends the run between two steps
+    (:class:`~orchestrator.interrupt.Interrupted`, with the time reached).
+    """
     system = prepared.system
     inst = prepared.instances
     h, n_steps, t0 = prepared.step, prepared.n_steps, system.start_time
+    every = prepared.output_every
 
     plan, final_reads, columns, units = _exchange_plan(system, inst)
-    data = np.empty((n_steps + 1, len(columns)))
+    recorder = recorder if recorder is not None else MemoryRecorder()
+    try:
+        recorder.start(columns, units, prepared.rows)
+    except MemoryError as e:
+        raise ScenarioError([Problem(system.scenario.stop_time.where,
+                                     f"{e}; record fewer rows with output_interval, or fewer variables")]) from None
     stepping = list(inst.values())
+    total = n_steps * h
+    pending = interrupt.state
 
-    report_every = max(1, n_steps // 100)
     started = time.perf_counter()
     t = t0
     row = [0.0] * len(columns)
-    for n in range(n_steps + 1):
-        t = t0 + n * h
-        row[0] = t
-        for reads, writes, recorded in plan:
-            values = [i.get(handles) for i, handles in reads]
-            for i, handles, picks in writes:
-                i.set(handles, [values[a][b] for a, b in picks])
-            for column, a, b in recorded:
-                row[column] = values[a][b]
-        for i, handles, recorded in final_reads:
-            values = i.get(handles)
-            for column, b in recorded:
-                row[column] = values[b]
-        data[n] = row
-        if n == n_steps:
-            break
-        for i in stepping:
-            i.do_step(t, h)
-        if progress is not None and n % report_every == 0:
-            progress(n / n_steps)
+    try:
+        with interrupt.shielded():
+            for n in range(n_steps + 1):
+                t = t0 + n * h
+                row[0] = t
+                keep = n % every == 0 or n == n_steps
+                for reads, writes, recorded in plan:
+                    values = [i.get(handles) for i, handles in reads]
+                    for i, handles, picks in writes:
+                        i.set(handles, [values[a][b] for a, b in picks])
+                    if keep:
+                        for column, a, b in recorded:
+                            row[column] = values[a][b]
+                if keep:
+                    for i, handles, recorded in final_reads:
+                        values = i.get(handles)
+                        for column, b in recorded:
+                            row[column] = values[b]
+                    recorder.add(row)
+                if n == n_steps:
+                    break
+                for i in stepping:
+                    i.do_step(t, h)
+                if pending.pending is not None:
+                    interrupt.check(t + h, system.stop_time)
+                if progress is not None and n % REPORT_EVERY == 0:
+                    progress(n * h, total)
+        data = recorder.finish()
+    except BaseException:
+        abort = getattr(recorder, "abort", None)
+        if abort is not None:
+            abort()
+        raise
     wall = time.perf_counter() - started
     if progress is not None:
-        progress(1.0)
-    bad = ~np.isfinite(data)
-    if bad.any():
-        row, col = np.argwhere(bad)[0]
-        raise SimulationError(columns[col].split(".")[0], float(data[row, 0]),
-                              f"{columns[col]} is not finite ({data[row, col]})")
-    return Result(columns, units, data, wall, n_steps)
+        progress(total, total)
+    warnings = list(prepared.warnings)
+    for name, i in inst.items():
+        warnings += [f"{name}: {w}" for w in getattr(i, "warnings", ())]
+    return Result(columns, units, data, wall, n_steps, prepared.rows, recorder.streamed_to, every, warnings)
 
 
 __all__ = ["LineSetup", "Prepared", "Result", "prepare", "run"]

@@ -1,31 +1,29 @@
-"""Result files of a run: ``results.csv``, ``run.json`` and ``plot.png``, written atomically.
+"""Result files of a run: ``results.csv``, ``run.json`` and ``plot.png``, written into a claimed folder.
 
 - ``results.csv``: first column ``time`` [s], then one column per recorded variable named
-  ``<instance>.<variable>``, in SI; the units are in ``run.json``.
+  ``<instance>.<variable>``, in SI; the units are in ``run.json``. ``orchestrate run`` streams it
+  as the rows come (:class:`~orchestrator.recording.CsvRecorder`), analyses write it at the end.
 - ``run.json``: the scenario, every instance's parameters as set (SI), the step, each line's
-  sections and wave-speed deviation, the number of steps, the wall time and package versions.
-- ``plot.png``: the recorded variables, one panel per quantity, in engineering units.
+  sections and wave-speed deviation, the recording interval, the number of steps, the warnings,
+  the wall time and package versions.
+- ``plot.png``: the recorded variables, one panel per quantity, in engineering units; pressures
+  are gauge (0 = atmospheric); the title says the resolved parameters, ``--set`` included.
 
-Everything is written into a hidden folder beside the target and renamed into place only when
-complete, so a failed run never leaves a folder that looks finished (and never destroys the
-results of an earlier run).
+The folder is claimed and put in place by :mod:`orchestrator.output`, so a failed run never
+leaves a folder that looks finished and never touches what it did not write.
 """
 
 from __future__ import annotations
 
-import contextlib
 import datetime
 import json
-import os
 import platform
-import shutil
 from importlib import metadata
 from pathlib import Path
-from typing import Callable, Iterator
-
-import numpy as np
+from typing import Callable
 
 from .master import Prepared, Result
+from .recording import write_csv as _write_csv
 
 DISPLAY_UNITS = {
     "A": ("mA", 1e3),
@@ -34,31 +32,13 @@ DISPLAY_UNITS = {
     "m/s": ("mm/s", 1e3),
     "m3/s": ("L/min", 6e4),
 }
-QUANTITIES = {"A": "current", "Pa": "pressure", "m": "position", "m/s": "velocity", "m3/s": "flow", "N": "force"}
-PACKAGES = ("fmpy", "pythonfmu", "numpy", "scipy", "matplotlib", "pint", "PyYAML")
-
-
-@contextlib.contextmanager
-def atomic_folder(target: Path) -> Iterator[Path]:
-    """Yield a fresh hidden folder beside ``target``; on success it replaces ``target``, on an
-    exception it is removed and ``target`` is left as it was."""
-    target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    work = target.parent / f".{target.name}.incomplete-{os.getpid()}"
-    shutil.rmtree(work, ignore_errors=True)
-    work.mkdir()
-    try:
-        yield work
-    except BaseException:
-        shutil.rmtree(work, ignore_errors=True)
-        raise
-    old = None
-    if target.exists():
-        old = target.parent / f".{target.name}.old-{os.getpid()}"
-        target.rename(old)
-    work.rename(target)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+QUANTITIES = {"A": "current", "Pa": "pressure, gauge", "m": "position", "m/s": "velocity", "m3/s": "flow",
+              "N": "force"}
+PACKAGES = ("fmpy", "pythonfmu", "numpy", "scipy", "matplotlib", "pint", "PyYAML", "tqdm")
+TITLE_CHARACTERS = 110
+"""A title line is cut at this many characters (a description may be long)."""
+LEGEND_OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0, "fontsize": 8}
+"""Where legends go: beside the panel, off the data."""
 
 
 def versions() -> dict[str, str]:
@@ -82,9 +62,14 @@ def run_metadata(prepared: Prepared, result: Result, backend: str) -> dict:
         "backend": backend,
         "start_time": system.start_time,
         "stop_time": system.stop_time,
-        "end_time": float(result.time[-1]),
+        "end_time": system.start_time + result.n_steps * prepared.step,
         "step": prepared.step,
         "steps": result.n_steps,
+        "output_interval": result.output_every * prepared.step,
+        "output_every_steps": result.output_every,
+        "rows": result.rows,
+        "max_steps": system.max_steps,
+        "warnings": list(result.warnings),
         "wall_time_s": round(result.wall_time, 4),
         "steps_per_wall_second": round(result.n_steps / result.wall_time, 1) if result.wall_time > 0 else None,
         "lines": {name: {"sections": s.sections, "sections_chosen_from_step": s.sections_chosen,
@@ -99,7 +84,7 @@ def run_metadata(prepared: Prepared, result: Result, backend: str) -> dict:
 
 
 def write_csv(path: Path, result: Result) -> None:
-    np.savetxt(path, result.data, delimiter=",", header=",".join(result.columns), comments="", fmt="%.15g")
+    _write_csv(path, result.columns, result.data)
 
 
 def pyplot():
@@ -117,7 +102,52 @@ def display(unit: str) -> tuple[str, float]:
     return DISPLAY_UNITS.get(unit, (unit, 1.0))
 
 
-def plot(path: Path, result: Result, title: str) -> None:
+def short(text: str, limit: int = TITLE_CHARACTERS) -> str:
+    """``text`` on one line, cut to ``limit`` characters."""
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _engineering(value: float, unit: str) -> str:
+    shown, scale = display(unit)
+    return f"{value * scale:.4g} {shown}" if shown not in ("", "1") else f"{value:.4g}"
+
+
+def parameter_summary(system, sections: dict[str, int] | None = None) -> str:
+    """The resolved values a reader of a plot needs first: each line's length, bore and sections
+    (``sections``: as the run set them), each source's kind and size, the supply pressure, the
+    piston's mass."""
+    parts = []
+    for name, inst in system.instances.items():
+        p, kind = inst.parameters, inst.type.name
+        if inst.type.is_line:
+            n = (sections or {}).get(name) or p.get("sections") or "auto"
+            parts.append(f"{name} {_engineering(p['length'], 'm')} x {_engineering(p['diameter'], 'm')}, {n} sections")
+        elif kind == "SignalSource":
+            parts.append(f"{name} {p.get('kind', '')} {_engineering(p.get('amplitude', 0.0), inst.unit_of('y'))}")
+        elif kind == "Servovalve":
+            parts.append(f"supply {_engineering(p['supply_pressure'], 'Pa')}")
+        elif kind == "Cylinder":
+            parts.append(f"mass {p['mass']:.4g} kg")
+        elif "Kp" in p:
+            parts.append(f"{name} {kind.removesuffix('Controller')}")
+    return "; ".join(parts)
+
+
+def title(system, what: str = "", sections: dict[str, int] | None = None) -> str:
+    """Two lines: the scenario (its description, the ``--set`` changes), then the resolved
+    parameters (:func:`parameter_summary`)."""
+    scenario = system.scenario
+    first = short(scenario.description or scenario.path.stem)
+    if scenario.overrides:
+        first = short(f"{first} [changed: {', '.join(scenario.overrides)}]", 2 * TITLE_CHARACTERS)
+    if what:
+        first = f"{what}: {first}"
+    summary = short(parameter_summary(system, sections), 2 * TITLE_CHARACTERS)
+    return f"{first}\n{summary}" if summary else first
+
+
+def plot(path: Path, result: Result, title_text: str) -> None:
     """One panel per unit, engineering display units, time in ms for short runs."""
     plt = pyplot()
 
@@ -125,8 +155,8 @@ def plot(path: Path, result: Result, title: str) -> None:
     for j, unit in enumerate(result.units[1:], start=1):
         groups.setdefault(unit, []).append(j)
     t = result.time
-    t_scale, t_unit = (1e3, "ms") if t[-1] - t[0] <= 1.0 else (1.0, "s")
-    fig, axes = plt.subplots(len(groups), 1, sharex=True, figsize=(9, 2.3 * len(groups) + 0.8), squeeze=False)
+    t_scale, t_unit = (1e3, "ms") if len(t) and t[-1] - t[0] <= 1.0 else (1.0, "s")
+    fig, axes = plt.subplots(len(groups), 1, sharex=True, figsize=(10, 2.3 * len(groups) + 1.0), squeeze=False)
     for ax, (unit, cols) in zip(axes[:, 0], groups.items()):
         shown, scale = display(unit)
         for j in cols:
@@ -134,23 +164,27 @@ def plot(path: Path, result: Result, title: str) -> None:
         quantity = QUANTITIES.get(unit, "value")
         ax.set_ylabel(f"{quantity} [{shown}]" if shown not in ("", "1") else quantity)
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize=8)
+        ax.legend(**LEGEND_OUTSIDE)
     axes[-1, 0].set_xlabel(f"time [{t_unit}]")
-    fig.suptitle(title, fontsize=10)
+    fig.suptitle(title_text, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
 
-def write_run(target: Path, prepared: Prepared, result: Result, backend: str,
+def write_run(folder: Path, prepared: Prepared, result: Result, backend: str,
               extra: Callable[[Path], None] | None = None) -> Path:
-    """Write the three result files into ``target`` atomically, and whatever ``extra`` writes
-    into the same folder (an analysis's files); return ``target``."""
-    with atomic_folder(target) as work:
-        write_csv(work / "results.csv", result)
-        (work / "run.json").write_text(json.dumps(run_metadata(prepared, result, backend), indent=2) + "\n")
-        system = prepared.system
-        plot(work / "plot.png", result, system.scenario.description or system.scenario.path.stem)
-        if extra is not None:
-            extra(work)
-    return Path(target)
+    """Write the three result files into ``folder`` (made if missing; a claimed result folder,
+    :mod:`orchestrator.output`), ``results.csv`` unless the run streamed it there, and whatever
+    ``extra`` writes (an analysis's files); return ``folder``."""
+    folder = Path(folder)
+    folder.mkdir(exist_ok=True)
+    if result.streamed_to is None:
+        write_csv(folder / "results.csv", result)
+    elif Path(result.streamed_to).resolve() != (folder / "results.csv").resolve():
+        raise ValueError(f"the run streamed its record to {result.streamed_to}, not into {folder}")
+    (folder / "run.json").write_text(json.dumps(run_metadata(prepared, result, backend), indent=2) + "\n")
+    plot(folder / "plot.png", result, title(prepared.system, sections={n: s.sections for n, s in prepared.lines.items()}))
+    if extra is not None:
+        extra(folder)
+    return folder

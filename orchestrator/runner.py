@@ -59,11 +59,11 @@ def backend(name: str = "fmu"):
     raise ValueError(f"unknown backend {name!r} (backends: fmu, in-process)")
 
 
-def simulate(system: System, backend_name: str = "fmu",
-             progress: Callable[[float], None] | None = None) -> tuple[Prepared, Result]:
-    """Set up, run and close one co-simulation of ``system``."""
+def simulate(system: System, backend_name: str = "fmu", progress: Callable[[float, float], None] | None = None,
+             recorder=None) -> tuple[Prepared, Result]:
+    """Set up, run and close one co-simulation of ``system`` (``recorder``: see :func:`master.run`)."""
     prepared = prepare(system, backend(backend_name))
     try:
-        return prepared, run(prepared, progress)
+        return prepared, run(prepared, progress, recorder)
     finally:
         prepared.close()

@@ -1,0 +1,145 @@
+"""Where the master puts the recorded rows: in memory (analyses), or streamed to ``results.csv``.
+
+The master hands each recorded row to a recorder: ``start(columns, units, rows)`` once, then
+``add(row)`` per row, ``finish()`` at the end. Both recorders check the values for finiteness
+(a non-finite value fails the run, naming the column and the time).
+
+- :class:`MemoryRecorder` keeps every row in one array, allocated at the start; its size is
+  checked first (:data:`MEMORY_LIMIT`), so a run that would not fit is refused before it starts.
+- :class:`CsvRecorder` writes the rows to ``results.csv`` in chunks as they come, so that memory
+  stays bounded whatever the stop time, and keeps a copy for the plot: every row up to
+  :data:`PLOT_ROWS`, and beyond that each column's minimum and maximum per bucket of rows, in the
+  order they occurred (the envelope a plot of every row would show).
+
+``results.csv`` is byte for byte what ``numpy.savetxt(..., fmt="%.15g")`` of the whole record writes.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SimulationError
+
+CSV_FORMAT = "%.15g"
+CHUNK_ROWS = 4096
+PLOT_ROWS = 40_000
+"""Rows a plot gets at most (a streamed record longer than this is reduced to its envelope)."""
+MEMORY_LIMIT = 2**30
+"""Bytes a record held in memory may take (1 GiB): beyond that an analysis is refused."""
+
+
+def non_finite(columns: list[str], data: np.ndarray) -> SimulationError | None:
+    """The error for the first non-finite value in ``data`` (rows, time first), or ``None``."""
+    bad = ~np.isfinite(data)
+    if not bad.any():
+        return None
+    row, col = np.argwhere(bad)[0]
+    return SimulationError(columns[col].split(".")[0], float(data[row, 0]),
+                           f"{columns[col]} is not finite ({data[row, col]})")
+
+
+def csv_header(columns: list[str]) -> str:
+    return ",".join(columns) + "\n"
+
+
+def write_csv(path: Path, columns: list[str], data: np.ndarray) -> None:
+    """``results.csv`` from a record in memory."""
+    with open(path, "w") as f:
+        f.write(csv_header(columns))
+        np.savetxt(f, data, delimiter=",", fmt=CSV_FORMAT)
+
+
+class MemoryRecorder:
+    """Every row in memory (see the module docstring)."""
+
+    streamed_to: Path | None = None
+
+    def start(self, columns: list[str], units: list[str], rows: int) -> None:
+        need = rows * len(columns) * 8
+        if need > MEMORY_LIMIT:
+            raise MemoryError(f"the record of {rows} rows of {len(columns)} values needs {need / 2**30:.1f} GiB "
+                              f"in memory (at most {MEMORY_LIMIT / 2**30:.0f} GiB)")
+        self.columns = columns
+        self.data = np.empty((rows, len(columns)))
+        self.rows = 0
+
+    def add(self, row: list[float]) -> None:
+        self.data[self.rows] = row
+        self.rows += 1
+
+    def finish(self) -> np.ndarray:
+        data = self.data[:self.rows]
+        error = non_finite(self.columns, data)
+        if error is not None:
+            raise error
+        return data
+
+
+class CsvRecorder:
+    """Rows streamed to ``path`` in chunks; a bounded copy kept for the plot."""
+
+    def __init__(self, path: Path):
+        self.streamed_to = Path(path)
+
+    def start(self, columns: list[str], units: list[str], rows: int) -> None:
+        self.columns = columns
+        self.rows = 0
+        self._file = open(self.streamed_to, "w")
+        self._file.write(csv_header(columns))
+        self._bucket = max(1, math.ceil(rows / (PLOT_ROWS // 2))) if rows > PLOT_ROWS else 1
+        chunk = CHUNK_ROWS if self._bucket == 1 else self._bucket * max(1, CHUNK_ROWS // self._bucket)
+        self._chunk = np.empty((chunk, len(columns)))
+        self._filled = 0
+        self._plot: list[np.ndarray] = []
+
+    def add(self, row: list[float]) -> None:
+        self._chunk[self._filled] = row
+        self._filled += 1
+        if self._filled == len(self._chunk):
+            self._flush()
+
+    def _flush(self) -> None:
+        block = self._chunk[:self._filled]
+        error = non_finite(self.columns, block)
+        if error is not None:
+            self._file.close()
+            raise error
+        np.savetxt(self._file, block, delimiter=",", fmt=CSV_FORMAT)
+        self._plot.append(envelope(block, self._bucket))
+        self.rows += self._filled
+        self._filled = 0
+
+    def finish(self) -> np.ndarray:
+        if self._filled:
+            self._flush()
+        self._file.close()
+        return np.concatenate(self._plot) if self._plot else np.empty((0, len(self.columns)))
+
+    def abort(self) -> None:
+        if not self._file.closed:
+            self._file.close()
+
+
+def envelope(block: np.ndarray, bucket: int) -> np.ndarray:
+    """``block`` reduced to two rows per ``bucket`` rows: in each column the bucket's minimum and
+    maximum, in the order they occurred, at the bucket's first and last time (``bucket`` 1: as is)."""
+    if bucket == 1:
+        return block.copy()
+    out = []
+    whole = len(block) // bucket * bucket
+    for part in (block[:whole].reshape(-1, bucket, block.shape[1]), block[whole:][None, ...]):
+        if part.shape[1] == 0:
+            continue
+        lo, hi = part.argmin(axis=1), part.argmax(axis=1)
+        first, second = np.minimum(lo, hi), np.maximum(lo, hi)
+        take = np.take_along_axis
+        pair = np.empty((part.shape[0], 2, part.shape[2]))
+        pair[:, 0] = take(part, first[:, None, :], axis=1)[:, 0]
+        pair[:, 1] = take(part, second[:, None, :], axis=1)[:, 0]
+        pair[:, 0, 0] = part[:, 0, 0]
+        pair[:, 1, 0] = part[:, -1, 0]
+        out.append(pair.reshape(-1, part.shape[2]))
+    return np.concatenate(out)
