@@ -200,7 +200,11 @@ class ComponentSlave(Fmi2Slave):
             for problem in problems:
                 self._error(f"{self.instance_name}: parameter {problem}")
             raise ParameterError(self._parameters_type.component, problems)
-        self._restart(params)
+        try:
+            self._restart(params)
+        except Exception as e:  # the FMI boundary: say why, then fail as pythonfmu can (fmi2Fatal)
+            self._error(f"{self.instance_name}: cannot set up the model from its parameters: {e!r}")
+            raise
         self._started, self._stale = True, False
 
     def _start_provisional(self) -> None:

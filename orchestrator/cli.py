@@ -52,10 +52,11 @@ def _warn(warnings) -> None:
 
 
 class _Claimed:
-    """The result folder of the running command, for the message when it is interrupted."""
+    """The result folder of the running command and how far it got, for the message when it is
+    interrupted."""
 
     folder = None
-    what = ""
+    done = ""
 
 
 def _claim(out: Path, command: str):
@@ -212,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     from .output import remove_stale_temporary
 
     interrupt.install()
-    _Claimed.folder = None
+    _Claimed.folder, _Claimed.done = None, ""
     try:
         remove_stale_temporary()
         return COMMANDS[args.command](args)
@@ -249,7 +250,8 @@ def _interrupted(e) -> int:
                 else f"; {folder.target} was not created")
     else:
         kept = ""
-    _say(f"interrupted ({e}){e.where()}; no results written{kept}")
+    done = f" with {_Claimed.done}" if _Claimed.done else ""
+    _say(f"interrupted ({e}){e.where()}{done}; no results written{kept}")
     return e.exit_code
 
 
@@ -382,8 +384,13 @@ def _sweep(args) -> int:
                                 output=args.output or sweep.output)
     out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-sweep"
     folder = _claim(out, "sweep")
-    records = run_sweep(sweep, folder.path, args.workers, args.scheduler, args.fmu_dir, _progress("sweep", "points"),
-                        say=_say)
+    bar = _progress("sweep", "points")
+
+    def progress(done, total):
+        _Claimed.done = f"{done} of {total} points done"
+        bar(done, total)
+
+    records = run_sweep(sweep, folder.path, args.workers, args.scheduler, args.fmu_dir, progress, say=_say)
     out = _commit(folder, out)
     failed = [r for r in records if r["status"] != "ok"]
     print(f"{args.scenario}: {len(records)} points, {len(records) - len(failed)} ok, {len(failed)} failed; "
@@ -443,6 +450,7 @@ def _tune(args) -> int:
         _say(f"  {len(found) + 1:4d}  " + "  ".join(f"{g} {ev.gains[g]:.6g}" for g in control.GAINS)
              + f"  ISE {ise:.6g}" + ("" if ev.status == "ok" else f"  ({ev.status}: {ev.error})"))
         found.append(ev)
+        _Claimed.done = f"{len(found)} evaluations done"
 
     found: list = []
     out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-tune"

@@ -6,7 +6,7 @@ Every command that writes results (``run``, ``identify``, ``sweep``, ``tune``, `
 - ``--out`` must name a folder that does not exist, an empty folder, or a folder that holds an
   earlier result of this tool and nothing else. An earlier result is recognised by its marker,
   :data:`MARKER`, which lists every file the tool wrote there with its size; a result of an
-  earlier version without the marker by its ``run.json`` and file names. A folder holding any
+  earlier version without the marker by its ``run.json`` (``sweep.json``, ...) and file names. A folder holding any
   other file (a user's ``notes.txt``), a file, a symbolic link or the folder one is in is
   refused (exit 2), and so is a folder that cannot be written, before anything runs.
 - The result is written into a hidden folder beside the target,
@@ -44,9 +44,16 @@ MARKER = ".servo-line-result.json"
 TOOL = "servo-line orchestrate"
 LEGACY_FILES = {
     "results.csv", "run.json", "plot.png", "frequency_response.csv", "identified.json", "estimation_history.csv",
-    "bode.png", "estimation.png", "linear_vs_cosim.png", "vss_check.json", "phase.png",
+    "bode.png", "estimation.png", "linear_vs_cosim.png", "vss_check.json", "phase.png", "sweep.csv", "sweep.json",
+    "sweep.png", "compare.csv", "compare.json", "compare.png", "gains.json", "history.csv", "reaction.png",
+    "tune.png", "line_study.json", "line_study.csv", "line_study.png",
 }
-"""What a run folder of a version before the marker could hold (``run``, ``identify``, ``vss-check``)."""
+"""The files a result of a version before the marker could hold, at any depth (a sweep's points,
+a comparison's cases)."""
+LEGACY_IDENTITY = {"run.json": {"scenario", "steps", "versions"}, "sweep.json": {"scenario", "axes", "points"},
+                   "compare.json": {"variable", "cases"}, "gains.json": {"controller", "method"},
+                   "line_study.json": {"study", "methods"}}
+"""A file that says the folder is such a result, and the keys its JSON has."""
 _LEFTOVER = re.compile(r"^\.(?P<name>.+)\.(?P<kind>incomplete|old)-(?P<pid>\d+)$")
 TEMPORARY_PREFIX = "servo-line-"
 _TEMPORARY = re.compile(rf"^{re.escape(TEMPORARY_PREFIX)}(?P<pid>\d+)-")
@@ -106,13 +113,18 @@ def foreign_files(folder: Path) -> list[str]:
 
 
 def _legacy_result(folder: Path, present: dict[str, int]) -> bool:
-    """A run folder written before the marker existed: its ``run.json`` and only such files."""
-    try:
-        run = json.loads((folder / "run.json").read_text())
-    except (OSError, ValueError):
+    """A result written before the marker existed: a top-level file of :data:`LEGACY_IDENTITY`
+    whose JSON has its keys, and nothing but :data:`LEGACY_FILES`."""
+    if not all(Path(f).name in LEGACY_FILES for f in present):
         return False
-    return (isinstance(run, dict) and {"scenario", "steps", "versions"} <= set(run)
-            and set(present) <= LEGACY_FILES)
+    for name, keys in LEGACY_IDENTITY.items():
+        try:
+            data = json.loads((folder / name).read_text())
+        except (OSError, ValueError):
+            continue
+        if isinstance(data, dict) and keys <= set(data):
+            return True
+    return False
 
 
 def _exchange(a: Path, b: Path) -> bool:

@@ -36,7 +36,7 @@ def _bar(what: str, stream, refresh: float):
     # A terminal that reports no size (a fresh pseudo-terminal) is taken as 100 x 24: tqdm would
     # otherwise draw nothing (no rows) or an empty bar (no columns).
     size = shutil.get_terminal_size((100, 24))
-    return Bar(total=1.0, desc=what, file=stream, bar_format="{desc} {percentage:3.0f}%|{bar:24}| {extra}",
+    return Bar(total=1.0, desc=what, file=stream, bar_format="{desc} {percentage:3.0f}%|{bar}| {extra}",
                leave=True, ncols=size.columns or 100, nrows=size.lines or 24, mininterval=refresh)
 
 

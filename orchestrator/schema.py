@@ -262,7 +262,8 @@ def _yaml_problem(e: yaml.YAMLError, text: str, source: str) -> tuple[Location, 
     else:
         line = None
     if isinstance(e, yaml.reader.ReaderError):
-        what_wrong = f"the character {e.character!r} is not allowed in YAML ({e.reason})"
+        character = chr(e.character) if isinstance(e.character, int) else e.character
+        what_wrong = f"the character {character!r} is not allowed in YAML ({e.reason})"
     else:
         what_wrong = getattr(e, "problem", None) or str(e)
     return Location(source, line, ""), "not valid YAML: " + " ".join(str(what_wrong).split())

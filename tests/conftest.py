@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
 import textwrap
 from pathlib import Path
 
@@ -13,6 +16,41 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 INCH = 0.0254
 PSI = 6894.757293168361
+SESSIONS = ROOT / "build" / "pytest"
+"""Each test session's folders: ``<pid>`` (pytest's base folder) and ``<pid>-tmp`` (TMPDIR)."""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def pytest_configure(config):
+    """Nothing of a test session goes to the system's /tmp: pytest's folders go to
+    build/pytest/<pid>, and everything the tests and the commands they start put in the temporary
+    directory to build/pytest/<pid>-tmp, removed when the session ends. Sessions side by side do
+    not touch each other's; the next session removes those of sessions that are gone."""
+    SESSIONS.mkdir(parents=True, exist_ok=True)
+    for entry in SESSIONS.iterdir():
+        pid = entry.name.removesuffix("-tmp")
+        if pid.isdigit() and not _alive(int(pid)):
+            shutil.rmtree(entry, ignore_errors=True)
+    if config.option.basetemp is None:
+        config.option.basetemp = str(SESSIONS / str(os.getpid()))
+    scratch = SESSIONS / f"{os.getpid()}-tmp"
+    scratch.mkdir(exist_ok=True)
+    os.environ["TMPDIR"] = str(scratch)
+    tempfile.tempdir = str(scratch)
+
+
+def pytest_unconfigure(config):
+    tempfile.tempdir = None
+    shutil.rmtree(SESSIONS / f"{os.getpid()}-tmp", ignore_errors=True)
 
 
 @pytest.fixture(scope="session")

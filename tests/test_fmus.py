@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import ctypes
+import functools
 import math
 import subprocess
 import sys
@@ -81,6 +82,14 @@ def test_fmu_simulates_alone(fmu_dir, name):
         assert np.all(np.isfinite(result[column])), column
 
 
+@functools.lru_cache(maxsize=None)
+def _unzipped(fmu: Path) -> str:
+    """Each FMU unzipped once per session (as the orchestrator does), into the session's folder."""
+    from fmpy import extract
+
+    return extract(str(fmu))
+
+
 class Instance:
     """An FMU instance with its log, for the error tests."""
 
@@ -97,8 +106,7 @@ class Instance:
         self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
         self._callbacks.freeMemory = defaultCallbacks.freeMemory
         addLoggerProxy(ctypes.byref(self._callbacks))
-        from fmpy import extract
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=extract(str(fmu)),
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=_unzipped(fmu),
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}

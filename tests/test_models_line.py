@@ -145,3 +145,46 @@ def test_volume_refuses_another_step():
     volume = Volume(VolumeParameters(time_step=1e-5))
     with pytest.raises(StepError, match="time_step"):
         volume.step(0.0, 2e-5)
+
+
+@pytest.mark.parametrize("sections, friction", [(4, "none"), (8, "none"), (3, "none"), (8, "unsteady")])
+def test_mid_line_pressure_sees_the_step_after_half_the_travel_time(sections, friction):
+    """A pressure step p0 at end a of a line blocked at b: ``p_mid`` is 0 until the front reaches
+    x = L/2, then p0 (lossless: exactly) until the reflection from the blocked end comes back, at
+    3 L/(2 c0), then 2 p0. An odd count has no node at L/2: the mean of the two beside it."""
+    params = LineParameters(length=2.54, sections=sections, friction=friction)
+    line = Line(params)
+    p0 = 1e6
+    source, end = PressureSource(PressureSourceParameters(pressure=p0)), FlowSource(FlowSourceParameters(flow=0.0))
+    line.start(0.0)
+    source.c_port, source.Zc_port, end.c_port, end.Zc_port = line.c_a, line.Zc_a, line.c_b, line.Zc_b
+    source.start(0.0)
+    end.start(0.0)
+    mid = []
+    for n in range(3 * sections):
+        line.p_a, line.q_a, line.p_b, line.q_b = source.p_port, source.q_port, end.p_port, end.q_port
+        source.c_port, source.Zc_port, end.c_port, end.Zc_port = line.c_a, line.Zc_a, line.c_b, line.Zc_b
+        mid.append(line.p_mid)
+        for m in (line, source, end):
+            m.step(n * line.h, line.h)
+    mid = np.array(mid) / p0
+    half = sections // 2
+    if friction == "none" and sections % 2 == 0:
+        assert np.all(mid[:half] == 0.0)
+        np.testing.assert_allclose(mid[half:3 * half], 1.0, rtol=1e-12)
+        np.testing.assert_allclose(mid[3 * half:3 * half + 2], 2.0, rtol=1e-12)
+    elif friction == "none":  # nodes 1 and 2 of 3: the front reaches node 1 after a step, node 2 after two
+        np.testing.assert_allclose(mid[:4], [0.0, 0.5, 1.0, 1.0], atol=1e-12)
+    else:  # unsteady friction: the front arrives at the same time, a little lower
+        assert np.all(mid[:half] == 0.0) and 0.8 < mid[half] < 1.0
+
+
+def test_a_line_whose_state_overflows_fails_its_step_naming_the_outputs_and_inputs():
+    line = Line(LineParameters(friction="none"))
+    line.start(0.0)
+    line.u[:] = 1.5e308
+    line.w[:] = -1.5e308
+    with pytest.raises(StepError, match=r"a\.c = (inf|-inf|nan), b\.c = .* after the step from t = 0 s to "
+                                        r"5\.7\d*e-05 s, from finite inputs \(a\.p = 0, a\.q = 0, b\.p = 0, b\.q = 0\): "
+                                        r"the state overflowed"):
+        line.step(0.0, line.h)
