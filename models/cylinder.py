@@ -36,8 +36,8 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import (VACUUM, Model, StepError, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
-                        require_connected)
+from .interface import (VACUUM, Model, StepError, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports,
+                        q_port, require_connected)
 from .numerics import locate_crossing, rk4_step, substeps
 from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, param
 

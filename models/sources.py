@@ -17,7 +17,8 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import VACUUM, Model, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port, require_connected
+from .interface import (VACUUM, Model, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
+                        require_connected)
 from .parameters import FINITE, Parameters, param
 
 

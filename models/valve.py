@@ -36,7 +36,8 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import VACUUM, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port, require_connected
+from .interface import (VACUUM, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
+                        require_connected)
 from .numerics import integrate, orifice_conductance, orifice_flow
 from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, param
 

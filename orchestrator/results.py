@@ -184,7 +184,8 @@ def write_run(folder: Path, prepared: Prepared, result: Result, backend: str,
     elif Path(result.streamed_to).resolve() != (folder / "results.csv").resolve():
         raise ValueError(f"the run streamed its record to {result.streamed_to}, not into {folder}")
     (folder / "run.json").write_text(json.dumps(run_metadata(prepared, result, backend), indent=2) + "\n")
-    plot(folder / "plot.png", result, title(prepared.system, sections={n: s.sections for n, s in prepared.lines.items()}))
+    sections = {name: setup.sections for name, setup in prepared.lines.items()}
+    plot(folder / "plot.png", result, title(prepared.system, sections=sections))
     if extra is not None:
         extra(folder)
     return folder

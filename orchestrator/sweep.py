@@ -185,9 +185,9 @@ def run_point(scenario: str, overrides: list[str], out: str, fmu_dir: str | None
         prepared, result = runner.simulate(system, "fmu")
         with subfolder(Path(out)) as folder:
             write_run(folder, prepared, result, "fmu")
-        targets = [o.split("=", 1)[0].strip().split(".", 1) for o in overrides]
-        record["values"] = {f"{i}.{p}": system.instances[i].parameters[p] for i, p in (t for t in targets if len(t) == 2)
-                            if i in system.instances and p in system.instances[i].parameters}
+        targets = [o.split("=", 1)[0].strip().split(".", 1) for o in overrides]  # INSTANCE.PARAM, not KEY
+        record["values"] = {f"{t[0]}.{t[1]}": system.instances[t[0]].parameters[t[1]] for t in targets
+                            if len(t) == 2 and t[0] in system.instances and t[1] in system.instances[t[0]].parameters}
         record.update(summarise(system, result, input_ref, output_ref))
         record["steps"] = result.n_steps
     except Exception as e:  # noqa: BLE001 - a failed point is recorded, the sweep goes on

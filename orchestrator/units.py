@@ -26,7 +26,7 @@ MAX_PARENTHESES = 8
 MAX_MAGNITUDE = 1e15
 """Largest size of a value in SI: beyond it no quantity of a servo system lies, and the
 physics (``dp**2`` in the orifice law, say) would overflow or lose every digit."""
-_TOKEN = re.compile(r"\s*(?:(?P<number>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[^\W\d]\w*)"
+_TOKEN = re.compile(r"\s*(?:(?P<number>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[^\W\d]\w*|%)"
                     r"|(?P<op>\*\*|[*/^()+-]))")
 
 BASE_UNITS = {"kg": "kilogram", "m": "meter", "s": "second", "A": "ampere", "K": "kelvin", "mol": "mole",
@@ -209,7 +209,7 @@ def to_si(value: Any, unit: Unit) -> float:
         raise UnitProblem(f"{value!r} is not a quantity pint understands ({type(e).__name__}: {e})") from None
     if not isinstance(quantity, ureg.Quantity):
         return bounded(float(quantity), value)
-    if quantity.unitless:  # "1e-3": a number YAML read as text (it wants "1.0e-3"), in SI
+    if quantity.units == ureg.dimensionless:  # "1e-3": a number YAML read as text (it wants "1.0e-3"), in SI
         return bounded(float(quantity.magnitude), value)
     target = unit.pint_unit()
     try:

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 import build_fmus
+from orchestrator.output import alive
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
@@ -18,16 +19,6 @@ INCH = 0.0254
 PSI = 6894.757293168361
 SESSIONS = ROOT / "build" / "pytest"
 """Each test session's folders: ``<pid>`` (pytest's base folder) and ``<pid>-tmp`` (TMPDIR)."""
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def pytest_configure(config):
@@ -38,7 +29,7 @@ def pytest_configure(config):
     SESSIONS.mkdir(parents=True, exist_ok=True)
     for entry in SESSIONS.iterdir():
         pid = entry.name.removesuffix("-tmp")
-        if pid.isdigit() and not _alive(int(pid)):
+        if pid.isdigit() and not alive(int(pid)):
             shutil.rmtree(entry, ignore_errors=True)
     if config.option.basetemp is None:
         config.option.basetemp = str(SESSIONS / str(os.getpid()))

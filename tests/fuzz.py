@@ -151,7 +151,8 @@ def check(rc: int, out: str, err: str, folder: Path | None) -> str | None:
             if not np.all(np.isfinite(data)):
                 return "non-finite results with exit 0"
         return None
-    lines = [line for line in err.splitlines() if line.strip() and not line.startswith(("warning:", "FMUs in ", "built "))]
+    said = ("warning:", "FMUs in ", "built ")  # not the errors
+    lines = [line for line in err.splitlines() if line.strip() and not line.startswith(said)]
     if rc == 2:
         if not lines or not lines[0].startswith("error: the scenario has"):
             return f"exit 2 without the problem list: {lines[:2]}"

@@ -20,7 +20,7 @@ from conftest import ROOT, SCENARIOS
 from orchestrator import cli, runner
 from orchestrator.errors import ScenarioError
 from orchestrator.progress import Progress
-from orchestrator.recording import PLOT_ROWS, CsvRecorder, MemoryRecorder, envelope
+from orchestrator.recording import CsvRecorder, MemoryRecorder, envelope
 from orchestrator.results import write_run
 
 VOLUME_ALONE = """\
@@ -59,8 +59,9 @@ def test_a_streamed_record_keeps_memory_bounded_whatever_the_length(write_scenar
         with open(tmp_path / "results.csv") as f:
             assert sum(1 for _ in f) == result.rows + 1 == result.n_steps + 2  # the header and every row
         assert len(result.data) <= 1000 + 2  # the plot's copy: the envelope
-    print(f"\n  peak traced memory streamed: {peaks['0.1 s'] / 1e3:.0f} kB (10 000 steps), {peaks['0.4 s'] / 1e3:.0f} kB "
-          f"(40 000 steps); the record in memory: {records['0.1 s'] / 1e3:.0f} kB, {records['0.4 s'] / 1e3:.0f} kB")
+    print(f"\n  peak traced memory streamed: {peaks['0.1 s'] / 1e3:.0f} kB (10 000 steps), "
+          f"{peaks['0.4 s'] / 1e3:.0f} kB (40 000 steps); the record in memory: {records['0.1 s'] / 1e3:.0f} kB, "
+          f"{records['0.4 s'] / 1e3:.0f} kB")
     assert peaks["0.4 s"] < 1.2 * peaks["0.1 s"] + 50_000
     assert peaks["0.4 s"] < 0.5 * records["0.4 s"]
 
