@@ -225,7 +225,7 @@ def _plot(path: Path, comparison: Comparison, curves, rows: list[dict], unit: st
     for label, (t, r, *_) in curves.items():  # each distinct reference once
         if not any(np.allclose(np.interp(t, td, rd), r, rtol=1e-9, atol=0.0) for td, rd in drawn):
             axes[0].plot(t * ts, r * scale, "--", color=str(0.2 + 0.25 * min(len(drawn), 2)), linewidth=1,
-                         label="reference" if not drawn else f"reference ({label})")
+                         label="reference" if not drawn else f"reference ({label})", zorder=3 + len(curves))
             drawn.append((t, r))
     # The busiest traces (a chattering VSS current) go underneath and a little transparent, the
     # smooth ones on top, so that none hides another; the legend keeps the file's order.

@@ -137,7 +137,8 @@ def _plot(path: Path, curves: dict, data: dict) -> None:
     for ax, (key, label, scale) in zip(axes, panels):
         for name, c in curves.items():
             if key in c:
-                style = "k--" if name.startswith("exact") else "-"
+                # the exact line dashed over the rest, the swapped FDM dotted over the FDM it nearly equals
+                style = "k--" if name.startswith("exact") else ":" if "swapped" in name else "-"
                 ax.plot(c["t"] * 1e3, c[key] * scale, style, linewidth=1.0, label=name)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
