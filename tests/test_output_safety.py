@@ -105,16 +105,6 @@ def test_a_result_of_an_earlier_version_is_recognised_by_its_run_json(tmp_path, 
     assert main("run", STEP, *SHORT, "--out", tmp_path / "other") == 2
 
 
-def test_a_sweep_of_an_earlier_version_is_recognised_by_its_sweep_json(tmp_path, fmu_dir):
-    out = tmp_path / "old-sweep"
-    (out / "point-000").mkdir(parents=True)
-    (out / "sweep.json").write_text(json.dumps({"scenario": "x.yaml", "axes": [], "points": []}))
-    (out / "point-000" / "results.csv").write_text("time\n0\n")
-    assert main("sweep", STEP, "--grid", "signal.amplitude=4 mA", "--workers", "1", "--set", "stop_time=2 ms",
-                "--out", out) == 0
-    assert json.loads((out / "sweep.json").read_text())["points"][0]["status"] == "ok"
-
-
 def test_out_of_a_parent_of_results_is_refused_and_loses_nothing(tmp_path, fmu_dir):
     results = tmp_path / "results"
     assert main("run", STEP, *SHORT, "--out", results / "a") == 0
@@ -179,7 +169,12 @@ def test_a_failed_claim_removes_the_parent_folders_it_made(tmp_path):
 
 
 def test_a_sweep_replaces_an_earlier_sweep_whole(tmp_path, fmu_dir):
+    """Into a sweep of an earlier version (recognised by its sweep.json), then a 3-point sweep
+    into it, then a 2-point one: no stale point stays."""
     out = tmp_path / "sweep"
+    (out / "point-000").mkdir(parents=True)
+    (out / "sweep.json").write_text(json.dumps({"scenario": "x.yaml", "axes": [], "points": []}))
+    (out / "point-000" / "results.csv").write_text("time\n0\n")
     args = ["sweep", STEP, "--workers", "1", "--set", "stop_time=3 ms", "--out", out]
     assert main(*args[:2], "--grid", "signal.amplitude=4 mA,5 mA,6 mA", *args[2:]) == 0
     assert sorted(p.name for p in out.glob("point-*")) == ["point-000", "point-001", "point-002"]
