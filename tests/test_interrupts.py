@@ -146,3 +146,44 @@ def test_an_interrupted_sweep_writes_nothing_and_keeps_the_earlier_sweep(tmp_pat
     while list(scratch.iterdir()) and time.time() < deadline:
         time.sleep(0.5)
     assert list(scratch.iterdir()) == []
+
+
+SWEEP_TRIES = int(os.environ.get("SERVO_INTERRUPT_SWEEP_TRIES", "1"))
+
+
+def complete_sweep(folder) -> bool:
+    """A whole sweep: sweep.json lists its points, each point folder is whole."""
+    data = json.loads((folder / "sweep.json").read_text())
+    points = sorted(p.name for p in folder.glob("point-*"))
+    return points == [f"point-{k:03d}" for k in range(len(data["points"]))] and all(
+        complete(folder / p) for p in points)
+
+
+@pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGINT, signal.SIGTERM][:3 if SWEEP_TRIES > 1 else 1])
+def test_a_sweep_interrupted_at_random_moments_leaves_the_earlier_sweep_or_a_new_one(signum, tmp_path, scratch,
+                                                                                       fmu_dir):
+    out = tmp_path / "sweep"
+    args = ("sweep", SCENARIOS / "step_response.yaml", "--workers", "1", "--out", out)
+    assert orchestrate(*args, "--grid", "signal.amplitude=4 mA,5 mA,6 mA", "--set", "stop_time=3 ms",
+                       tmp=scratch)[0] == 0
+    rng = random.Random(100 + signum)
+    outcomes = []
+    for _ in range(SWEEP_TRIES):
+        before = (out / "sweep.json").read_bytes()
+        n = rng.choice([2, 3, 4])
+        process = start(*args, "--grid", "signal.amplitude=" + ",".join(f"{k + 1} mA" for k in range(n)), "--set",
+                        f"stop_time={rng.uniform(2, 20):.1f} ms", tmp=scratch)
+        time.sleep(rng.uniform(0.5, 12.0))
+        process.send_signal(signum)
+        _, err = process.communicate(timeout=180)
+        assert "Traceback" not in err, err
+        assert complete_sweep(out)
+        outcomes.append("new" if (out / "sweep.json").read_bytes() != before else "earlier")
+    assert orchestrate(*args, "--grid", "signal.amplitude=4 mA", "--set", "stop_time=2 ms", tmp=scratch)[0] == 0
+    print(f"\n  sweep, {signal.Signals(signum).name}: {outcomes.count('earlier')} times the earlier sweep kept, "
+          f"{outcomes.count('new')} times a complete new one")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep", "tmp"] and complete_sweep(out)
+    deadline = time.time() + 30
+    while list(scratch.iterdir()) and time.time() < deadline:
+        time.sleep(0.5)
+    assert list(scratch.iterdir()) == []
