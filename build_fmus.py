@@ -3,10 +3,15 @@
     python build_fmus.py [--dest DIR] [--force]
 
 Each FMU packs its slave module, the shared slave base (``fmus/_component.py``) and the whole
-``models`` package into its resources, so it runs wherever pythonfmu FMUs run (a Python FMI host
-such as FMPy as is; another host with ``libpython`` preloaded, see the README), and a page,
-``documentation/index.html``, generated from the declarations its model description comes from
-(``fmus/_documentation.py``).
+``models`` package into its resources, and a page, ``documentation/index.html``, generated from
+the declarations its model description comes from (``fmus/_documentation.py``).
+
+Its Linux binary is the project's own (``fmus/native/servo_fmi2.c``, C99, compiled here with the
+system's C compiler, ``$CC`` or ``cc``): it loads a Python itself, the one recorded in
+``resources/servo-line-python.txt`` (this interpreter: its libpython, home and the site-packages
+holding numpy and scipy) or the one ``$SERVO_LINE_PYTHON`` names, so that any FMI host runs the
+FMU with nothing set. Without a C compiler the FMUs keep pythonfmu's binary, which loads only in
+a Python host, and the build says so. The Windows binary is pythonfmu's.
 
 ``build/fmus/manifest.json`` records a hash of the sources the FMUs were built from; the
 orchestrator rebuilds when the sources no longer match (``ensure_built``).
@@ -22,8 +27,10 @@ import importlib
 import json
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
+import zipfile
 from pathlib import Path
 from typing import Callable, Iterator
 
@@ -32,10 +39,17 @@ DEFAULT_DEST = ROOT / "build" / "fmus"
 MANIFEST = "manifest.json"
 
 
+NATIVE_SOURCE = ROOT / "fmus" / "native" / "servo_fmi2.c"
+PYTHON_CONFIG = "servo-line-python.txt"
+CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Wno-format-truncation")
+LINK = ("-Wl,--no-as-needed", "-l:libdl.so.2")
+"""libdl by its file (Debian has no libdl.so link): glibc before 2.34 has dlopen there."""
+
+
 def source_files() -> list[Path]:
     """The files the FMUs are built from, in a fixed order."""
     files = sorted((ROOT / "models").rglob("*.py")) + sorted((ROOT / "fmus").rglob("*.py"))
-    return files + [Path(__file__).resolve()]
+    return files + [NATIVE_SOURCE, Path(__file__).resolve()]
 
 
 def sources_hash() -> str:
@@ -53,6 +67,64 @@ def expected_fmus(dest: Path = DEFAULT_DEST) -> list[Path]:
     from fmus import SLAVES
 
     return [dest / f"{name}.fmu" for name in SLAVES]
+
+
+def compile_binary(folder: Path, say: Callable[[str], None] = print) -> Path | None:
+    """The project's FMI binary compiled into ``folder``, or ``None`` (said) without a C compiler."""
+    import fmpy
+
+    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        say("warning: no C compiler (cc, or $CC): the FMUs keep pythonfmu 0.7.0's binary, which loads only in a "
+            "Python FMI host (FMPy, this orchestrator); other FMI tools need libpython preloaded and may crash at "
+            "exit. Install gcc and rebuild (python build_fmus.py --force) for FMUs any FMI tool can load")
+        return None
+    headers = Path(fmpy.__file__).parent / "c-code"
+    binary = folder / "servo_fmi2.so"
+    done = subprocess.run([compiler, *CFLAGS, "-I", str(headers), "-o", str(binary), str(NATIVE_SOURCE), *LINK],
+                          capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"{compiler} could not compile {NATIVE_SOURCE}:\n{done.stderr}")
+    return binary
+
+
+def python_config() -> str:
+    """``resources/servo-line-python.txt``: the Python the FMU's binary loads in a host without one."""
+    import sysconfig
+
+    lines = ["# The Python this FMU was built with, for hosts that do not run Python themselves;",
+             "# SERVO_LINE_PYTHON=/path/to/python3 chooses another (one with numpy, and scipy).",
+             f"version={sysconfig.get_python_version()}"]
+    library = sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY") or ""
+    if sysconfig.get_config_var("Py_ENABLE_SHARED") and library:
+        lines.append("library=" + os.path.join(sysconfig.get_config_var("LIBDIR") or "", library))
+    lines.append(f"home={sys.base_prefix}")
+    seen = []
+    for module in ("numpy", "scipy"):
+        try:
+            folder = str(Path(importlib.import_module(module).__file__).parents[1])
+        except ImportError:
+            continue
+        if folder not in seen:
+            seen.append(folder)
+            lines.append(f"path={folder}")
+    return "\n".join(lines) + "\n"
+
+
+def install_binary(fmu: Path, binary: Path | None, identifier: str, config: str) -> None:
+    """Put the project's binary in place of pythonfmu's Linux one (if there is one) and the
+    Python it should load into the FMU's resources."""
+    rebuilt = fmu.with_suffix(".rebuilt")
+    ours = f"binaries/linux64/{identifier}.so"
+    with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as target:
+        for item in source.infolist():
+            if item.filename == ours and binary is not None:
+                continue
+            target.writestr(item, source.read(item))
+        if binary is not None:
+            target.write(binary, ours)
+        target.writestr(f"resources/{PYTHON_CONFIG}", config)
+    rebuilt.replace(fmu)
 
 
 def up_to_date(dest: Path = DEFAULT_DEST) -> bool:
@@ -97,6 +169,8 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print) -> 
             shutil.copy2(ROOT / "fmus" / name, stage / "fmus" / name)
         if str(ROOT) not in sys.path:
             sys.path.insert(0, str(ROOT))
+        binary = compile_binary(stage, say)
+        config = python_config()
         built = []
         for name, module in SLAVES.items():
             documentation = stage / "documentation" / name
@@ -106,6 +180,7 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print) -> 
             fmu = FmuBuilder.build_FMU(ROOT / "fmus" / f"{module}.py", dest=stage / "out",
                                        project_files=[stage / "models", stage / "fmus"],
                                        documentation_folder=documentation)
+            install_binary(Path(fmu), binary, name, config)
             target = dest / f"{name}.fmu"
             shutil.move(str(fmu), target)
             built.append(target)

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import operator
 import pickle
 from typing import Any
 from xml.etree.ElementTree import Element, SubElement
@@ -40,6 +41,8 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from models.interface import Model, StepError
 from models.parameters import ParameterError
 from models.volume import DEFAULT_STEP
+
+DEFAULT_STEPS = 175
 
 AUTHOR = "servo-line project"
 VERSION = "0.1.0"
@@ -95,7 +98,10 @@ class ComponentSlave(Fmi2Slave):
     model_class: type[Model]
     author = AUTHOR
     version = VERSION
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=0.01, step_size=DEFAULT_STEP)
+    # 175 steps of the defaults' Courant step (about 0.01 s): a whole number, so that a host that
+    # runs the default experiment ends on a step the fixed-step components take.
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=DEFAULT_STEPS * DEFAULT_STEP,
+                                           step_size=DEFAULT_STEP)
 
     def __init__(self, **kwargs: Any):
         super().__init__(**kwargs)
@@ -116,6 +122,10 @@ class ComponentSlave(Fmi2Slave):
         self._stale = True
         self._get: dict[int, Any] = {}
         self._set: dict[int, Any] = {}
+        self._attrs: dict[int, str] = {}  # value reference -> model attribute, for inputs and outputs
+        self._input_attrs = {v.attr for v in cls.INPUTS}
+        self._fast_get: dict[tuple, Any] = {}
+        self._fast_set: dict[tuple, tuple] = {}
 
         for f in cls.Parameters.declarations():
             kind = _PYTHON_TYPES[f.type if isinstance(f.type, str) else f.type.__name__]
@@ -131,14 +141,16 @@ class ComponentSlave(Fmi2Slave):
         for v in cls.INPUTS:
             self._register(Real(v.name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
                                 description=v.description, getter=self._model_getter(v.attr),
-                                setter=self._model_setter(v.attr)), v.unit)
+                                setter=self._model_setter(v.attr)), v.unit, v.attr)
         for v in cls.OUTPUTS:
             self._register(Real(v.name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                                description=v.description, getter=self._model_getter(v.attr)), v.unit)
+                                description=v.description, getter=self._model_getter(v.attr)), v.unit, v.attr)
 
     # --- variable plumbing ------------------------------------------------------------------
-    def _register(self, variable, unit: str | None) -> None:
+    def _register(self, variable, unit: str | None, attr: str | None = None) -> None:
         self.register_variable(variable, nested=False)
+        if attr is not None:
+            self._attrs[variable.value_reference] = attr
         if unit is not None:
             if unit not in UNITS:
                 raise ValueError(f"{self.model_class.__name__}: variable {variable.name} has unit {unit!r}, "
@@ -177,16 +189,49 @@ class ComponentSlave(Fmi2Slave):
         return setter
 
     # Fast paths for the master's per-step traffic (pythonfmu's own loop checks types per call).
+    # The project's binary passes the same tuple of value references for the same request, so a
+    # request of model variables only is answered by one attrgetter, made once per tuple.
     def get_real(self, vrs):
         if self._stale:
             self._start_provisional()
-        get = self._get
-        return [float(get[vr]()) for vr in vrs]
+        fast = self._fast_get.get(vrs) if type(vrs) is tuple else None
+        if fast is None:
+            fast = self._fast_getter(vrs)
+        return fast(self._model)
 
     def set_real(self, vrs, values):
+        attrs = self._fast_set.get(vrs) if self._started and type(vrs) is tuple else None
+        if attrs is None:
+            attrs = self._fast_setter(vrs)
+        if attrs:  # inputs of the model, after initialisation: nothing else to keep
+            model = self._model
+            for attr, value in zip(attrs, values):
+                setattr(model, attr, value)
+            return
         put = self._set
         for vr, value in zip(vrs, values):
             put[vr](value)
+
+    def _fast_getter(self, vrs):
+        attrs = [self._attrs.get(vr) for vr in vrs]
+        if all(attrs) and type(vrs) is tuple:
+            if len(self._fast_get) > 256:  # a host asking for ever new combinations: start over
+                self._fast_get.clear()
+            one = operator.attrgetter(*attrs)
+            fast = (lambda model: (one(model),)) if len(attrs) == 1 else one
+            self._fast_get[vrs] = fast
+            return fast
+        get = self._get
+        return lambda model: [float(get[vr]()) for vr in vrs]
+
+    def _fast_setter(self, vrs):
+        attrs = tuple(self._attrs.get(vr) for vr in vrs)
+        if self._started and type(vrs) is tuple and all(a in self._input_attrs for a in attrs):
+            if len(self._fast_set) > 256:
+                self._fast_set.clear()
+            self._fast_set[vrs] = attrs
+            return attrs
+        return ()
 
     # --- life cycle ---------------------------------------------------------------------------
     def setup_experiment(self, start_time: float, *args: Any) -> None:

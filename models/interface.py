@@ -192,12 +192,22 @@ STEP_ABSOLUTE_TOLERANCE = 1e-9
 1 ns (libcosim), an error of at most 0.5 ns."""
 
 
-def require_step(h: float, required: float, why: str, remedy: str) -> None:
-    """Raise :class:`StepError` unless ``h`` [s] is ``required`` [s] within the tolerances;
-    ``why`` says where ``required`` comes from and ``remedy`` how to make them agree."""
-    if not abs(h - required) <= max(STEP_RELATIVE_TOLERANCE * required, STEP_ABSOLUTE_TOLERANCE):
-        raise StepError(f"step {h:.9g} s differs from the step this component needs, {required:.9g} s ({why}); "
-                        f"set the master's step to {required:.9g} s, or {remedy}")
+ROUNDING_STEP = 1e-9
+"""[s] A step this short is a master's rounding at the end of a run (a stop time a hair past a
+whole number of steps, 4.3e-17 s in OMSimulator): a fixed-step component takes it as a no-op."""
+
+
+def require_step(h: float, required: float, why: str, remedy: str) -> bool:
+    """Whether to take a step ``h`` [s] of a component that needs ``required`` [s]: ``True`` if
+    they agree within the tolerances, ``False`` for a rounding leftover of at most
+    :data:`ROUNDING_STEP` (a no-op); else :class:`StepError`, ``why`` saying where ``required``
+    comes from and ``remedy`` how to make them agree."""
+    if abs(h - required) <= max(STEP_RELATIVE_TOLERANCE * required, STEP_ABSOLUTE_TOLERANCE):
+        return True
+    if 0.0 <= h <= ROUNDING_STEP:
+        return False
+    raise StepError(f"step {h:.9g} s differs from the step this component needs, {required:.9g} s ({why}); "
+                    f"set the master's step to {required:.9g} s, or {remedy}")
 
 
 def require_connected(t: float, **impedances: float) -> None:

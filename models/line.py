@@ -281,8 +281,9 @@ class Line(Model):
         return 0.5 * float(self.u[i - 1] + self.w[i - 1])
 
     def step(self, t: float, h: float) -> None:
-        require_step(h, self.h, self._why, "set the line's time_step to the master's step (and sections to "
-                     "about wave_travel_time/step)")
+        if not require_step(h, self.h, self._why, "set the line's time_step to the master's step (and sections "
+                            "to about wave_travel_time/step)"):
+            return
         pa, qa, pb, qb = self.p_a, self.q_a, self.p_b, self.q_b
         if not math.isfinite(pa + qa + pb + qb):
             raise non_finite_inputs(self, t)

@@ -75,6 +75,8 @@ class Volume(Model):
         return self.p_a - self.Zc_a * self.q_a
 
     def step(self, t: float, h: float) -> None:
-        require_step(h, self.h, "its time_step; Zc = beta*h/V depends on it", "set time_step to the master's step")
+        if not require_step(h, self.h, "its time_step; Zc = beta*h/V depends on it",
+                            "set time_step to the master's step"):
+            return
         if not math.isfinite(self.p_a + self.q_a + self.p_b + self.q_b):
             raise non_finite_inputs(self, t)

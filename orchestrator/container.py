@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import os
 import tempfile
 import uuid
@@ -68,10 +69,13 @@ def _container_configuration(system: System, step: float, parameters: dict[str, 
     md = ModelDescription(fmiVersion="2.0", modelName=system.scenario.path.stem,
                           description=system.scenario.description or system.scenario.path.stem)
     md.guid = md.instantiationToken = "{" + str(uuid.uuid4()) + "}"
+    # It steps at multiples of its internal step only: a fixed communication step, as hosts see it;
+    # its default experiment ends on a whole number of steps (a host's last step is a whole one).
     md.coSimulation = CoSimulation(modelIdentifier="container_fmu", fixedInternalStepSize=step,
-                                   canHandleVariableCommunicationStepSize=True)
-    md.defaultExperiment = DefaultExperiment(startTime=str(system.start_time), stopTime=str(system.stop_time),
-                                             stepSize=repr(step))
+                                   canHandleVariableCommunicationStepSize=False)
+    steps = max(1, math.ceil((system.stop_time - system.start_time) / step - 1e-9))
+    md.defaultExperiment = DefaultExperiment(startTime=str(system.start_time),
+                                             stopTime=repr(system.start_time + steps * step), stepSize=repr(step))
     md.modelVariables.append(ModelVariable(name="time", valueReference=0, type="Real", causality="independent",
                                            variability="continuous", description="simulation time [s]"))
     units: dict[str, Unit] = {}

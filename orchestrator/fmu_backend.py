@@ -23,6 +23,9 @@ from typing import Any
 from .errors import InitializationFailed, SimulationError
 from .system import Instance
 
+_TRUE = ctypes.c_int(1)
+OWN_BINARY_MARK = "resources/servo-line-python.txt"
+"""An FMU whose binary is this project's (build_fmus.PYTHON_CONFIG); without it, pythonfmu's."""
 LOG_LINES_KEPT = 200
 WARNINGS_KEPT = 50
 STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
@@ -89,6 +92,20 @@ def _unzipped(fmu: Path) -> tuple[Any, Path]:
     return _UNZIPPED[key]
 
 
+def _per_step_functions(fmu):
+    """fmi2GetReal, fmi2SetReal and fmi2DoStep of the FMU's library, for the master's traffic:
+    called with the GIL held (``ctypes.PyDLL``: FMPy's ``CDLL`` releases it, and a Python FMU
+    takes it straight back, a handoff per call that costs about as much as the call) and with
+    arguments that are ctypes objects already (no ``argtypes`` to convert them by)."""
+    library = ctypes.PyDLL(fmu.dll._name)  # the library FMPy loaded, by its path: the same handle
+    found = []
+    for name in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"):
+        function = getattr(library, name)
+        function.restype = ctypes.c_int
+        found.append(function)
+    return found
+
+
 class FmuBackend:
     """Creates :class:`FmuInstance` objects from FMUs unzipped once per process."""
 
@@ -123,11 +140,9 @@ class FmuInstance:
         except Exception as e:
             raise SimulationError(self.name, None, f"cannot instantiate {instance.type.fmu.name}: {e}",
                                   self.log) from None
-        self._component = self._fmu.component
-        functions = self._fmu._functions
-        self._get_real = functions["fmi2GetReal"]
-        self._set_real = functions["fmi2SetReal"]
-        self._do_step = functions["fmi2DoStep"]
+        self._component = ctypes.c_void_p(self._fmu.component)
+        self._stock_binary = not (folder / OWN_BINARY_MARK).exists()
+        self._get_real, self._set_real, self._do_step = _per_step_functions(self._fmu)
         self._instantiated = True
         self._in_init = False
 
@@ -160,7 +175,7 @@ class FmuInstance:
         start = len(self.log)
         try:
             self._fmu.exitInitializationMode()
-        except FMICallException:
+        except FMICallException as e:
             lines = [line.split("] ", 1)[-1] for line in self.log[start:] if line.startswith("[ERROR]")]
             problems = []
             prefix = f"{self.name}: parameter "
@@ -170,7 +185,7 @@ class FmuInstance:
                     problems.append((rest.split(" = ", 1)[0], rest))
             if not problems:
                 problems = [(None, "; ".join(lines) or "the FMU refused to initialise (no reason logged)")]
-            self._failed(STATUS.index("FATAL"))  # pythonfmu fails here only with fmi2Fatal
+            self._failed(e.status)
             raise InitializationFailed(problems) from None
         self._in_init = False
 
@@ -178,7 +193,7 @@ class FmuInstance:
     def handles(self, names: list[str]):
         n = len(names)
         vrs = (ctypes.c_uint * n)(*(self._variables[name].valueReference for name in names))
-        return vrs, n, (ctypes.c_double * n)()
+        return vrs, ctypes.c_size_t(n), (ctypes.c_double * n)()
 
     def get(self, handles) -> list[float]:
         vrs, n, buffer = handles
@@ -197,14 +212,16 @@ class FmuInstance:
             raise SimulationError(self.name, None, "fmi2SetReal failed", self.log)
 
     def _failed(self, status: int) -> None:
-        """After fmi2Fatal the instance must not be called again, not even freed: pythonfmu 0.7.0
-        has released the slave's Python objects already, and fmi2FreeInstance would release them
-        a second time (a double decrement that corrupts the interpreter's heap)."""
-        if status >= STATUS.index("FATAL"):
+        """With pythonfmu's stock binary (the fallback without a C compiler), an instance that
+        returned fmi2Fatal must not be called again, not even freed: pythonfmu 0.7.0 has released
+        the slave's Python objects already, and fmi2FreeInstance would release them a second
+        time (a double decrement that corrupts the interpreter's heap). The project's binary
+        frees an instance safely after any status."""
+        if status >= STATUS.index("FATAL") and self._stock_binary:
             self._instantiated = False
 
     def do_step(self, t: float, h: float) -> None:
-        status = self._do_step(self._component, t, h, 1)
+        status = self._do_step(self._component, ctypes.c_double(t), ctypes.c_double(h), _TRUE)
         if status > 1:
             self._failed(status)
             errors = [line.split("] ", 1)[-1] for line in self.log if line.startswith(("[ERROR]", "[FATAL]"))]

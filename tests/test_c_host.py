@@ -2,11 +2,10 @@
 with FMPy.
 
 The host is compiled here with the system ``cc`` against the FMI 2.0 headers FMPy ships, and runs
-each FMU with the recipe the README gives non-Python hosts on Linux: ``LD_PRELOAD`` the libpython
-the FMUs were built with, ``PYTHONHOME`` its ``sys.base_prefix``, ``PYTHONPATH`` the folder holding
-numpy (the only third-party package the models import at this configuration; pythonfmu travels
-in each FMU's resources). The same scenario then runs in FMPy in this process, and every output
-at every communication point must agree.
+each FMU with nothing set in its environment (``env -i``): the FMUs' binary (the project's,
+fmus/native/servo_fmi2.c) loads the Python recorded in the FMU, or the one ``SERVO_LINE_PYTHON``
+names. The same scenario then runs in FMPy in this process, and every output at every
+communication point must agree.
 """
 
 from __future__ import annotations
@@ -15,7 +14,6 @@ import os
 import shutil
 import subprocess
 import sys
-import sysconfig
 import zipfile
 from pathlib import Path
 
@@ -33,31 +31,16 @@ REL_TOL = 1e-12
 the bit: same interpreter, same numpy, same model code)."""
 
 
-def _libpython() -> Path:
-    """The shared libpython of this interpreter (the one the FMUs' Python code runs on)."""
-    name = sysconfig.get_config_var("LDLIBRARY") or ""
-    path = Path(sysconfig.get_config_var("LIBDIR") or "", name)
-    if not (name.endswith(".so") or ".so." in name) or not path.is_file():
-        pytest.skip(f"this Python has no shared libpython ({path}): a non-Python host cannot load its FMUs")
-    return path
-
-
 def _dependency_path() -> str:
-    """PYTHONPATH for the FMUs' Python code: the folder numpy is installed in."""
+    """The folder numpy is installed in."""
     return str(Path(np.__file__).resolve().parents[1])
 
 
 def host_environment(**changes: str | None) -> dict[str, str]:
-    """The environment of the C host: the three recipe variables and nothing else, as ``env -i``
-    would give (``changes`` overrides or, with None, removes them). Nothing is inherited from
-    this Python process, so the host's run shows what a foreign tool needs."""
-    env = {"LD_PRELOAD": str(_libpython()), "PYTHONHOME": sys.base_prefix, "PYTHONPATH": _dependency_path()}
-    for key, value in changes.items():
-        if value is None:
-            env.pop(key, None)
-        else:
-            env[key] = value
-    return env
+    """The environment of the C host: nothing, as ``env -i`` gives (``changes`` adds variables).
+    Nothing is inherited from this Python process, so the host's run shows what a foreign tool
+    needs: nothing."""
+    return {key: value for key, value in changes.items() if value is not None}
 
 
 @pytest.fixture(scope="module")
@@ -227,17 +210,24 @@ def test_cylinder_fmu_in_the_c_host_agrees_with_fmpy(host, unzipped, tmp_path):
     assert v[-1] > 0.01 and np.all(np.diff(x) >= 0) and 0 < x[-1] < 0.0381  # driven towards B, short of the stop
 
 
-def test_c_host_needs_libpython_preloaded(host, unzipped, tmp_path):
-    scenario = Scenario(unzipped["Line"], 57.0e-6, 1, LINE_PARAMETERS, LINE_INPUTS, LINE_OUTPUTS)
-    done = scenario.run_host(host, tmp_path, LD_PRELOAD=None)
-    assert done.returncode == 2
-    assert "undefined symbol" in done.stderr and "LD_PRELOAD" in done.stderr
+def test_c_host_loads_the_python_servo_line_python_names(host, unzipped, tmp_path):
+    """SERVO_LINE_PYTHON chooses the Python (here this interpreter: the same results); one that is
+    not a Python makes fmi2Instantiate return NULL with a message that says what to set."""
+    scenario = Scenario(unzipped["Line"], line_step(unzipped["Line"]), 20, LINE_PARAMETERS, LINE_INPUTS, LINE_OUTPUTS)
+    done = scenario.run_host(host, tmp_path, SERVO_LINE_PYTHON=sys.executable)
+    assert done.returncode == 0, done.stderr
+    assert np.array_equal(np.loadtxt(done.stdout.splitlines(), comments="#", ndmin=2), scenario.run_fmpy())
+    done = scenario.run_host(host, tmp_path, SERVO_LINE_PYTHON="/bin/false")
+    assert done.returncode == 1, done.stderr
+    assert "no usable Python: SERVO_LINE_PYTHON=/bin/false is not a Python 3 interpreter" in done.stderr, done.stderr
+    assert "set SERVO_LINE_PYTHON to such a Python interpreter" in done.stderr
+    assert "fmi2Instantiate of Line failed" in done.stderr
 
 
 def test_c_host_takes_numpy_from_pythonpath(host, unzipped, tmp_path):
-    """The embedded interpreter finds the FMUs' dependencies through PYTHONPATH, ahead of its own
-    site-packages: a decoy numpy there is the one the line model imports, and the host reports
-    the failed fmi2Instantiate with the FMU's message."""
+    """The interpreter the FMU starts honours PYTHONPATH, ahead of the site-packages it was built
+    with: a decoy numpy there is the one the line model imports, and the host reports the failed
+    fmi2Instantiate with the FMU's message."""
     decoy = tmp_path / "decoy" / "numpy"
     decoy.mkdir(parents=True)
     (decoy / "__init__.py").write_text("raise ImportError('decoy numpy from PYTHONPATH')\n")

@@ -194,11 +194,12 @@ def test_outputs_in_initialisation_mode_follow_the_parameters_and_inputs(fmu_dir
     assert cylinder.fmu.getReal([cylinder.vr["A.p"], cylinder.vr["A.q"]]) == [p, q]
 
 
-def test_a_failed_instance_is_left_alone(fmu_dir):
-    # pythonfmu 0.7.0 releases a slave's Python object as soon as a call fails with fmi2Fatal
-    # but keeps the pointer, and fmi2FreeInstance releases it again: freeing a failed instance
-    # writes into freed memory and corrupts the interpreter's heap (crashes in the garbage
-    # collector later). The orchestrator's backend never calls a failed instance again.
+def test_a_failed_instance_is_freed_once_and_safely(fmu_dir):
+    """A parameter rejected at fmi2ExitInitializationMode is fmi2Error, after which the instance
+    may be freed: its slave lives until fmi2FreeInstance and is released exactly once then.
+    (pythonfmu 0.7.0's own binary returned fmi2Fatal, released the slave at the failure and again
+    when freed, which corrupted the interpreter's heap; the orchestrator keeps that workaround
+    only for FMUs built with that binary.)"""
     import gc
 
     from orchestrator import fmu_backend, runner
@@ -206,14 +207,19 @@ def test_a_failed_instance_is_left_alone(fmu_dir):
 
     def live_slaves() -> int:
         gc.collect()
-        return sum(1 for o in gc.get_objects() if type(o).__module__ == "line_slave" and type(o).__name__ == "Line")
+        return sum(1 for o in gc.get_objects()
+                   if str(type(o).__module__).endswith("line_slave") and type(o).__name__ == "Line")
 
     before = live_slaves()
     inst = Instance(fmu_dir / "Line.fmu")
     assert live_slaves() == before + 1
-    with pytest.raises(FMICallException):
+    with pytest.raises(FMICallException) as info:
         inst.start({"length": -1.0})
-    assert live_slaves() == before  # gone already, though the FMU instance was not freed
+    assert info.value.status == 3  # fmi2Error
+    assert any("parameter length = -1 m: must be > 0" in line for line in inst.log), inst.log
+    assert live_slaves() == before + 1  # still there, until freed
+    inst.fmu.freeInstance()
+    assert live_slaves() == before
 
     system = runner.load(ROOT / "scenarios" / "step_response.yaml", build=False)
     line = fmu_backend.FmuBackend().instantiate(system.instances["line_a"])
@@ -221,8 +227,9 @@ def test_a_failed_instance_is_left_alone(fmu_dir):
     line.enter_initialization(0.0, 0.1)
     with pytest.raises(InitializationFailed):
         line.initialize()
-    assert not line._instantiated
-    line.close()  # calls nothing
+    assert line._instantiated and not line._stock_binary
+    line.close()  # frees it
+    assert not line._instantiated and live_slaves() == before
 
 
 def test_many_instances_of_one_fmu_in_one_process(fmu_dir):
