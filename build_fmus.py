@@ -111,18 +111,16 @@ def python_config() -> str:
     return "\n".join(lines) + "\n"
 
 
-def install_binary(fmu: Path, binary: Path | None, identifier: str, config: str) -> None:
-    """Put the project's binary in place of pythonfmu's Linux one (if there is one) and the
-    Python it should load into the FMU's resources."""
+def install_binary(fmu: Path, binary: Path, identifier: str, config: str) -> None:
+    """Put the project's binary in place of pythonfmu's Linux one and the Python it loads into
+    the FMU's resources (whose presence says, to the orchestrator too, that the binary is ours)."""
     rebuilt = fmu.with_suffix(".rebuilt")
     ours = f"binaries/linux64/{identifier}.so"
     with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as target:
         for item in source.infolist():
-            if item.filename == ours and binary is not None:
-                continue
-            target.writestr(item, source.read(item))
-        if binary is not None:
-            target.write(binary, ours)
+            if item.filename != ours:
+                target.writestr(item, source.read(item))
+        target.write(binary, ours)
         target.writestr(f"resources/{PYTHON_CONFIG}", config)
     rebuilt.replace(fmu)
 
@@ -148,8 +146,10 @@ def _locked(dest: Path) -> Iterator[None]:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
 
-def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print) -> list[Path]:
-    """Build every FMU into ``dest`` (replacing what is there) and write the manifest."""
+def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
+              native: bool = True) -> list[Path]:
+    """Build every FMU into ``dest`` (replacing what is there) and write the manifest; with
+    ``native`` false, with pythonfmu's own Linux binary (for comparisons)."""
     from pythonfmu.builder import FmuBuilder
 
     from fmus import SLAVES
@@ -169,8 +169,8 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print) -> 
             shutil.copy2(ROOT / "fmus" / name, stage / "fmus" / name)
         if str(ROOT) not in sys.path:
             sys.path.insert(0, str(ROOT))
-        binary = compile_binary(stage, say)
-        config = python_config()
+        binary = compile_binary(stage, say) if native else None
+        config = python_config() if binary is not None else ""
         built = []
         for name, module in SLAVES.items():
             documentation = stage / "documentation" / name
@@ -180,7 +180,8 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print) -> 
             fmu = FmuBuilder.build_FMU(ROOT / "fmus" / f"{module}.py", dest=stage / "out",
                                        project_files=[stage / "models", stage / "fmus"],
                                        documentation_folder=documentation)
-            install_binary(Path(fmu), binary, name, config)
+            if binary is not None:
+                install_binary(Path(fmu), binary, name, config)
             target = dest / f"{name}.fmu"
             shutil.move(str(fmu), target)
             built.append(target)

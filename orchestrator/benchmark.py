@@ -3,6 +3,7 @@
     python -m orchestrator.benchmark [SCENARIO ...] [--repeat N]
     python -m orchestrator.benchmark --sweep [--workers 2]
     python -m orchestrator.benchmark --tune [--workers 2]
+    python -m orchestrator.benchmark --binaries [SCENARIO ...] [--repeat N]
 
 The first runs each scenario (default: the pulse test and the step response) through both
 backends, alternating, ``N`` times each, and reports the best wall time of the loop, the steps
@@ -12,6 +13,10 @@ ratio, and checks that every point's ``results.csv`` is the same both times. ``-
 the independent evaluations of ``orchestrate tune --seed-grid`` (the three Ziegler-Nichols loops
 and a 9-point grid of Kp and Ki, on pid_velocity.yaml) here and on ``--workers``
 Dask workers, reports both wall times and their ratio, and checks that the ISEs agree.
+``--binaries`` builds the FMUs a second time with pythonfmu 0.7.0's own binary (into a temporary
+folder) and runs each scenario through the project's binary, through pythonfmu's and in-process,
+alternating, and reports the steps per wall second, each binary's ratio to in-process and the
+real-time factor, and checks that the three records are the same.
 """
 
 from __future__ import annotations
@@ -94,6 +99,42 @@ def tune_ratio(workers: int) -> int:
     return 0 if same else 1
 
 
+def binaries_ratio(paths: list[Path], repeat: int) -> int:
+    import shutil
+
+    import build_fmus
+
+    from .output import temporary_folder
+
+    stock = temporary_folder("stock-fmus")
+    same = True
+    try:
+        build_fmus.build_all(stock, say=lambda message: None, native=False)
+        print(f"{'scenario':24} {'steps':>6} {'own binary':>16} {'pythonfmu binary':>17} {'in-process':>16} "
+              f"{'own/in-proc':>11} {'pythonfmu/in-proc':>17} {'realtime, own':>13}")
+        for path in paths:
+            systems = {"own": runner.load(path, say=lambda m: None), "pythonfmu": runner.load(path, fmu_dir=stock,
+                                                                                            say=lambda m: None)}
+            best = {"own": float("inf"), "pythonfmu": float("inf"), "in-process": float("inf")}
+            records = {}
+            for _ in range(repeat):
+                for kind in best:
+                    system = systems["own" if kind == "in-process" else kind]
+                    _, result = runner.simulate(system, "in-process" if kind == "in-process" else "fmu")
+                    best[kind] = min(best[kind], result.wall_time)
+                    records[kind] = result.data
+            steps = result.n_steps
+            same = same and all((records[k] == records["in-process"]).all() for k in records)
+            span = steps * (result.time[1] - result.time[0])
+            print(f"{path.name:24} {steps:6d} {steps / best['own']:9.0f} step/s {steps / best['pythonfmu']:10.0f} "
+                  f"step/s {steps / best['in-process']:9.0f} step/s {best['own'] / best['in-process']:10.2f}x "
+                  f"{best['pythonfmu'] / best['in-process']:16.2f}x {span / best['own']:12.3f}x")
+        print(f"(best of {repeat} runs each, alternating; records identical: {same})")
+    finally:
+        shutil.rmtree(stock, ignore_errors=True)
+    return 0 if same else 1
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenarios", nargs="*", type=Path, default=DEFAULT)
@@ -101,7 +142,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sweep", action="store_true", help="measure the sweep's parallel speed-up instead")
     parser.add_argument("--tune", action="store_true", help="measure tune's parallel evaluations instead")
     parser.add_argument("--workers", type=int, default=2, help="workers of the parallel runs (default: 2)")
+    parser.add_argument("--binaries", action="store_true",
+                        help="the project's FMI binary against pythonfmu's and in-process, side by side")
     args = parser.parse_args(argv)
+    if args.binaries:
+        return binaries_ratio(args.scenarios, args.repeat)
     if args.sweep:
         return sweep_ratio(args.workers)
     if args.tune:

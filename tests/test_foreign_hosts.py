@@ -27,8 +27,16 @@ EMPTY = {"PATH": "/usr/bin:/bin"}
 """The environment of a foreign host: nothing of this Python's."""
 
 
+def _runs(host: Path) -> bool:
+    if not host.is_file():
+        return False
+    done = subprocess.run(["ldd", str(host)], capture_output=True, text=True)
+    return "not found" not in done.stdout
+
+
 def needs(host: Path):
-    return pytest.mark.skipif(not host.is_file(), reason=f"{host} is not here (see ../shared/hosts/README.md)")
+    return pytest.mark.skipif(not _runs(host), reason=f"{host} is not here or misses a library (ldd; see "
+                                                      f"../shared/hosts/README.md)")
 
 
 def default_experiment(fmu: Path) -> tuple[float, float]:
