@@ -67,7 +67,7 @@ def test_the_container_takes_multiples_of_its_step_and_refuses_others(servo_fmu)
                        output=["cylinder.v"])
     assert np.array_equal(got["cylinder.v"], result["cylinder.v"][:501:10])
     with pytest.raises(Exception, match="fmi2DoStep"):
-        simulate_fmu(str(servo_fmu), step_size=1e-4, stop_time=1e-3, output=["cylinder.v"])
+        simulate_fmu(str(servo_fmu), step_size=1e-4, output_interval=1e-4, stop_time=1e-3, output=["cylinder.v"])
 
 
 def test_a_closed_loop_in_one_fmu(fmu_dir, tmp_path):
