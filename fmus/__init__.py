@@ -4,15 +4,16 @@ Each ``*_slave.py`` module declares one slave class named like its FMU (``Line``
 ...) that wraps the matching ``models`` component through :mod:`fmus._component`.
 """
 
-SLAVES = {
-    "Line": "line_slave",
-    "Volume": "volume_slave",
-    "Servovalve": "servovalve_slave",
-    "Cylinder": "cylinder_slave",
-    "SignalSource": "signal_source_slave",
-    "PressureSource": "pressure_source_slave",
-    "FlowSource": "flow_source_slave",
-    "PIDController": "pid_controller_slave",
-    "VSSController": "vss_controller_slave",
-}
-"""FMU model name -> slave module in this package."""
+import re
+
+from models import COMPONENTS
+
+
+def slave_module(name: str) -> str:
+    """The slave module of the component ``name``: ``PIDController`` -> ``pid_controller_slave``."""
+    return re.sub(r"(?<=[a-z0-9])(?=[A-Z])|(?<=[A-Z])(?=[A-Z][a-z])", "_", name).lower() + "_slave"
+
+
+SLAVES = {name: slave_module(name) for name in COMPONENTS}
+"""FMU model name -> slave module in this package, one per entry of ``models.COMPONENTS`` (the
+one registry of components)."""

@@ -25,11 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
+from models.constants import INCH
+
 from .control import oscillation
 from .output import TEMPORARY_PREFIX
 from .results import LEGEND_OUTSIDE, pyplot
 
-INCH = 0.0254
 
 
 @dataclass(frozen=True)

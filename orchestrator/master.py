@@ -28,12 +28,13 @@ from typing import Callable
 
 import numpy as np
 
+from models.constants import SECTIONS
+
 from . import interrupt
 from .errors import InitializationFailed, Problem, ScenarioError
 from .recording import MemoryRecorder
 from .system import System
 
-DEFAULT_SECTIONS = 4
 STEP_CHECK_TOLERANCE = 1e-9
 """Relative tolerance of the check that every fixed-step component runs at the master's step."""
 WAVE_SPEED_WARNING = 0.01
@@ -225,7 +226,7 @@ def _choose_step(system: System, instances: dict) -> tuple[float, dict[str, Line
             raise ScenarioError([Problem(system.scenario.step.where, "step: auto takes the step from the lines, and "
                                                                      "this scenario has none; give the step, e.g. "
                                                                      "'step: 57 us'")])
-        step = min((travel[n] / (lines[n].parameters["sections"] or DEFAULT_SECTIONS) for n in valid), default=1.0)
+        step = min((travel[n] / (lines[n].parameters["sections"] or SECTIONS) for n in valid), default=1.0)
     problems, setups = [], {}
     for name, inst in lines.items():
         given = inst.parameters["sections"]
