@@ -31,6 +31,8 @@ import numpy as np
 from models.constants import SECTIONS
 
 from . import interrupt
+from .backend import Backend, ComponentInstance
+from .exchange import exchange_plan
 from .errors import InitializationFailed, Problem, ScenarioError
 from .recording import MemoryRecorder
 from .system import System
@@ -62,8 +64,8 @@ class Prepared:
     """A system with its instances initialised and the step chosen."""
 
     system: System
-    backend: object
-    instances: dict
+    backend: Backend
+    instances: dict[str, ComponentInstance]
     step: float
     n_steps: int
     lines: dict[str, LineSetup]
@@ -111,7 +113,7 @@ class Result:
         return self.data[:, 0]
 
 
-def prepare(system: System, backend) -> Prepared:
+def prepare(system: System, backend: Backend) -> Prepared:
     """Instantiate and initialise every component of ``system`` with ``backend``."""
     instances = {}
     with interrupt.shielded():
@@ -127,7 +129,7 @@ def prepare(system: System, backend) -> Prepared:
             raise
 
 
-def _initialise(system: System, backend, instances: dict) -> Prepared:
+def _initialise(system: System, backend: Backend, instances: dict[str, ComponentInstance]) -> Prepared:
     parameters = {}
     for name, inst in system.instances.items():
         values = dict(inst.parameters)
@@ -211,7 +213,7 @@ def _check_work(system: System, step: float) -> int:
     return max(1, math.ceil(steps - 1e-9))
 
 
-def _choose_step(system: System, instances: dict) -> tuple[float, dict[str, LineSetup]]:
+def _choose_step(system: System, instances: dict[str, ComponentInstance]) -> tuple[float, dict[str, LineSetup]]:
     """The master's step and each line's sections (see the module docstring).
 
     A line whose wave travel time is not a positive number has non-physical parameters; it is
@@ -253,6 +255,8 @@ def _choose_step(system: System, instances: dict) -> tuple[float, dict[str, Line
     return step, setups
 
 
+
+
 def initialisation_order(system: System) -> list[str]:
     """C-type components first (their start waves depend on their own state only), then the
     others, each after the components that feed its inputs where that order exists."""
@@ -264,53 +268,6 @@ def initialisation_order(system: System) -> list[str]:
         order += ready
         rest = [n for n in rest if n not in ready]
     return order
-
-
-def _exchange_plan(system: System, inst: dict):
-    """Per stage: the reads (one per instance), the writes (one per instance) and which read
-    values are recorded; then the reads for recorded values no stage read. A recorded output
-    without feed-through is taken from any read of its instance; a recorded input is read after
-    the stage that writes it."""
-    record_at = {ref: 1 + k for k, ref in enumerate(system.record)}
-    written_in = {link.dst: k for k, links in enumerate(system.stages) for link in links}
-    pending = dict(record_at)
-    plan = []
-    for k, links in enumerate(system.stages):
-        names: dict[str, list[str]] = {}
-        for link in links:
-            names.setdefault(link.src[0], [])
-            if link.src[1] not in names[link.src[0]]:
-                names[link.src[0]].append(link.src[1])
-        for ref in list(pending):
-            instance, variable = ref
-            if instance not in names:
-                continue
-            t = system.instances[instance].type
-            deps = [ref] if variable in t.inputs else [(instance, d) for d in t.feedthrough.get(variable, ())]
-            if all(written_in.get(dep, -1) < k for dep in deps) and variable not in names[instance]:
-                names[instance].append(variable)
-        order = list(names)
-        reads = [(inst[i], inst[i].handles(names[i])) for i in order]
-        targets: dict[str, list] = {}
-        for link in links:
-            targets.setdefault(link.dst[0], []).append(
-                (link.dst[1], order.index(link.src[0]), names[link.src[0]].index(link.src[1])))
-        writes = [(inst[d], inst[d].handles([v for v, _, _ in picks]), [(a, b) for _, a, b in picks])
-                  for d, picks in targets.items()]
-        recorded = []
-        for ref in list(pending):
-            instance, variable = ref
-            if instance in names and variable in names[instance]:
-                recorded.append((pending.pop(ref), order.index(instance), names[instance].index(variable)))
-        plan.append((reads, writes, recorded))
-    final: dict[str, list[tuple[int, str]]] = {}
-    for (instance, variable), column in pending.items():
-        final.setdefault(instance, []).append((column, variable))
-    final_reads = [(inst[i], inst[i].handles([v for _, v in cols]), [(c, b) for b, (c, _) in enumerate(cols)])
-                   for i, cols in final.items()]
-    columns = ["time"] + [f"{i}.{v}" for i, v in system.record]
-    units = ["s"] + [system.instances[i].unit_of(v) for i, v in system.record]
-    return plan, final_reads, columns, units
 
 
 def run(prepared: Prepared, progress: Callable[[float, float], None] | None = None,
@@ -327,7 +284,7 @@ def run(prepared: Prepared, progress: Callable[[float, float], None] | None = No
     h, n_steps, t0 = prepared.step, prepared.n_steps, system.start_time
     every = prepared.output_every
 
-    plan, final_reads, columns, units = _exchange_plan(system, inst)
+    plan, final_reads, columns, units = exchange_plan(system, inst)
     recorder = recorder if recorder is not None else MemoryRecorder()
     try:
         recorder.start(columns, units, prepared.rows)
@@ -379,7 +336,7 @@ def run(prepared: Prepared, progress: Callable[[float, float], None] | None = No
         progress(total, total)
     warnings = list(prepared.warnings)
     for name, i in inst.items():
-        warnings += [f"{name}: {w}" for w in getattr(i, "warnings", ())]
+        warnings += [f"{name}: {w}" for w in i.warnings]
     return Result(columns, units, data, wall, n_steps, prepared.rows, recorder.streamed_to, every, warnings)
 
 

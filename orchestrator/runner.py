@@ -12,6 +12,7 @@ import os
 from pathlib import Path
 from typing import Callable
 
+from .backend import Backend
 from .catalog import Catalog
 from .master import Prepared, Result, prepare, run
 from .schema import load_scenario
@@ -46,7 +47,7 @@ def load(path: str | Path, overrides: list[str] = (), fmu_dir: Path | None = Non
     return resolve(scenario, catalog(fmu_dir, build, say))
 
 
-def backend(name: str = "fmu"):
+def backend(name: str = "fmu") -> Backend:
     """A new backend: ``"fmu"`` (FMPy, the default) or ``"in-process"`` (``models`` directly)."""
     if name == "fmu":
         from .fmu_backend import FmuBackend
