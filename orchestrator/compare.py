@@ -15,7 +15,7 @@ A comparison file names the cases::
 Scenario paths are relative to the file. A case with a controller is measured against the
 reference its controller gets; a case without one (the open loop) against ``reference``, held
 from the start. Results: ``compare.csv`` and ``compare.json`` (the metrics of
-:func:`orchestrator.control.metrics` per case), ``compare.png`` (response and current of every
+:func:`orchestrator.response.metrics` per case), ``compare.png`` (response and current of every
 case), and each case's run in ``<case>/`` (results.csv, run.json, plot.png).
 """
 
@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import control
+from . import control, response
 from .errors import Location, Problem, ScenarioError
 from .results import LEGEND_OUTSIDE, display, pyplot, write_run
 from .schema import _Mapping, read_yaml, suggest
@@ -166,7 +166,7 @@ def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend:
                                                          "controlled case before it)")])
             r = np.full_like(t, target)
         try:
-            figures = control.metrics(t, r, y, u)
+            figures = response.metrics(t, r, y, u)
         except ValueError as e:
             raise ScenarioError([Problem(case.where, f"{e} ({comparison.variable} against its reference)")]) from None
         rows.append({"case": case.label, "scenario": str(case.scenario), "overrides": list(case.overrides),
@@ -192,8 +192,8 @@ def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend:
     (work / "compare.json").write_text(json.dumps({
         "description": comparison.description, "variable": comparison.variable, "unit": unit,
         "metric_units": {**METRIC_UNITS, "steady_error": unit, "ise": f"({unit})^2*s"},
-        "settling_band": control.SETTLING_BAND, "delay_fraction": control.DELAY_FRACTION,
-        "steady_fraction": control.STEADY_FRACTION, "cases": rows}, indent=2) + "\n")
+        "settling_band": response.SETTLING_BAND, "delay_fraction": response.DELAY_FRACTION,
+        "steady_fraction": response.STEADY_FRACTION, "cases": rows}, indent=2) + "\n")
     _plot(work / "compare.png", comparison, curves, rows, unit)
     return rows
 

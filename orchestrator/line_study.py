@@ -27,7 +27,7 @@ import numpy as np
 
 from models.constants import INCH
 
-from .control import oscillation
+from .response import oscillation
 from .output import TEMPORARY_PREFIX
 from .results import LEGEND_OUTSIDE, pyplot
 

@@ -218,7 +218,7 @@ def summarise(system, result, input_ref: str, output_ref: str) -> dict:
         steady = float(np.mean(tail))
         figures["steady_output"] = steady
         if steady != 0:
-            from .control import DELAY_FRACTION
+            from .response import DELAY_FRACTION
 
             z = y * math.copysign(1.0, steady)
             moved = np.nonzero(z >= DELAY_FRACTION * abs(steady))[0]

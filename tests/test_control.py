@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator import control
+from orchestrator import control, response
 
 
 def test_metrics_of_a_first_order_step():
@@ -21,7 +21,7 @@ def test_metrics_of_a_first_order_step():
     y = 1 - np.exp(-t / tau)
     r = np.ones_like(t)
     u = np.zeros_like(t)
-    m = control.metrics(t, r, y, u)
+    m = response.metrics(t, r, y, u)
     dt = t[1]
     assert m["delay"] == pytest.approx(tau * math.log(1 / 0.98), abs=dt)
     assert m["rise_time"] == pytest.approx(tau * math.log(9), abs=dt)
@@ -40,7 +40,7 @@ def test_metrics_of_an_underdamped_step_and_a_late_reference():
     wd = w * math.sqrt(1 - zeta**2)
     y = 1 - np.exp(-zeta * w * tau) * (np.cos(wd * tau) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * tau))
     r = np.where(t >= t0, 1.0, 0.0)
-    m = control.metrics(t, r, y)
+    m = response.metrics(t, r, y)
     assert m["overshoot"] == pytest.approx(100 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2)), rel=1e-4)
     assert 0 < m["delay"] < 0.01 and m["rise_time"] < 0.02
     # the 2 % envelope exp(-zeta w t) / sqrt(1 - zeta^2) = 0.02 bounds the settling time
@@ -53,7 +53,7 @@ def test_metrics_report_an_unsettled_oscillation_and_chattering():
     y = 1 + 0.1 * np.cos(2 * np.pi * 50 * t)
     y[0] = 0.0
     u = np.sign(np.sin(2 * np.pi * 200 * t))  # a relay switching 400 times a second between -1 and 1
-    m = control.metrics(t, np.ones_like(t), y, u)
+    m = response.metrics(t, np.ones_like(t), y, u)
     assert m["settling_time"] is None
     assert m["steady_ripple"] == pytest.approx(20.0, rel=1e-3)
     assert m["chattering"] == pytest.approx(800.0, rel=0.02)  # 400 jumps of 2 per second
@@ -62,7 +62,7 @@ def test_metrics_report_an_unsettled_oscillation_and_chattering():
 def test_metrics_refuse_a_reference_equal_to_the_start():
     t = np.linspace(0, 1, 11)
     with pytest.raises(ValueError, match="does not differ"):
-        control.metrics(t, np.zeros_like(t), np.zeros_like(t))
+        response.metrics(t, np.zeros_like(t), np.zeros_like(t))
 
 
 @pytest.mark.parametrize("K,tau,L", [(2.0, 0.05, 0.01), (4.2, 3e-3, 1.2e-3), (0.5, 1.0, 0.3)])
