@@ -637,7 +637,8 @@ def _line_study(args) -> int:
     folder = _claim(out, "line-study")
     data = line_study.run(study, folder.path, args.fmu_dir, args.backend, say=_say)
     out = _commit(folder, out)
-    print(f"line study: {study.length / line_study.INCH:g}-inch line, {study.diameter / line_study.INCH:g}-inch bore, c0/(4L) = "
+    inch = line_study.INCH
+    print(f"line study: {study.length / inch:g}-inch line, {study.diameter / inch:g}-inch bore, c0/(4L) = "
           f"{data['study']['c0_over_4L_hz']:.2f} Hz; the inlet pressure's oscillation:")
     print(line_study.table(data))
     print(f"results: {out}/ (line_study.png, line_study.csv, line_study.json)")

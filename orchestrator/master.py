@@ -32,8 +32,8 @@ from models.constants import SECTIONS
 
 from . import interrupt
 from .backend import Backend, ComponentInstance
-from .exchange import exchange_plan
 from .errors import InitializationFailed, Problem, ScenarioError
+from .exchange import exchange_plan
 from .recording import MemoryRecorder
 from .system import System
 
@@ -253,8 +253,6 @@ def _choose_step(system: System, instances: dict[str, ComponentInstance]) -> tup
     if problems:
         raise ScenarioError(problems)
     return step, setups
-
-
 
 
 def initialisation_order(system: System) -> list[str]:

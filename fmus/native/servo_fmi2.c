@@ -1045,31 +1045,19 @@ static fmi2Status no_status(Component *c, const char *what) {
     return fmi2Discard;
 }
 
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    (void)s;
-    (void)value;
-    return no_status((Component *)c, "fmi2GetStatus");
-}
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    (void)s;
-    (void)value;
-    return no_status((Component *)c, "fmi2GetRealStatus");
-}
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    (void)s;
-    (void)value;
-    return no_status((Component *)c, "fmi2GetIntegerStatus");
-}
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    (void)s;
-    (void)value;
-    return no_status((Component *)c, "fmi2GetBooleanStatus");
-}
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    (void)s;
-    (void)value;
-    return no_status((Component *)c, "fmi2GetStringStatus");
-}
+/* The five fmi2Get*Status functions differ only in the type of the value they would return. */
+#define NO_STATUS_FUNCTION(name, type)                                                  \
+    fmi2Status name(fmi2Component c, const fmi2StatusKind s, type *value) {             \
+        (void)s;                                                                         \
+        (void)value;                                                                     \
+        return no_status((Component *)c, #name);                                         \
+    }
+NO_STATUS_FUNCTION(fmi2GetStatus, fmi2Status)
+NO_STATUS_FUNCTION(fmi2GetRealStatus, fmi2Real)
+NO_STATUS_FUNCTION(fmi2GetIntegerStatus, fmi2Integer)
+NO_STATUS_FUNCTION(fmi2GetBooleanStatus, fmi2Boolean)
+NO_STATUS_FUNCTION(fmi2GetStringStatus, fmi2String)
+#undef NO_STATUS_FUNCTION
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                        const fmi2Integer order[], const fmi2Real value[]) {
