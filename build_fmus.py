@@ -156,7 +156,7 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
     from fmus._documentation import index_html
 
     dest = Path(dest)
-    # Named as orchestrator.output.temporary_folder names its folders, so that the folder of a
+    # Named as orchestrator.core.output.temporary_folder names its folders, so that the folder of a
     # build that was killed is recognised and removed by the next command.
     with _locked(dest), tempfile.TemporaryDirectory(prefix=f"servo-line-{os.getpid()}-build-") as tmp:
         # Hashed before anything is read: sources edited during the build leave the manifest stale.

@@ -25,7 +25,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import runner
+from .core import runner
 
 DEFAULT = [Path("scenarios/pulse_test.yaml"), Path("scenarios/step_response.yaml")]
 
@@ -48,7 +48,7 @@ def sweep_ratio(workers: int) -> int:
     import tempfile
     import time
 
-    from .sweep import Sweep, parse_grid, run_sweep
+    from .analyses.grid_sweep import Sweep, parse_grid, run_sweep
 
     sweep = Sweep(DEFAULT[0].resolve(), parse_grid(["signal.amplitude=" + ",".join(f"{i} mA" for i in range(3, 11))]))
     times, outs = {}, {}
@@ -69,8 +69,8 @@ def sweep_ratio(workers: int) -> int:
 def tune_ratio(workers: int) -> int:
     import time
 
-    from . import control
-    from .parallel import dask_client
+    from .analyses import control_design as control
+    from .core.parallel import dask_client
 
     path = Path("scenarios/pid_velocity.yaml").resolve()
     system = runner.load(path, say=lambda message: print(message, file=sys.stderr))
@@ -83,10 +83,10 @@ def tune_ratio(workers: int) -> int:
                                  seed_grid=True)
         else:
             with dask_client(n) as client:
+                task = control.EvaluationTask.of(system, loop.controller)
+
                 def batch(gain_sets):
-                    k = len(gain_sets)
-                    return client.gather(client.map(control.evaluate_task, [str(path)] * k, [[]] * k, [None] * k,
-                                                    [loop.controller] * k, gain_sets, pure=False))
+                    return client.gather(client.map(task, gain_sets, pure=False))
 
                 found = control.tune(system, loop, "powell", 5e-3, None, max_evaluations=1, params=("Kp", "Ki"),
                                      seed_grid=True, batch=batch)
@@ -104,7 +104,7 @@ def binaries_ratio(paths: list[Path], repeat: int) -> int:
 
     import build_fmus
 
-    from .output import temporary_folder
+    from .core.output import temporary_folder
 
     stock = temporary_folder("stock-fmus")
     same = True

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import build_fmus
-from orchestrator.output import alive
+from orchestrator.core.output import alive
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"

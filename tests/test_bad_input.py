@@ -154,8 +154,8 @@ def test_each_bad_input_is_located_in_bounded_time_and_memory(tmp_path, fmu_dir)
     (("[signal.y, valve.i]", "[signal.x, valve.i]"), r"^\S+:47 connections\[0\]: 'signal\.x' is not a port or signal"),
 ])
 def test_a_wrong_connection_is_reported_once_without_follow_on_errors(edit, pattern, write_scenario, fmu_dir):
-    from orchestrator import runner
-    from orchestrator.errors import ScenarioError
+    from orchestrator.core import runner
+    from orchestrator.core.errors import ScenarioError
 
     with pytest.raises(ScenarioError) as info:
         runner.load(write_scenario(STEP.replace(*edit)), say=lambda m: None)

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from conftest import SCENARIOS
-from orchestrator import control, runner
-from orchestrator.errors import ScenarioError
+from orchestrator.analyses import control_design as control
+from orchestrator.core import runner
+from orchestrator.core.errors import ScenarioError
 
 INCH = 0.0254
 

@@ -29,7 +29,7 @@ def servo_fmu(fmu_dir, tmp_path_factory):
 
 
 def _run(system_overrides=()):
-    from orchestrator import runner
+    from orchestrator.core import runner
 
     return runner.simulate(runner.load(SCENARIOS / "step_response.yaml", list(system_overrides), build=False))[1]
 
@@ -72,7 +72,7 @@ def test_the_container_takes_multiples_of_its_step_and_refuses_others(servo_fmu)
 
 def test_a_closed_loop_in_one_fmu(fmu_dir, tmp_path):
     # The position PID loop (controller, valve, lines, cylinder, reference): the first 3000 steps.
-    from orchestrator import runner
+    from orchestrator.core import runner
 
     path = tmp_path / "pid.fmu"
     assert orchestrate("export-fmu", SCENARIOS / "pid_position.yaml", "-o", path).returncode == 0

@@ -1,13 +1,13 @@
-"""The master's contracts (orchestrator.backend) hold for both backends, and its exchange plan
+"""The master's contracts (orchestrator.core.backend) hold for both backends, and its exchange plan
 is made of named parts."""
 
 import pytest
 
 from conftest import SCENARIOS
-from orchestrator import runner
-from orchestrator.backend import Backend, ComponentInstance
-from orchestrator.exchange import ExchangePlan, FinalRead, Read, Stage, Write, exchange_plan
-from orchestrator.master import prepare
+from orchestrator.core import runner
+from orchestrator.core.backend import Backend, ComponentInstance
+from orchestrator.core.exchange import ExchangePlan, FinalRead, Read, Stage, Write, exchange_plan
+from orchestrator.core.master import prepare
 
 
 @pytest.mark.parametrize("name", ["fmu", "in-process"])

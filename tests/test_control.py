@@ -1,4 +1,4 @@
-"""The closed-loop analyses' numerics (orchestrator.control) against analytic cases: response
+"""The closed-loop analyses' numerics (orchestrator.analyses.control_design) against analytic cases: response
 metrics, Ziegler-Nichols' reaction curve and Table I, and the sliding plane's existence
 conditions (eq 89-90) against the sign of sigma * dsigma/dt computed from the state equations."""
 
@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator import control, response
+from orchestrator.analyses import control_design as control, response
 
 
 def test_metrics_of_a_first_order_step():

@@ -8,14 +8,15 @@ import pytest
 
 import models
 from conftest import seed_system
-from orchestrator import cli, runner
-from orchestrator.errors import ScenarioError
+from orchestrator import cli
+from orchestrator.core import runner
+from orchestrator.core.errors import ScenarioError
 
 
 def problems_of(path, overrides=()):
     with pytest.raises(ScenarioError) as info:
         system = runner.load(path, overrides, say=lambda message: None)
-        from orchestrator.master import prepare
+        from orchestrator.core.master import prepare
         prepare(system, runner.backend("fmu")).close()
     return [str(p) for p in info.value.problems]
 

@@ -18,8 +18,8 @@ from fmpy.fmi2 import FMU2Slave
 from test_fmus import Instance
 
 from fmus import SLAVES
-from orchestrator import master, runner
-from orchestrator.fmu_backend import FmuBackend
+from orchestrator.core import master, runner
+from orchestrator.core.fmu_backend import FmuBackend
 
 SAVE_AT = 30
 """Steps before the state is saved ..."""

@@ -202,8 +202,8 @@ def test_a_failed_instance_is_freed_once_and_safely(fmu_dir):
     only for FMUs built with that binary.)"""
     import gc
 
-    from orchestrator import fmu_backend, runner
-    from orchestrator.errors import InitializationFailed
+    from orchestrator.core import fmu_backend, runner
+    from orchestrator.core.errors import InitializationFailed
 
     def live_slaves() -> int:
         gc.collect()

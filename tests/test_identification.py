@@ -13,7 +13,7 @@ from conftest import INCH, SCENARIOS
 from models import CylinderParameters, LineParameters, ServovalveParameters, SignalSourceParameters
 from models.linear import lumped_mass_model
 from orchestrator import cli
-from orchestrator.identification import DiscreteModel, least_squares, orthogonal_projection, pulse_test
+from orchestrator.analyses.system_identification import DiscreteModel, least_squares, orthogonal_projection, pulse_test
 
 FN, ZETA, GAIN = 50.0, 0.1, 2.0
 WN = 2 * math.pi * FN

@@ -165,7 +165,7 @@ def test_line_fmu_with_unsteady_friction_against_the_exact_line(fmu_dir, write_s
     # blocked end at b): within 3 % of the step of the exact line away from the fronts, as in
     # process, and the FMU equal to the same model in-process to 1e-9.
     from conftest import line_alone
-    from orchestrator import runner
+    from orchestrator.core import runner
 
     text = line_alone("{type: PressureSource, parameters: {pressure: 1 MPa}}",
                       "{type: FlowSource, parameters: {flow: 0}}", length="200 in", sections=64,
@@ -198,7 +198,8 @@ def test_pulse_test_of_the_line_fmu_alone(fmu_dir, write_scenario, length, diame
     # exact line to lie within 1 % (1-inch tube: 0.3 %), the unsteady line's resonance does too.
     from conftest import line_alone
     from models.linear import blocked_line_response
-    from orchestrator import identification, runner
+    from orchestrator.analyses import system_identification as identification
+    from orchestrator.core import runner
 
     inches, bore = float(length.split()[0]), float(diameter.split()[0])
     found = {}

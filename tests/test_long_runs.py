@@ -17,11 +17,12 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, SCENARIOS
-from orchestrator import cli, runner
-from orchestrator.errors import ScenarioError
-from orchestrator.progress import Progress
-from orchestrator.recording import CsvRecorder, MemoryRecorder, envelope
-from orchestrator.results import write_run
+from orchestrator import cli
+from orchestrator.core import runner
+from orchestrator.core.errors import ScenarioError
+from orchestrator.core.progress import Progress
+from orchestrator.core.recording import CsvRecorder, MemoryRecorder, envelope
+from orchestrator.core.results import write_run
 
 VOLUME_ALONE = """\
 description: a volume between a flow source and a pressure source (cheap, for long runs)
@@ -42,7 +43,7 @@ def test_a_streamed_record_keeps_memory_bounded_whatever_the_length(write_scenar
     """A run four times as long takes hardly more memory when streamed to results.csv (tracemalloc's
     peak, in-process), while its record in memory would be four times larger. (The plot's copy and
     the chunk are made small here, so that short runs show it.)"""
-    from orchestrator import recording
+    from orchestrator.core import recording
 
     monkeypatch.setattr(recording, "PLOT_ROWS", 1000)
     monkeypatch.setattr(recording, "CHUNK_ROWS", 256)
@@ -153,7 +154,7 @@ def test_a_long_run_on_a_terminal_shows_progress(tmp_path, fmu_dir):
 
 
 def test_a_memory_record_too_large_for_an_analysis_is_refused(fmu_dir, monkeypatch):
-    from orchestrator import recording
+    from orchestrator.core import recording
 
     monkeypatch.setattr(recording, "MEMORY_LIMIT", 1000)
     with pytest.raises(ScenarioError, match=r"stop_time: the record of 5264 rows of 8 values needs .* GiB in "
@@ -166,7 +167,7 @@ def test_the_3600_second_run_of_the_issue_is_accepted_with_max_steps(fmu_dir):
     that it sets up, with output_interval, within max_steps and the memory for its rows."""
     system = runner.load(SCENARIOS / "step_response.yaml", ["stop_time=3600 s", "output_interval=1 ms",
                                                             "max_steps=63300000"], say=lambda m: None)
-    from orchestrator.master import prepare
+    from orchestrator.core.master import prepare
 
     prepared = prepare(system, runner.backend("in-process"))
     try:

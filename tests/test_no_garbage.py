@@ -10,8 +10,9 @@ import re
 import pytest
 
 from conftest import SCENARIOS, line_alone, seed_system
-from orchestrator import cli, runner
-from orchestrator.errors import SimulationError
+from orchestrator import cli
+from orchestrator.core import runner
+from orchestrator.core.errors import SimulationError
 
 
 @pytest.mark.parametrize("backend", ["fmu", "in-process"])

@@ -11,7 +11,8 @@ import time
 import pytest
 
 from conftest import SCENARIOS
-from orchestrator import cli, output
+from orchestrator import cli
+from orchestrator.core import output
 
 STEP = SCENARIOS / "step_response.yaml"
 SHORT = ["--set", "stop_time=5 ms"]

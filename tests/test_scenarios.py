@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from conftest import INCH, PSI, SCENARIOS, line_alone, seed_system
-from orchestrator import runner
-from orchestrator.results import write_run
+from orchestrator.core import runner
+from orchestrator.core.results import write_run
 
 BETA, RHO = 1.5e5 * PSI, 0.78e-4 * 4.4482216152605 / INCH**4  # Table II
 

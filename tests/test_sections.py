@@ -38,7 +38,8 @@ def test_response_converges_with_the_sections(fmu_dir, tmp_path):
 
 
 def _delay(length: str, sections: int, grid_step: str) -> float:
-    from orchestrator import runner, sweep
+    from orchestrator.core import runner
+    from orchestrator.analyses import grid_sweep as sweep
     overrides = [f"{line}.{key}={value}" for line in ("line_a", "line_b")
                  for key, value in (("length", length), ("sections", sections), ("thesis_grid_step", grid_step))]
     system = runner.load(SCENARIOS / "step_response.yaml", overrides, build=False)

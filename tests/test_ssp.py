@@ -23,7 +23,7 @@ HOSTS = Path(__file__).resolve().parent / "hosts"
 @pytest.fixture(scope="module")
 def packages(fmu_dir, tmp_path_factory):
     """The seed system's step response and pulse test, exported, with ``orchestrate run`` of each."""
-    from orchestrator import runner
+    from orchestrator.core import runner
 
     out = tmp_path_factory.mktemp("ssp")
     made = {}
@@ -84,7 +84,7 @@ def test_libcosim_reproduces_orchestrate_run(packages, tmp_path, name):
     # (measured 8.4e-6 and 3e-8; rounding the step in orchestrate run: 2.6e-6 and 1.5e-8).
     import dataclasses
 
-    from orchestrator import runner
+    from orchestrator.core import runner
 
     path, result = packages[name]
     stop = float(json.loads(zipfile.ZipFile(path).read("export.json"))["stop_time"])

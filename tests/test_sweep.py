@@ -7,10 +7,11 @@ import csv
 import pytest
 
 from conftest import SCENARIOS, seed_system
-from orchestrator import cli, runner
-from orchestrator.errors import ScenarioError
-from orchestrator.results import write_run
-from orchestrator.sweep import Sweep, load_sweep_file, parse_grid, run_sweep
+from orchestrator import cli
+from orchestrator.core import runner
+from orchestrator.core.errors import ScenarioError
+from orchestrator.core.results import write_run
+from orchestrator.analyses.grid_sweep import Sweep, load_sweep_file, parse_grid, run_sweep
 
 
 def test_grid_axes_vary_their_parameters_together():

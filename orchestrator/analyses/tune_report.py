@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import control
-from .results import LEGEND_OUTSIDE, display, pyplot, title
+from . import control_design as control
+from ..core.results import LEGEND_OUTSIDE, display, pyplot, title
 
 
 def gain_units(system, loop: control.Loop) -> dict[str, str]:
@@ -60,6 +60,20 @@ def summary(system, loop: control.Loop, tuning: control.Tuning, method: str) -> 
             "message": tuning.message, "seeds": len(tuning.seeds)},
         "best": None if best is None else {"method": best, "gains": ok[best].gains, "ise": ok[best].figures["ise"]},
     }
+
+
+def write_result(out: Path, system, loop: control.Loop, tuning: control.Tuning, method: str, step_current: float,
+                 backend: str = "fmu") -> dict:
+    """Run again, keeping their responses, the start, the Ziegler-Nichols loops and Powell's best,
+    and the open-loop step; write it all into the folder ``out`` (:func:`write`)."""
+    evaluations = ([("start", tuning.start)] if tuning.start is not None else []) + \
+        [(f"Ziegler-Nichols {k}", e) for k, e in tuning.ziegler_nichols.items()] + \
+        ([("Powell best", tuning.best)] if method == "powell" and tuning.best is not None else [])
+    keep = {label: control.evaluate(system, loop, {(loop.controller, g): v for g, v in ev.gains.items()}, backend,
+                                    keep=True)
+            for label, ev in evaluations}
+    reaction = control.open_loop_step(system, loop, step_current, backend)
+    return write(out, system, loop, tuning, method, keep, reaction)
 
 
 def write(out: Path, system, loop: control.Loop, tuning: control.Tuning, method: str,

@@ -22,7 +22,6 @@ import csv
 import itertools
 import json
 import math
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,8 +30,9 @@ from typing import Callable
 import numpy as np
 import yaml
 
-from .errors import Location, Problem, ScenarioError
-from .schema import Override, suggest
+from ..core.errors import Location, Problem, ScenarioError
+from ..core.reading import line_of, read_yaml, unknown_keys
+from ..core.schema import Value, value_text
 
 SWEEP_KEYS = ("description", "scenario", "grid", "input", "output")
 COLUMNS = ("steady_output", "delay_s", "first_peak_time_s", "overshoot", "identified_frequency_hz", "identified_damping_ratio",
@@ -59,20 +59,24 @@ class Sweep:
     """``--set`` overrides applied to every point."""
 
     def points(self) -> list[list[str]]:
-        """Each point's overrides, in grid order (the last axis varies fastest); each axis's
-        value carries the axis's place (``--grid ...`` or the sweep file's line)."""
+        """Each point's changes as text, after the ``--set`` ones: ``["line_a.length=10 in", ...]``."""
+        return [self.texts(point) for point in self.changes()]
+
+    def changes(self) -> list[tuple[tuple[str, Value], ...]]:
+        """Each point's changes of the scenario, ``(INSTANCE.PARAM, Value)`` pairs, in grid order
+        (the last axis varies fastest); each value carries its axis's place (``--grid ...`` or the
+        sweep file's line)."""
         combos = itertools.product(*[axis.values for axis in self.axes])
-        return [list(self.fixed) + [Override(f"{p}={_text(v)}", axis.where)
-                                    for axis, v in zip(self.axes, combo) for p in axis.parameters]
+        return [tuple((p, Value(v, axis.where)) for axis, v in zip(self.axes, combo) for p in axis.parameters)
                 for combo in combos]
+
+    def texts(self, point) -> list[str]:
+        """The changes ``point`` (one of :meth:`changes`) as text, after the ``--set`` ones."""
+        return [str(o) for o in self.fixed] + [f"{p}={value_text(v.raw)}" for p, v in point]
 
     @property
     def parameters(self) -> list[str]:
         return [p for axis in self.axes for p in axis.parameters]
-
-
-def _text(value) -> str:
-    return value if isinstance(value, str) else repr(value)
 
 
 def parse_grid(texts: list[str]) -> tuple[Axis, ...]:
@@ -104,30 +108,25 @@ def _number(text: str) -> bool:
 def load_sweep_file(path: Path) -> Sweep:
     """A sweep file: ``scenario`` (relative to the file), ``grid`` (a list of one-key mappings
     ``"a.p,b.q": [values]``), optional ``input``, ``output``, ``description``."""
-    from .schema import _Mapping, _Sequence, read_yaml
-
     source = str(path)
     data, problems, _ = read_yaml(path, "sweep")
 
     def at(key):
-        return Location(source, data.lines.get(key) if isinstance(data, _Mapping) else None, key)
+        return Location(source, line_of(data, key), key)
 
-    if not isinstance(data, _Mapping):
+    if not isinstance(data, dict):
         raise ScenarioError([Problem(Location(source, 1, ""), "a sweep file is a mapping with 'scenario' and 'grid'")])
-    for key in data:
-        if key not in SWEEP_KEYS:
-            problems.append(Problem(at(key), f"unknown key{suggest(key, SWEEP_KEYS)}; valid keys: "
-                                             + ", ".join(SWEEP_KEYS)))
+    problems.extend(unknown_keys(data, SWEEP_KEYS, source))
     scenario = data.get("scenario")
     if not isinstance(scenario, str):
         problems.append(Problem(at("scenario"), "missing: the sweep must name its scenario file"))
     grid = data.get("grid")
     axes = []
-    if not isinstance(grid, _Sequence) or not grid:
+    if not isinstance(grid, list) or not grid:
         problems.append(Problem(at("grid"), "missing: a list of axes, e.g. '- line_a.length: [10 in, 100 in]'"))
     else:
         for i, item in enumerate(grid):
-            where = Location(source, grid.lines[i], f"grid[{i}]")
+            where = Location(source, line_of(grid, i), f"grid[{i}]")
             if not isinstance(item, dict) or len(item) != 1:
                 problems.append(Problem(where, "each axis is one mapping 'a.p[,b.q]: [values]'"))
                 continue
@@ -143,21 +142,30 @@ def load_sweep_file(path: Path) -> Sweep:
                  data.get("output", "cylinder.v"), data.get("description", ""))
 
 
-def check(sweep: Sweep, fmu_dir: Path | None, say: Callable[[str], None]) -> dict[str, str]:
-    """Load every point before running any, so that a wrong name or unit stops the sweep at once
-    (a value the FMU itself rejects fails only its point, when it runs); return the SI unit of
-    each grid parameter and of the output."""
-    from . import runner
+def check(sweep: Sweep, fmu_dir: Path | None, say: Callable[[str], None]):
+    """Make every point's system before running any, so that a wrong name or unit stops the sweep
+    at once (a value the FMU itself rejects fails only its point, when it runs).
 
-    runner.catalog(fmu_dir, say=say)  # builds the FMUs once, before the workers start
+    Returns
+    -------
+    systems : list of System
+        Each point's system, in the order of :meth:`Sweep.points`.
+    units : dict of str to str
+        The SI unit of each grid parameter and of the output.
+    """
+    from ..core import runner
+
+    base = runner.load(sweep.scenario, list(sweep.fixed), fmu_dir, say=say)  # builds the FMUs once
     problems: list[Problem] = []
     units: dict[str, str] = {}
-    for overrides in sweep.points():
+    systems = []
+    for point in sweep.changes():
         try:
-            system = runner.load(sweep.scenario, overrides, fmu_dir, build=False, say=say)
+            system = base.with_parameters(point)
         except ScenarioError as e:
             problems.extend(p for p in e.problems if p not in problems)
             continue
+        systems.append(system)
         for ref in sweep.parameters + [sweep.output]:
             instance, _, name = ref.partition(".")
             if instance in system.instances and name in system.instances[instance].type.variables:
@@ -166,26 +174,24 @@ def check(sweep: Sweep, fmu_dir: Path | None, say: Callable[[str], None]) -> dic
                 problems.append(Problem(Location("--output", None, ref), f"no variable {ref!r} in the scenario"))
     if problems:
         raise ScenarioError(list(dict.fromkeys(problems)))
-    return units
+    return systems, units
 
 
-def run_point(scenario: str, overrides: list[str], out: str, fmu_dir: str | None, input_ref: str,
-              output_ref: str) -> dict:
-    """Run one point into ``out`` and summarise it; never raises (a failure is a result)."""
-    from . import runner
-    from .output import subfolder
-    from .results import write_run
+def run_point(system, texts: list[str], out: str, input_ref: str, output_ref: str) -> dict:
+    """Run one point's ``system`` (its changes ``texts``) into ``out`` and summarise it; never
+    raises (a failure is a result)."""
+    from ..core import runner
+    from ..core.output import subfolder
+    from ..core.results import write_run
 
     started = time.perf_counter()
-    record = {"overrides": [str(o) for o in overrides], "out": out, "status": "ok", "error": ""}
+    record = {"overrides": list(texts), "out": out, "status": "ok", "error": ""}
     try:
-        system = runner.load(scenario, overrides, Path(fmu_dir) if fmu_dir else None, build=False,
-                             say=lambda message: None)
         system = system.recording([tuple(r.split(".", 1)) for r in (input_ref, output_ref)])
         prepared, result = runner.simulate(system, "fmu")
         with subfolder(Path(out)) as folder:
             write_run(folder, prepared, result, "fmu")
-        targets = [o.split("=", 1)[0].strip().split(".", 1) for o in overrides]  # INSTANCE.PARAM, not KEY
+        targets = [o.split("=", 1)[0].strip().split(".", 1) for o in texts]  # INSTANCE.PARAM, not KEY
         record["values"] = {f"{t[0]}.{t[1]}": system.instances[t[0]].parameters[t[1]] for t in targets
                             if len(t) == 2 and t[0] in system.instances and t[1] in system.instances[t[0]].parameters}
         record.update(summarise(system, result, input_ref, output_ref))
@@ -200,8 +206,8 @@ def run_point(scenario: str, overrides: list[str], out: str, fmu_dir: str | None
 def summarise(system, result, input_ref: str, output_ref: str) -> dict:
     """Figures of one run: steady value, first peak and overshoot for a step-like input; the
     strongest pulse-test resonance for a pulse; the linear theory's figures at the point."""
-    from . import identification
-    from .analysis import NotAServoSystem, servo_parts
+    from . import system_identification as identification
+    from .linear_models import NotAServoSystem, servo_parts
 
     t, u, y = result.time, result[input_ref], result[output_ref]
     figures = {}
@@ -249,19 +255,18 @@ def run_sweep(sweep: Sweep, out: Path, workers: int | None = None, scheduler: st
     points done."""
     from dask.distributed import as_completed
 
-    from .parallel import dask_client
+    from ..core.parallel import dask_client
 
-    units = check(sweep, fmu_dir, say)
+    systems, units = check(sweep, fmu_dir, say)
     points = sweep.points()
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    fmu = str(Path(fmu_dir).resolve()) if fmu_dir else os.environ.get("SERVO_FMU_DIR")
     with dask_client(workers, scheduler) as client:
         say(f"sweep: {len(points)} points on {len(client.scheduler_info()['workers'])} workers "
             f"({'cluster at ' + scheduler if scheduler else 'local'})")
-        futures = {client.submit(run_point, str(sweep.scenario), overrides, str(out / f"point-{k:03d}"), fmu,
-                                 sweep.input, sweep.output, pure=False, key=f"servo-point-{k}-{time.time_ns()}"): k
-                   for k, overrides in enumerate(points)}
+        futures = {client.submit(run_point, system, points[k], str(out / f"point-{k:03d}"), sweep.input,
+                                 sweep.output, pure=False, key=f"servo-point-{k}-{time.time_ns()}"): k
+                   for k, system in enumerate(systems)}
         records: list[dict | None] = [None] * len(points)
         for done, future in enumerate(as_completed(futures), start=1):
             k = futures[future]
@@ -310,7 +315,7 @@ def _axis_name(axis: Axis) -> str:
 def plot_sweep(path: Path, sweep: Sweep, records: list[dict], units: dict[str, str]) -> None:
     """The summary figures against the last axis, one curve per combination of the others
     (Figures 16-17 for a length x current grid): linear theory solid, co-simulation markers."""
-    from .results import LEGEND_OUTSIDE, display, pyplot
+    from ..core.results import LEGEND_OUTSIDE, display, pyplot
 
     plt = pyplot()
     last = sweep.axes[-1]

@@ -15,7 +15,7 @@ import numpy as np
 from models import CylinderParameters, LineParameters, ServovalveParameters
 from models import linear
 
-from .system import System
+from ..core.system import System
 
 
 class NotAServoSystem(ValueError):

@@ -19,7 +19,6 @@ pressures are gauge.
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,8 +27,7 @@ import numpy as np
 from models.constants import INCH
 
 from .response import oscillation
-from .output import TEMPORARY_PREFIX
-from .results import LEGEND_OUTSIDE, pyplot
+from ..core.results import LEGEND_OUTSIDE, pyplot
 
 
 
@@ -46,13 +44,8 @@ class Study:
 
 def run(study: Study, out: Path, fmu_dir: Path | None = None, backend: str = "fmu", say=print) -> dict:
     """Run the four methods, write ``line_study.json``, ``line_study.csv`` and ``line_study.png``."""
-    import tempfile
-
     from models import LineParameters
     from models.fdm import fdm_line
-    from models.linear import four_pole, inverse_laplace
-
-    from . import runner
 
     base = LineParameters(length=study.length, diameter=study.diameter, sections=study.sections)
     flow = study.inlet_velocity * base.area
@@ -61,28 +54,44 @@ def run(study: Study, out: Path, fmu_dir: Path | None = None, backend: str = "fm
         fdm = LineParameters(length=study.length, diameter=study.diameter, sections=study.fdm_sections)
         t, p, q = fdm_line(fdm, flow, 0.0, study.fdm_step, study.stop_time, order)
         curves[label] = {"t": t, "p_in": p[:, 0], "p_mid": p[:, p.shape[1] // 2], "q_out": q[:, -1]}
-    with tempfile.TemporaryDirectory(prefix=f"{TEMPORARY_PREFIX}{os.getpid()}-line-study-") as tmp:
-        for friction in ("steady", "unsteady"):
-            text = f"""\
-description: line study, {friction} friction
-stop_time: {study.stop_time} s
-components:
-  source: {{type: FlowSource, parameters: {{flow: {flow!r}}}}}
-  line:
-    type: Line
-    parameters: {{length: {study.length!r}, diameter: {study.diameter!r}, sections: {study.sections},
-                  friction: {friction}}}
-  end: {{type: PressureSource, parameters: {{pressure: 0}}}}
-connections:
-  - [source.port, line.a]
-  - [line.b, end.port]
-record: [source.port.p, line.p_mid, end.port.q]
-"""
-            path = Path(tmp) / f"line_{friction}.yaml"
-            path.write_text(text)
-            _, result = runner.simulate(runner.load(path, fmu_dir=fmu_dir, say=say), backend)
-            curves[f"MOC, {friction} friction (FMU)"] = {"t": result.time, "p_in": result["source.port.p"],
-                                                         "p_mid": result["line.p_mid"], "q_out": result["end.port.q"]}
+    for friction in ("steady", "unsteady"):
+        curves[f"MOC, {friction} friction (FMU)"] = _moc(study, flow, friction, fmu_dir, backend, say)
+    curves["exact laminar line"] = _exact(study, base, flow)
+    return _write(Path(out), study, base, flow, curves)
+
+
+def line_system(study: Study, flow: float, friction: str) -> dict:
+    """The co-simulated study as a scenario mapping: a flow source into the line, its far end
+    held at zero pressure."""
+    return {
+        "description": f"line study, {friction} friction",
+        "stop_time": study.stop_time,
+        "components": {
+            "source": {"type": "FlowSource", "parameters": {"flow": flow}},
+            "line": {"type": "Line", "parameters": {"length": study.length, "diameter": study.diameter,
+                                                    "sections": study.sections, "friction": friction}},
+            "end": {"type": "PressureSource", "parameters": {"pressure": 0}},
+        },
+        "connections": [["source.port", "line.a"], ["line.b", "end.port"]],
+        "record": ["source.port.p", "line.p_mid", "end.port.q"],
+    }
+
+
+def _moc(study: Study, flow: float, friction: str, fmu_dir, backend: str, say) -> dict:
+    """The Line FMU's response (method of characteristics) with ``friction``."""
+    from ..core import runner
+
+    system = runner.from_mapping(line_system(study, flow, friction), f"line study ({friction} friction)", fmu_dir,
+                                 say=say)
+    _, result = runner.simulate(system, backend)
+    return {"t": result.time, "p_in": result["source.port.p"], "p_mid": result["line.p_mid"],
+            "q_out": result["end.port.q"]}
+
+
+def _exact(study: Study, base, flow: float) -> dict:
+    """The exact laminar line (four-pole, numerically inverted Laplace transform)."""
+    from models import LineParameters
+    from models.linear import four_pole, inverse_laplace
 
     def transfer(s, what):
         t_full = four_pole(base, s, "laminar")
@@ -100,8 +109,12 @@ record: [source.port.p, line.p_mid, end.port.q]
         t, y = inverse_laplace(lambda s, w=what: transfer(s, w), study.stop_time, 2**16)
         keep = t <= study.stop_time
         exact["t"], exact[what] = t[keep], y[keep]
-    curves["exact laminar line"] = exact
+    return exact
 
+
+def _write(work: Path, study: Study, base, flow: float, curves: dict) -> dict:
+    """Each method's oscillation and error against the exact line, into the result files."""
+    exact = curves["exact laminar line"]
     rows = []
     ref_peak = float(np.max(np.abs(exact["p_in"])))
     for label, c in curves.items():
@@ -117,7 +130,6 @@ record: [source.port.p, line.p_mid, end.port.q]
                       "moc_sections": study.sections, "fdm_sections": study.fdm_sections, "fdm_step_s": study.fdm_step,
                       "stop_time_s": study.stop_time, "c0_over_4L_hz": base.wave_speed / (4 * study.length)},
             "methods": rows}
-    work = Path(out)
     work.mkdir(parents=True, exist_ok=True)
     (work / "line_study.json").write_text(json.dumps(data, indent=2) + "\n")
     with open(work / "line_study.csv", "w") as f:

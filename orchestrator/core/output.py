@@ -263,7 +263,7 @@ def check_target(target: Path, option: str = "--out") -> Path:
 def claim(target: Path, command: str, option: str = "--out") -> ResultFolder:
     """Claim ``target`` for a result of ``command``: check it, clean up after killed runs and
     create the hidden folder the result is written into; raise a located
-    :class:`~orchestrator.errors.ScenarioError` (exit 2) if that cannot be done."""
+    :class:`~orchestrator.core.errors.ScenarioError` (exit 2) if that cannot be done."""
     shown = Path(target)
     target = check_target(target, option)
     created = []

@@ -1,8 +1,8 @@
 """The master's contracts: what a backend and the instances it makes must offer.
 
-Two backends implement them: :class:`~orchestrator.fmu_backend.FmuBackend` (the FMUs through
-FMPy) and :class:`~orchestrator.inprocess.InProcessBackend` (the same ``models`` classes called
-directly). :mod:`orchestrator.master` uses nothing else of either.
+Two backends implement them: :class:`~orchestrator.core.fmu_backend.FmuBackend` (the FMUs through
+FMPy) and :class:`~orchestrator.core.inprocess.InProcessBackend` (the same ``models`` classes called
+directly). :mod:`orchestrator.core.master` uses nothing else of either.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ class ComponentInstance(Protocol):
         """A calculated parameter's value (a line's ``wave_travel_time``, ``communication_step``)."""
 
     def initialize(self) -> None:
-        """Leave initialisation mode (:class:`~orchestrator.errors.InitializationFailed` if a
+        """Leave initialisation mode (:class:`~orchestrator.core.errors.InitializationFailed` if a
         parameter is rejected)."""
 
     def handles(self, names: Sequence[str]) -> Any:
@@ -48,7 +48,7 @@ class ComponentInstance(Protocol):
         """Set the variables of ``handles`` to ``values``."""
 
     def do_step(self, t: float, h: float) -> None:
-        """Step from ``t`` by ``h`` [s] (:class:`~orchestrator.errors.SimulationError` if refused)."""
+        """Step from ``t`` by ``h`` [s] (:class:`~orchestrator.core.errors.SimulationError` if refused)."""
 
     def close(self) -> None:
         """Terminate and free the instance (safe after any failure)."""

@@ -1,6 +1,6 @@
 """Running component instances in-process from ``models``, with the FMUs' interface.
 
-The same master and the same coupling as :mod:`orchestrator.fmu_backend`, without FMI: each
+The same master and the same coupling as :mod:`orchestrator.core.fmu_backend`, without FMI: each
 instance is the ``models`` component of the same name, its variables found by the same names.
 It exists to show that the FMI layer adds nothing (a test runs a scenario both ways and
 compares), and as the reference the benchmark measures the FMI cost against.

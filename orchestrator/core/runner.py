@@ -1,7 +1,9 @@
 """Scenario to results in one call: what ``orchestrate run`` does, for the CLI, tests and analyses.
 
     system = load("scenarios/pulse_test.yaml", overrides=["line_a.length=100 in"])
-    prepared, result = simulate(system, FmuBackend())
+    prepared, result = simulate(system)
+    longer = system.with_parameters({"line_a.length": "200 in", "line_b.length": 5.08})
+    built = from_mapping({"stop_time": 0.1, "components": {...}, "connections": [...]}, "my study")
 
 :func:`load` builds the FMUs first if they are missing or older than the sources.
 """
@@ -15,7 +17,7 @@ from typing import Callable
 from .backend import Backend
 from .catalog import Catalog
 from .master import Prepared, Result, prepare, run
-from .schema import load_scenario
+from .schema import load_scenario, scenario_from_mapping
 from .system import System, resolve
 
 FMU_DIR_VARIABLE = "SERVO_FMU_DIR"
@@ -42,9 +44,17 @@ def catalog(fmu_dir: Path | None = None, build: bool = True, say: Callable[[str]
 
 def load(path: str | Path, overrides: list[str] = (), fmu_dir: Path | None = None, build: bool = True,
          say: Callable[[str], None] = print) -> System:
-    """Load, check and resolve a scenario; raise :class:`~orchestrator.errors.ScenarioError`."""
+    """Load, check and resolve a scenario; raise :class:`~orchestrator.core.errors.ScenarioError`."""
     scenario = load_scenario(path, list(overrides))
     return resolve(scenario, catalog(fmu_dir, build, say))
+
+
+def from_mapping(data, source: str = "<scenario>", fmu_dir: Path | None = None, build: bool = True,
+                 say: Callable[[str], None] = print) -> System:
+    """A system from a mapping with a scenario file's keys and values (numbers in SI, or quantities
+    such as ``"10 in"``), checked as a file is; ``source`` names it in the messages. Raise
+    :class:`~orchestrator.core.errors.ScenarioError`."""
+    return resolve(scenario_from_mapping(data, source), catalog(fmu_dir, build, say))
 
 
 def backend(name: str = "fmu") -> Backend:

@@ -100,7 +100,7 @@ class Result:
     n_steps: int
     rows: int = 0
     streamed_to: object = None
-    """The ``results.csv`` the rows were written to as they came (:class:`~orchestrator.recording.CsvRecorder`)."""
+    """The ``results.csv`` the rows were written to as they came (:class:`~orchestrator.core.recording.CsvRecorder`)."""
     output_every: int = 1
     warnings: list[str] = field(default_factory=list)
     """The set-up's warnings and those the components logged (a pressure below vacuum)."""
@@ -273,9 +273,9 @@ def run(prepared: Prepared, progress: Callable[[float, float], None] | None = No
     """Co-simulate ``prepared`` from its start to its stop time; raise :class:`SimulationError`.
 
     ``progress(done, total)`` gets the simulated time done and the whole [s] every few hundred
-    steps; ``recorder`` (default: :class:`~orchestrator.recording.MemoryRecorder`) takes the
+    steps; ``recorder`` (default: :class:`~orchestrator.core.recording.MemoryRecorder`) takes the
     recorded rows. A SIGINT or SIGTERM ends the run between two steps
-    (:class:`~orchestrator.interrupt.Interrupted`, with the time reached).
+    (:class:`~orchestrator.core.interrupt.Interrupted`, with the time reached).
     """
     system = prepared.system
     inst = prepared.instances

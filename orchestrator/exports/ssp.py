@@ -34,10 +34,10 @@ from pathlib import Path
 from typing import Callable
 from xml.etree import ElementTree as ET
 
-from .errors import Location, Problem, ScenarioError
-from .master import prepare
-from .output import TOOL, alive
-from .system import System
+from ..core.errors import Location, Problem, ScenarioError
+from ..core.master import prepare
+from ..core.output import TOOL, alive
+from ..core.system import System
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -95,7 +95,7 @@ def resolved_parameters(system: System) -> tuple[float, dict[str, dict]]:
     The set-up runs in-process (the models the FMUs wrap, with the same checks), so a scenario
     the FMUs would reject fails here with the same located errors.
     """
-    from .runner import backend
+    from ..core.runner import backend
 
     prepared = prepare(system, backend("in-process"))
     try:

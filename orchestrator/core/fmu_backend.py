@@ -2,7 +2,7 @@
 
 The master talks to an instance through a small interface (``set_parameters``, ``calculated``,
 ``initialize``, ``handles``, ``get``, ``set``, ``do_step``, ``close``), which
-:mod:`orchestrator.inprocess` implements as well. Here each call is one FMI call; the per-step
+:mod:`orchestrator.core.inprocess` implements as well. Here each call is one FMI call; the per-step
 ones (``get``, ``set``, ``do_step``) go straight to FMPy's ctypes functions with buffers made
 once, because the master makes about fifteen of them per step.
 

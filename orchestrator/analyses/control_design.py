@@ -3,7 +3,7 @@ and the existence conditions of the VSS sliding plane (thesis Chapter III "Contr
 Chapter IV "Control", Table I, Tables X-XI, eq 89-90).
 
 The numerics here are plain functions of arrays (tested against analytic cases); the functions
-that run co-simulations take a resolved :class:`~orchestrator.system.System` whose controller
+that run co-simulations take a resolved :class:`~orchestrator.core.system.System` whose controller
 is found by its interface (inputs ``reference`` and ``measurement``, output ``current``).
 """
 
@@ -16,7 +16,7 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import Location, Problem, ScenarioError
+from ..core.errors import Location, Problem, ScenarioError
 from .response import ise, metrics
 
 GAINS = ("Kp", "Ki", "Kd")
@@ -191,15 +191,6 @@ def find_loop(system, controller: str | None = None, where: str = "--controller"
     return Loop(controller, drivers[(controller, "reference")], drivers[(controller, "measurement")])
 
 
-def with_parameters(system, changes: dict[tuple[str, str], object]):
-    """The same system with some instance parameters changed (SI values)."""
-    instances = dict(system.instances)
-    for (name, pname), value in changes.items():
-        inst = instances[name]
-        instances[name] = dataclasses.replace(inst, parameters={**inst.parameters, pname: value})
-    return dataclasses.replace(system, instances=instances)
-
-
 @dataclass
 class Evaluation:
     """One closed-loop co-simulation and its figures."""
@@ -215,14 +206,14 @@ def evaluate(system, loop: Loop, changes: dict[tuple[str, str], object], backend
              keep: bool = False) -> Evaluation:
     """Run ``system`` with ``changes`` and measure the loop; a failed run is an evaluation with
     status ``failed`` (its ISE is infinite), never an exception."""
-    from . import runner
-    from .errors import SimulationError
+    from ..core import runner
+    from ..core.errors import SimulationError
 
     gains = {p: float(v) for (i, p), v in changes.items() if i == loop.controller}
-    run = with_parameters(system, changes).recording([loop.reference, loop.measurement, loop.current])
     try:
+        run = system.with_parameters(changes).recording([loop.reference, loop.measurement, loop.current])
         _, result = runner.simulate(run, backend)
-    except SimulationError as e:
+    except (SimulationError, ScenarioError) as e:  # a gain outside the model description's bounds too
         return Evaluation(gains, {"ise": math.inf}, "failed", " | ".join(str(e).splitlines()))
     t = result.time
     r, y, u = (result[".".join(ref)] for ref in (loop.reference, loop.measurement, loop.current))
@@ -236,30 +227,35 @@ def evaluate(system, loop: Loop, changes: dict[tuple[str, str], object], backend
 def open_loop_step(system, loop: Loop, current: float, backend: str = "fmu"):
     """The open-loop response to a ``current`` step at the start: the controller with zero gains
     and ``current`` as its offset (so nothing else in the scenario changes)."""
-    from . import runner
+    from ..core import runner
 
     changes = {(loop.controller, g): 0.0 for g in GAINS}
     changes[(loop.controller, "offset")] = current
-    run = with_parameters(system, changes).recording([loop.measurement, loop.current])
+    run = system.with_parameters(changes).recording([loop.measurement, loop.current])
     _, result = runner.simulate(run, backend)
     return result.time, result[".".join(loop.measurement)]
 
 
-def evaluate_task(scenario: str, overrides: list[str], fmu_dir: str | None, controller: str,
-                  gains: dict[str, float], backend: str = "fmu") -> Evaluation:
-    """One evaluation in a worker process, the scenario loaded there; never raises (a failure
+@dataclass(frozen=True)
+class EvaluationTask:
+    """One evaluation of a gain set, for a worker process: ``task(gains)`` runs ``system`` (sent
+    to the worker whole, resolved) with the controller's gains changed; never raises (a failure
     is a failed evaluation)."""
-    from pathlib import Path
 
-    from . import runner
+    system: object
+    controller: str
+    backend: str = "fmu"
 
-    try:
-        system = runner.load(scenario, overrides, Path(fmu_dir) if fmu_dir else None, build=False,
-                             say=lambda message: None)
-        loop = find_loop(system, controller)
-        return evaluate(system, loop, {(controller, g): v for g, v in gains.items()}, backend)
-    except Exception as e:  # noqa: BLE001 - reported as the evaluation's error
-        return Evaluation(dict(gains), {"ise": math.inf}, "failed", " | ".join(str(e).splitlines()))
+    @classmethod
+    def of(cls, system, controller: str, backend: str = "fmu") -> "EvaluationTask":
+        return cls(system, controller, backend)
+
+    def __call__(self, gains: dict[str, float]) -> Evaluation:
+        try:
+            loop = find_loop(self.system, self.controller)
+            return evaluate(self.system, loop, {(self.controller, g): v for g, v in gains.items()}, self.backend)
+        except Exception as e:  # noqa: BLE001 - reported as the evaluation's error
+            return Evaluation(dict(gains), {"ise": math.inf}, "failed", " | ".join(str(e).splitlines()))
 
 
 Batch = Callable[[list[dict[str, float]]], list[Evaluation]]
@@ -300,10 +296,6 @@ def tune(system, loop: Loop, method: str, step_current: float, start: dict[str, 
     grid of ``SEED_FACTORS`` around the start from whose best Powell then starts) go through
     ``batch`` (default: one after the other, here).
     """
-    from itertools import product
-
-    from scipy.optimize import minimize
-
     def serial(gain_sets):
         return [evaluate(system, loop, {(loop.controller, g): v for g, v in gains.items()}, backend)
                 for gains in gain_sets]
@@ -321,16 +313,38 @@ def tune(system, loop: Loop, method: str, step_current: float, start: dict[str, 
     free = [g for g in GAINS if g in params]
     seeds: list[Evaluation] = []
     if seed_grid:
-        base = {g: x0[g] or zn["PID"].gains[g] for g in free}
-        seeds = run_batch([{**x0, **{g: f * base[g] for g, f in zip(free, factors)}}
-                           for factors in product(SEED_FACTORS, repeat=len(free))])
+        seeds = run_batch([{**x0, **gains} for gains in _seed_grid(x0, zn["PID"].gains, free)])
         if progress is not None:
             for ev in seeds:
                 progress(ev)
         ok = [e for e in seeds if e.status == "ok"]
         if ok:
             x0 = dict(min(ok, key=lambda e: e.figures["ise"]).gains)
-    scale = np.array([abs(x0[g]) or abs(zn["PID"].gains[g]) or 1.0 for g in free])
+    history, message = _powell(lambda gains: evaluate(system, loop, {(loop.controller, g): v
+                                                                     for g, v in gains.items()}, backend),
+                               x0, zn["PID"].gains, free, ftol, max_evaluations, progress)
+    ok = [e for e in history if e.status == "ok"]
+    best = min(ok, key=lambda e: e.figures["ise"]) if ok else None
+    return Tuning(reaction, step_current, zn, history[0], history, best, message, seeds)
+
+
+def _seed_grid(x0: dict[str, float], zn_pid: dict[str, float], free: list[str]) -> list[dict[str, float]]:
+    """The free gains at every combination of :data:`SEED_FACTORS` times their start (Ziegler-Nichols'
+    PID gain where the start is zero)."""
+    from itertools import product
+
+    base = {g: x0[g] or zn_pid[g] for g in free}
+    return [{g: f * base[g] for g, f in zip(free, factors)} for factors in product(SEED_FACTORS, repeat=len(free))]
+
+
+def _powell(run: Callable[[dict[str, float]], Evaluation], x0: dict[str, float], zn_pid: dict[str, float],
+            free: list[str], ftol: float, max_evaluations: int,
+            progress: Callable[[Evaluation], None] | None) -> tuple[list[Evaluation], str]:
+    """Powell's minimisation of the ISE over the ``free`` gains from ``x0``, scaled by their start
+    (Ziegler-Nichols' where it is zero); every evaluation in order, and scipy's message."""
+    from scipy.optimize import minimize
+
+    scale = np.array([abs(x0[g]) or abs(zn_pid[g]) or 1.0 for g in free])
     history: list[Evaluation] = []
     cache: dict[tuple, float] = {}
     worst = [0.0]
@@ -340,7 +354,7 @@ def tune(system, loop: Loop, method: str, step_current: float, start: dict[str, 
         key = tuple(gains.values())
         if key in cache:
             return cache[key]
-        ev = evaluate(system, loop, {(loop.controller, g): v for g, v in gains.items()}, backend)
+        ev = run(gains)
         history.append(ev)
         if progress is not None:
             progress(ev)
@@ -356,9 +370,7 @@ def tune(system, loop: Loop, method: str, step_current: float, start: dict[str, 
     cost(x_start)
     found = minimize(cost, x_start, method="Powell",
                      options={"ftol": ftol, "xtol": 1e-3, "maxfev": max_evaluations, "disp": False})
-    ok = [e for e in history if e.status == "ok"]
-    best = min(ok, key=lambda e: e.figures["ise"]) if ok else None
-    return Tuning(reaction, step_current, zn, history[0], history, best, str(found.message), seeds)
+    return history, str(found.message)
 
 
 def vss_conditions(params: dict, numerator: list[float], denominator: list[float]) -> list[Condition]:

@@ -15,13 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import control
-from .results import LEGEND_OUTSIDE, display, pyplot, title, write_run
+from . import control_design as control
+from ..core.results import LEGEND_OUTSIDE, display, pyplot, title, write_run
 
 
 def write(out: Path, system, loop: control.Loop, conditions, numerator, denominator, source: str, note: str,
           backend: str = "fmu") -> dict:
-    from . import runner
+    from ..core import runner
 
     c = loop.controller
     system = system.recording([(c, "error"), (c, "x2"), (c, "x3"), (c, "sigma"), loop.current, loop.measurement])

@@ -15,7 +15,7 @@ A comparison file names the cases::
 Scenario paths are relative to the file. A case with a controller is measured against the
 reference its controller gets; a case without one (the open loop) against ``reference``, held
 from the start. Results: ``compare.csv`` and ``compare.json`` (the metrics of
-:func:`orchestrator.response.metrics` per case), ``compare.png`` (response and current of every
+:func:`orchestrator.analyses.response.metrics` per case), ``compare.png`` (response and current of every
 case), and each case's run in ``<case>/`` (results.csv, run.json, plot.png).
 """
 
@@ -30,10 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import control, response
-from .errors import Location, Problem, ScenarioError
-from .results import LEGEND_OUTSIDE, display, pyplot, write_run
-from .schema import _Mapping, read_yaml, suggest
+from . import control_design as control, response
+from ..core.errors import Location, Problem, ScenarioError
+from ..core.results import LEGEND_OUTSIDE, display, pyplot, write_run
+from ..core.reading import line_of, read_yaml, unknown_keys
+from ..core.schema import Value, value_text
 
 KEYS = ("description", "variable", "current", "reference", "cases")
 CASE_KEYS = ("scenario", "set")
@@ -47,8 +48,14 @@ METRIC_UNITS = {"delay": "s", "rise_time": "s", "overshoot": "%", "settling_time
 class Case:
     label: str
     scenario: Path
-    overrides: tuple[str, ...]
+    changes: tuple[tuple[str, Value], ...]
+    """The case's ``set:``, ``(INSTANCE.PARAM, Value)`` pairs with their lines in the file."""
     where: Location
+
+    @property
+    def overrides(self) -> list[str]:
+        """The changes as text: ``["controller.boundary_layer=0.5 mm/s"]``."""
+        return [f"{target}={value_text(value.raw)}" for target, value in self.changes]
 
 
 @dataclass(frozen=True)
@@ -66,30 +73,25 @@ def load(path: Path) -> Comparison:
     """Read a comparison file; raise :class:`ScenarioError` with every problem."""
     source = str(path)
     data, problems, _ = read_yaml(path, "comparison")
-    if not isinstance(data, _Mapping):
+    if not isinstance(data, dict):
         raise ScenarioError([Problem(Location(source, 1, ""), "a comparison file is a mapping with 'cases'")])
 
     def at(mapping, key, prefix=""):
-        return Location(source, mapping.lines.get(key), prefix + key)
+        return Location(source, line_of(mapping, key), prefix + key)
 
-    for key in data:
-        if key not in KEYS:
-            problems.append(Problem(at(data, key), f"unknown key{suggest(key, KEYS)}; valid keys: {', '.join(KEYS)}"))
+    problems.extend(unknown_keys(data, KEYS, source))
     cases = []
     raw = data.get("cases")
-    if not isinstance(raw, _Mapping) or not raw:
+    if not isinstance(raw, dict) or not raw:
         problems.append(Problem(at(data, "cases"), "missing: a mapping of case names to {scenario: FILE, set: {...}}"))
         raw = {}
     for label, spec in raw.items():
         where = at(raw, str(label), "cases.")
-        if not isinstance(spec, _Mapping) or not isinstance(spec.get("scenario"), str):
+        if not isinstance(spec, dict) or not isinstance(spec.get("scenario"), str):
             problems.append(Problem(where, "each case is {scenario: FILE} with an optional "
                                            "set: {INSTANCE.PARAM: VALUE}"))
             continue
-        for key in spec:
-            if key not in CASE_KEYS:
-                problems.append(Problem(at(spec, key, f"cases.{label}."), f"unknown key{suggest(key, CASE_KEYS)}; "
-                                                                          f"valid keys: {', '.join(CASE_KEYS)}"))
+        problems.extend(unknown_keys(spec, CASE_KEYS, source, f"cases.{label}."))
         sets = spec.get("set") or {}
         if not isinstance(sets, dict):
             problems.append(Problem(at(spec, "set", f"cases.{label}."), "a mapping INSTANCE.PARAM: VALUE"))
@@ -98,7 +100,8 @@ def load(path: Path) -> Comparison:
         if not scenario.is_file():
             problems.append(Problem(at(spec, "scenario", f"cases.{label}."), f"no scenario file {spec['scenario']!r} "
                                                                               f"(relative to {path.parent})"))
-        cases.append(Case(str(label), scenario, tuple(f"{k}={v}" for k, v in sets.items()), where))
+        changes = tuple((str(k), Value(v, at(sets, k, f"cases.{label}.set."))) for k, v in sets.items())
+        cases.append(Case(str(label), scenario, changes, where))
     for key in ("variable", "current"):
         if key in data and not (isinstance(data[key], str) and data[key].count(".") >= 1):
             problems.append(Problem(at(data, key), f"{key} is INSTANCE.VARIABLE, e.g. cylinder.v"))
@@ -117,24 +120,10 @@ def _ref(text: str) -> tuple[str, str]:
 def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend: str = "fmu",
         say=print) -> list[dict]:
     """Run every case (all are loaded and checked first) and write the comparison into ``out``."""
-    from . import runner
-    from .units import Unit, UnitProblem, to_si
+    from ..core import runner
+    from ..core.units import Unit, UnitProblem, to_si
 
-    systems, problems = {}, []
-    for case in comparison.cases:
-        try:
-            system = runner.load(case.scenario, list(case.overrides), fmu_dir, say=say)
-        except ScenarioError as e:
-            problems.extend(Problem(p.where, f"(case {case.label!r}) {p.message}") for p in e.problems)
-            continue
-        for key, text in (("variable", comparison.variable), ("current", comparison.current)):
-            i, v = _ref(text)
-            if i not in system.instances or v not in system.instances[i].type.variables:
-                problems.append(Problem(Location(str(comparison.path), None, key),
-                                        f"case {case.label!r}: no variable {text!r} in {case.scenario.name}"))
-        systems[case.label] = system
-    if problems:
-        raise ScenarioError(problems)
+    systems = _systems(comparison, fmu_dir, say)
     loops = {label: control.find_loop(system) if control.controllers(system) else None
              for label, system in systems.items()}
     unit_obj = _unit_of(systems, comparison.variable) or Unit("1")
@@ -145,7 +134,6 @@ def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend:
             fixed_reference = to_si(comparison.reference, unit_obj)
         except UnitProblem as e:
             raise ScenarioError([Problem(comparison.reference_where, str(e))]) from None
-
     rows, curves = [], {}
     for case in comparison.cases:
         system, loop = systems[case.label], loops[case.label]
@@ -173,7 +161,34 @@ def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend:
                      **{k: _clean(figures.get(k)) for k in METRICS}})
         curves[case.label] = (t, r, y, u, result, prepared)
         say(f"  {case.label}: done ({result.n_steps} steps, {result.wall_time:.2f} s)")
-    work = Path(out)
+    _write(Path(out), comparison, rows, curves, unit, backend)
+    return rows
+
+
+def _systems(comparison: Comparison, fmu_dir: Path | None, say) -> dict:
+    """Every case's system, with its changes; every problem of every case at once."""
+    from ..core import runner
+
+    systems, problems = {}, []
+    for case in comparison.cases:
+        try:
+            system = runner.load(case.scenario, (), fmu_dir, say=say).with_parameters(case.changes)
+        except ScenarioError as e:
+            problems.extend(Problem(p.where, f"(case {case.label!r}) {p.message}") for p in e.problems)
+            continue
+        for key, text in (("variable", comparison.variable), ("current", comparison.current)):
+            i, v = _ref(text)
+            if i not in system.instances or v not in system.instances[i].type.variables:
+                problems.append(Problem(Location(str(comparison.path), None, key),
+                                        f"case {case.label!r}: no variable {text!r} in {case.scenario.name}"))
+        systems[case.label] = system
+    if problems:
+        raise ScenarioError(problems)
+    return systems
+
+
+def _write(work: Path, comparison: Comparison, rows: list[dict], curves: dict, unit: str, backend: str) -> None:
+    """Each case's run in its folder, ``compare.csv``, ``compare.json`` and ``compare.png``."""
     work.mkdir(parents=True, exist_ok=True)
     used: set[str] = set()
     for case in comparison.cases:
@@ -195,7 +210,6 @@ def run(comparison: Comparison, out: Path, fmu_dir: Path | None = None, backend:
         "settling_band": response.SETTLING_BAND, "delay_fraction": response.DELAY_FRACTION,
         "steady_fraction": response.STEADY_FRACTION, "cases": rows}, indent=2) + "\n")
     _plot(work / "compare.png", comparison, curves, rows, unit)
-    return rows
 
 
 def _unit_of(systems, ref):

@@ -27,12 +27,12 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from . import identification as ident
-from . import runner
-from .analysis import NotAServoSystem, servo_parts
-from .errors import Location, Problem, ScenarioError
-from .results import LEGEND_OUTSIDE, display, pyplot, title, write_run
-from .system import System
+from . import system_identification as ident
+from ..core import runner
+from .linear_models import NotAServoSystem, servo_parts
+from ..core.errors import Location, Problem, ScenarioError
+from ..core.results import LEGEND_OUTSIDE, display, pyplot, title, write_run
+from ..core.system import System
 
 LINEAR_OUTPUTS = {"v": "velocity", "x": "position"}
 

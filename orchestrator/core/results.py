@@ -2,14 +2,14 @@
 
 - ``results.csv``: first column ``time`` [s], then one column per recorded variable named
   ``<instance>.<variable>``, in SI; the units are in ``run.json``. ``orchestrate run`` streams it
-  as the rows come (:class:`~orchestrator.recording.CsvRecorder`), analyses write it at the end.
+  as the rows come (:class:`~orchestrator.core.recording.CsvRecorder`), analyses write it at the end.
 - ``run.json``: the scenario, every instance's parameters as set (SI), the step, each line's
   sections and wave-speed deviation, the recording interval, the number of steps, the warnings,
   the wall time and package versions.
 - ``plot.png``: the recorded variables, one panel per quantity, in engineering units; pressures
   are gauge (0 = atmospheric); the title says the resolved parameters, ``--set`` included.
 
-The folder is claimed and put in place by :mod:`orchestrator.output`, so a failed run never
+The folder is claimed and put in place by :mod:`orchestrator.core.output`, so a failed run never
 leaves a folder that looks finished and never touches what it did not write.
 """
 
@@ -175,7 +175,7 @@ def plot(path: Path, result: Result, title_text: str) -> None:
 def write_run(folder: Path, prepared: Prepared, result: Result, backend: str,
               extra: Callable[[Path], None] | None = None) -> Path:
     """Write the three result files into ``folder`` (made if missing; a claimed result folder,
-    :mod:`orchestrator.output`), ``results.csv`` unless the run streamed it there, and whatever
+    :mod:`orchestrator.core.output`), ``results.csv`` unless the run streamed it there, and whatever
     ``extra`` writes (an analysis's files); return ``folder``."""
     folder = Path(folder)
     folder.mkdir(exist_ok=True)

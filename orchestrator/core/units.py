@@ -198,6 +198,14 @@ def to_si(value: Any, unit: Unit) -> float:
         return bounded(value, value)
     if not isinstance(value, str):
         raise UnitProblem(f"{short_repr(value)} is not a number or a quantity such as '10 in'")
+    return _text_to_si(value, unit)
+
+
+@functools.lru_cache(maxsize=4096)
+def _text_to_si(value: str, unit: Unit) -> float:
+    """:func:`to_si` of a quantity as text; remembered, since a system changed by
+    :meth:`~orchestrator.core.system.System.with_parameters` converts its texts again (a
+    :class:`UnitProblem` is raised each time, not remembered)."""
     check_quantity(value.strip())
     import pint
 

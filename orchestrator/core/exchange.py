@@ -1,6 +1,6 @@
 """The master's exchange plan: which values move where at each communication point.
 
-The system's links are grouped in stages (:attr:`orchestrator.system.System.stages`); a stage's
+The system's links are grouped in stages (:attr:`orchestrator.core.system.System.stages`); a stage's
 reads all happen before its writes, so a stage is a Jacobi exchange and the stages run in an
 order that lets feed-through values settle. The plan is made once before the run; the master's
 per-step loop only follows it.

@@ -6,7 +6,7 @@ For tools that cannot wire TLM ports by hand: FMPy's container FMU (``fmpy.conta
 a compiled FMI 2.0 co-simulation FMU that runs nested FMUs) holds every component FMU, the
 connections, and the master's step as its fixed internal step. At each internal step it steps
 every component from the values set at the previous communication point and only then carries
-the outputs over: the Jacobi exchange of :mod:`orchestrator.master`, exact with TLM coupling.
+the outputs over: the Jacobi exchange of :mod:`orchestrator.core.master`, exact with TLM coupling.
 When initialisation ends it carries the values over once, in the order given: the connections
 are listed in the master's initialisation order (C-type components first, then each component
 after those that feed it), so each component's start outputs are read after its inputs were
@@ -20,7 +20,7 @@ others).
 
 The container cannot feed an output through within a step: a system with a one-section line or
 a volume (whose waves pass from one port to the other at the same instant) is exported with a
-warning, as for SSP (:mod:`orchestrator.ssp`).
+warning, as for SSP (:mod:`orchestrator.exports.ssp`).
 """
 
 from __future__ import annotations
@@ -36,10 +36,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from .master import initialisation_order
-from .output import TEMPORARY_PREFIX, TOOL
+from ..core.master import initialisation_order
+from ..core.output import TEMPORARY_PREFIX, TOOL
 from .ssp import MARKER_NAME, checked_output, feedthrough_warnings, literal, resolved_parameters, write_atomically
-from .system import System
+from ..core.system import System
 
 _CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}
 """FMI 2 type -> the container's name for it (connections)."""

@@ -1,0 +1,417 @@
+"""The scenario file: its schema, in one place, and loading with every problem located.
+
+A scenario is YAML (read with PyYAML's safe loader only)::
+
+    description: Appendix H pulse test, 10-inch lines      # optional
+    stop_time: 1 s                                         # required, > 0
+    start_time: 0 s                                        # optional (default 0)
+    step: auto                                             # or a time, e.g. "57 us"
+    components:                                            # instance name -> component
+      valve:
+        type: Servovalve                                   # an FMU in build/fmus
+        parameters: {supply_pressure: 500 psi}             # values with units, or SI numbers
+      line_a: {type: Line, parameters: {length: 10 in}}
+      ...
+    connections:                                           # pairs of ports or signals
+      - [signal.y, valve.i]                                # output -> input
+      - [valve.A, line_a.a]                                # a Q-type and a C-type port
+    record: [valve.i, cylinder.v, cylinder.x]              # optional; default: see system.py
+    output_interval: 1 ms                                  # optional: record every n-th step
+    max_steps: 5000000                                     # optional: the longest run allowed
+    plant: {numerator: [1.45e6], denominator: [1, 35, 4.69e5]}  # optional: for vss-check
+
+Unknown keys are errors (with the valid ones and a guess), so a typo never passes silently.
+``--set KEY=VALUE`` changes a top-level setting (``stop_time``, ``step``, ``output_interval``,
+``max_steps``, ``start_time``), ``--set INSTANCE.PARAM=VALUE`` a parameter.
+
+A scenario comes from a file (:func:`load_scenario`), from YAML text (:func:`scenario_from_text`)
+or from a mapping built in Python (:func:`scenario_from_mapping`), all checked alike; a checked
+scenario with some values changed is :meth:`Scenario.with_changes` (numbers in SI or quantities
+such as ``"10 in"``, never text parsed again). Reading is bounded in time and memory whatever the
+file holds (:mod:`orchestrator.core.reading`); a description is at most :data:`MAX_DESCRIPTION`
+characters.
+This module checks structure and types; :mod:`orchestrator.core.system` checks the contents against
+the component types (names, ports, units, connectivity). Both report through
+:class:`~orchestrator.core.errors.ScenarioError`, all problems at once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .errors import Location, Problem, ScenarioError
+from .reading import choices_text, line_of, parse_yaml, read_yaml, suggest, unknown_keys
+
+TOP_LEVEL_KEYS = ("description", "start_time", "stop_time", "step", "output_interval", "max_steps", "components",
+                  "connections", "record", "plant")
+SETTABLE_KEYS = ("start_time", "stop_time", "step", "output_interval", "max_steps")
+"""Top-level keys ``--set KEY=VALUE`` may change."""
+COMPONENT_KEYS = ("type", "parameters", "description")
+DEFAULT_MAX_STEPS = 5_000_000
+"""The longest run (in communication steps) a scenario takes unless it says ``max_steps``:
+about ten minutes of the servo system through the FMUs."""
+MAX_DESCRIPTION = 2000
+
+
+class Override(str):
+    """An ``INSTANCE.PARAM=VALUE`` (or ``KEY=VALUE``) change as text, with where it was given
+    (``--set``, a ``--grid`` axis, a sweep or comparison file's line)."""
+
+    where: Location
+
+    def __new__(cls, text: str, where: Location | None = None) -> "Override":
+        obj = super().__new__(cls, text)
+        obj.where = where if where is not None else Location("--set", None, str(text))
+        return obj
+
+    def __reduce__(self):
+        return (Override, (str(self), self.where))
+
+
+@dataclass(frozen=True)
+class Value:
+    """A value as written (a number, or a string such as ``"10 in"``), with where it was."""
+
+    raw: Any
+    where: Location
+
+
+@dataclass(frozen=True)
+class ComponentSpec:
+    name: str
+    type: str
+    parameters: dict[str, Value]
+    where: Location
+    type_where: Location
+
+
+@dataclass(frozen=True)
+class ConnectionSpec:
+    ends: tuple[str, str]
+    where: Location
+
+
+Changes = Mapping[Any, Any] | Iterable[tuple[Any, Any]]
+"""Changes of a scenario: ``{"line_a.length": 2.54, ("valve", "supply_pressure"): "500 psi",
+"stop_time": 0.5}``, or the same as ``(target, value)`` pairs. A target is ``"instance.parameter"``,
+an ``(instance, parameter)`` pair or a top-level setting (:data:`SETTABLE_KEYS`); a value is a
+number in SI, a quantity such as ``"10 in"``, or a :class:`Value` that says where it came from."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A scenario as written, checked for structure (not yet against the components)."""
+
+    path: Path
+    description: str
+    start_time: Value
+    stop_time: Value
+    step: Value
+    components: dict[str, ComponentSpec]
+    connections: tuple[ConnectionSpec, ...]
+    record: tuple[Value, ...] | None
+    text: str = field(repr=False, default="")
+    overrides: tuple[str, ...] = ()
+    """The changes made to the scenario as written, as text (``--set`` options, a sweep's point)."""
+    plant: "Plant | None" = None
+    """An optional model of a control loop's plant (``orchestrate vss-check`` uses it)."""
+    output_interval: Value | None = None
+    max_steps: Value | None = None
+
+    def with_changes(self, changes: Changes) -> "Scenario":
+        """The same scenario with some parameters or settings changed.
+
+        Parameters
+        ----------
+        changes : Changes
+            What to change (see :data:`Changes`); each change is added to :attr:`overrides` as
+            ``"target=value"``.
+
+        Returns
+        -------
+        Scenario
+            A new scenario; this one is unchanged. Its values are checked when it is resolved
+            (:func:`orchestrator.core.system.resolve`), as the file's own.
+
+        Raises
+        ------
+        ScenarioError
+            Listing every target that is neither a setting nor a parameter of an instance.
+        """
+        problems: list[Problem] = []
+        settings, components, texts = {}, dict(self.components), []
+        for target, value in (changes.items() if isinstance(changes, Mapping) else changes):
+            target = target if isinstance(target, str) else ".".join(target)
+            text = f"{target}={value_text(value.raw if isinstance(value, Value) else value)}"
+            if not isinstance(value, Value):
+                value = Value(value, Location("changes", None, text))
+            texts.append(text)
+            if target in SETTABLE_KEYS:
+                settings[target] = value
+            else:
+                _change_parameter(components, target, value, problems)
+        if problems:
+            raise ScenarioError(problems)
+        return dataclasses.replace(self, components=components, overrides=self.overrides + tuple(texts), **settings)
+
+
+@dataclass(frozen=True)
+class Plant:
+    """A transfer function from the valve current [A] to the measured variable, SI."""
+
+    numerator: tuple[float, ...]
+    denominator: tuple[float, ...]
+    where: Location
+
+
+def value_text(value) -> str:
+    """A change's value as text: a quantity as written, a number as Python writes it."""
+    return value if isinstance(value, str) else repr(value)
+
+
+def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
+    """Read and structurally check the scenario file at ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The scenario file (YAML).
+    overrides : list of str
+        ``--set`` changes as text, ``"INSTANCE.PARAM=VALUE"`` or ``"KEY=VALUE"`` (an
+        :class:`Override` says where it was given).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        Listing every problem, each with file, line and key.
+    """
+    path = Path(path)
+    data, problems, text = read_yaml(path, "scenario")
+    return _scenario(data, problems, overrides, path, text)
+
+
+def scenario_from_text(text: str, source: str = "<scenario>", overrides: list[str] = ()) -> Scenario:
+    """A scenario from YAML ``text``, checked as :func:`load_scenario` checks a file's;
+    ``source`` names it in the messages (and is its :attr:`Scenario.path`)."""
+    data, problems = parse_yaml(text, source)
+    return _scenario(data, problems, overrides, Path(source), text)
+
+
+def scenario_from_mapping(data: Mapping, source: str = "<scenario>", overrides: list[str] = ()) -> Scenario:
+    """A scenario from a mapping built in Python, with the keys and values a scenario file has
+    (numbers in SI or quantities such as ``"10 in"``), checked as :func:`load_scenario` checks a
+    file's; ``source`` names it in the messages (which have no line) and is its :attr:`Scenario.path`."""
+    return _scenario(data, [], overrides, Path(source), "")
+
+
+class _Reader:
+    """The source and the problems found so far, while a scenario is built."""
+
+    def __init__(self, source: str, problems: list[Problem]):
+        self.source, self.problems = source, problems
+
+    def at(self, line, key_path) -> Location:
+        return Location(self.source, line, key_path)
+
+    def problem(self, line, key_path, message: str) -> None:
+        self.problems.append(Problem(self.at(line, key_path), message))
+
+
+def _scenario(data, problems: list[Problem], overrides, path: Path, text: str) -> Scenario:
+    """Check ``data`` (a file's, text's or mapping's) and build the scenario, with ``overrides``."""
+    r = _Reader(str(path), problems)
+    if not isinstance(data, dict):
+        raise ScenarioError(problems + [Problem(r.at(1, ""), "a scenario is a mapping with the keys "
+                                                             + choices_text(TOP_LEVEL_KEYS))])
+    problems.extend(unknown_keys(data, TOP_LEVEL_KEYS, r.source))
+    changes = [_parse_override(o) for o in overrides]
+    settings = {target: value for target, value in changes
+                if target in SETTABLE_KEYS and value.raw is not _MALFORMED}
+
+    def setting(key, default=None, optional=False):
+        if key in settings:
+            return settings[key]
+        raw = _required(data, key, r) if key == "stop_time" else data.get(key, default)
+        return Value(raw, r.at(line_of(data, key), key)) if raw is not None or not optional else None
+
+    description = _description(data, r)
+    stop, start, step = setting("stop_time"), setting("start_time", 0.0), setting("step", "auto")
+    output_interval, max_steps = setting("output_interval", optional=True), setting("max_steps", optional=True)
+    components = _components(_required(data, "components", r), data, r)
+    connections = _connections(_required(data, "connections", r), data, r)
+    record, plant = _record(data, r), _plant(data, r)
+    for target, value in changes:
+        if target not in settings or value.raw is _MALFORMED:
+            _change_parameter(components, target, value, problems)
+    if problems:
+        raise ScenarioError(problems)
+    return Scenario(path, description, start, stop, step, components, tuple(connections), record, text,
+                    tuple(overrides), plant, output_interval, max_steps)
+
+
+def _required(data, key, r: _Reader):
+    if key not in data or data[key] is None:
+        r.problem(line_of(data, key) or 1, key, "missing: the scenario must give " + key)
+        return None
+    return data[key]
+
+
+def _description(data, r: _Reader) -> str:
+    description = data.get("description") or ""
+    if not isinstance(description, str):
+        r.problem(line_of(data, "description"), "description", "must be text")
+        return ""
+    if len(description) > MAX_DESCRIPTION:
+        r.problem(line_of(data, "description"), "description",
+                  f"is {len(description)} characters long; a description is at most {MAX_DESCRIPTION} "
+                  f"(put longer notes in YAML comments)")
+        return description[:MAX_DESCRIPTION]
+    return description
+
+
+def _components(raw, data, r: _Reader) -> dict[str, ComponentSpec]:
+    components: dict[str, ComponentSpec] = {}
+    if raw is not None and not isinstance(raw, dict):
+        r.problem(line_of(data, "components"), "components",
+                  "must map instance names to components, e.g. 'valve: {type: Servovalve}'")
+    elif raw is not None:
+        for name, spec in raw.items():
+            component = _component(name, spec, line_of(raw, name), r)
+            if component is not None:
+                components[name] = component
+    return components
+
+
+def _component(name, spec, line, r: _Reader) -> ComponentSpec | None:
+    key_path = f"components.{name}"
+    if not isinstance(name, str) or not name.isidentifier():
+        r.problem(line, key_path, "an instance name must be an identifier (letters, digits, underscores)")
+        return None
+    if not isinstance(spec, dict):
+        r.problem(line, key_path, "must be a mapping with 'type' and optional 'parameters'")
+        return None
+    r.problems.extend(unknown_keys(spec, COMPONENT_KEYS, r.source, f"{key_path}."))
+    type_name = spec.get("type")
+    if not isinstance(type_name, str) or not type_name:
+        r.problem(line_of(spec, "type") or line, f"{key_path}.type",
+                  "missing: every component needs a 'type' (an FMU model name)")
+        type_name = ""
+    params: dict[str, Value] = {}
+    raw_params = spec.get("parameters") or {}
+    if not isinstance(raw_params, dict):
+        r.problem(line_of(spec, "parameters"), f"{key_path}.parameters", "must map parameter names to values")
+    else:
+        for pname, value in raw_params.items():
+            where = r.at(line_of(raw_params, pname), f"{key_path}.parameters.{pname}")
+            if value is None:
+                r.problems.append(Problem(where, "missing value: give the parameter a value or remove it"))
+                continue
+            params[str(pname)] = Value(value, where)
+    return ComponentSpec(name, type_name, params, r.at(line, key_path),
+                         r.at(line_of(spec, "type") or line, f"{key_path}.type"))
+
+
+def _connections(raw, data, r: _Reader) -> list[ConnectionSpec]:
+    connections: list[ConnectionSpec] = []
+    if raw is not None and not isinstance(raw, list):
+        r.problem(line_of(data, "connections"), "connections", "must be a list of pairs, e.g. '- [valve.A, line_a.a]'")
+    elif raw is not None:
+        for i, item in enumerate(raw):
+            where = r.at(line_of(raw, i), f"connections[{i}]")
+            if (not isinstance(item, list) or len(item) != 2
+                    or not all(isinstance(e, str) and e.count(".") >= 1 for e in item)):
+                r.problems.append(Problem(where, f"{item!r} is not a pair of 'instance.port' or 'instance.variable' "
+                                                 "names, e.g. [valve.A, line_a.a]"))
+                continue
+            connections.append(ConnectionSpec((item[0].strip(), item[1].strip()), where))
+    return connections
+
+
+def _record(data, r: _Reader) -> tuple[Value, ...] | None:
+    if "record" not in data:
+        return None
+    raw = data["record"]
+    if not isinstance(raw, list) or not all(isinstance(ref, str) for ref in raw):
+        r.problem(line_of(data, "record"), "record", "must be a list of 'instance.variable' names")
+        return None
+    return tuple(Value(ref.strip(), r.at(line_of(raw, i), f"record[{i}]")) for i, ref in enumerate(raw))
+
+
+def _plant(data, r: _Reader) -> Plant | None:
+    if "plant" not in data:
+        return None
+    raw = data["plant"]
+    where = r.at(line_of(data, "plant"), "plant")
+
+    def number(v):  # YAML reads 1.45e6 (no sign in the exponent) as text
+        if isinstance(v, bool) or not isinstance(v, (int, float, str)) or not math.isfinite(float(v)):
+            raise ValueError(v)
+        return float(v)
+
+    try:
+        if (isinstance(raw, dict) and set(raw) == {"numerator", "denominator"}
+                and all(isinstance(raw[k], list) and raw[k] for k in raw)):
+            return Plant(tuple(map(number, raw["numerator"])), tuple(map(number, raw["denominator"])), where)
+    except ValueError:
+        pass
+    r.problems.append(Problem(where, "a model of the loop's plant, from the current [A] to the measurement, "
+                                     "SI: {numerator: [b0], denominator: [1, a2, a1]} (highest power first)"))
+    return None
+
+
+_MALFORMED = object()
+"""The value of an override without ``=`` or without a value."""
+
+
+def _parse_override(text) -> tuple[str, Value]:
+    """``--set TARGET=VALUE`` as ``(target, Value)``; a malformed one's value is :data:`_MALFORMED`,
+    reported where the parameters are changed (:func:`_change_parameter`)."""
+    where = getattr(text, "where", None) or Location("--set", None, text)
+    target, sep, value_text_ = text.partition("=")
+    target = target.strip()
+    if not sep or not value_text_.strip() and target not in SETTABLE_KEYS:
+        return target, Value(_MALFORMED, where)
+    return target, Value(_override_value(value_text_), where)
+
+
+def _change_parameter(components: dict[str, ComponentSpec], target: str, value: Value,
+                      problems: list[Problem]) -> None:
+    """Set ``instance.parameter`` (``target``) to ``value`` in ``components`` (a new spec for the
+    instance; the old one is unchanged), or note why not."""
+    instance, dot, pname = target.partition(".")
+    if value.raw is _MALFORMED or not dot or not instance or not pname:
+        problems.append(Problem(value.where, f"expected INSTANCE.PARAMETER=VALUE, e.g. line_a.length='100 in', or "
+                                             f"KEY=VALUE for one of {choices_text(SETTABLE_KEYS)}"
+                                             f"{suggest(target, SETTABLE_KEYS) if not dot else ''}"))
+        return
+    if instance not in components:
+        guess = suggest(instance, components)
+        problems.append(Problem(value.where, f"no component {instance!r} in the scenario{guess}; components: "
+                                             f"{choices_text(components)}"))
+        return
+    spec = components[instance]
+    components[instance] = dataclasses.replace(spec, parameters={**spec.parameters, pname: value})
+
+
+def _override_value(text: str):
+    """The value of ``--set K=TEXT`` as YAML reads it (``5``, ``true``, ``'10 in'``): a plain
+    number, boolean or text only (a YAML collection, tag or alias stays the text it is)."""
+    text = text.strip()
+    if len(text) > MAX_DESCRIPTION:
+        return text
+    try:
+        value = yaml.safe_load(text)
+    except (yaml.YAMLError, RecursionError):
+        return text
+    return value if isinstance(value, (str, int, float, bool)) else text
