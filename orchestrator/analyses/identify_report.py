@@ -82,20 +82,15 @@ def _check_refs(system: System, settings: Settings) -> list[tuple[str, str]]:
 def identify(system: System, settings: Settings, out: Path, backend: str = "fmu", progress=None) -> dict:
     """Run ``system``, identify it and write everything into ``out``; return ``identified.json``."""
     refs = _check_refs(system, settings)
-    samples = math.floor((system.stop_time - settings.estimation_start) / settings.estimation_step + 1e-9) + 1
-    if samples < 10:
-        raise ScenarioError([Problem(Location("--estimation-step", None, f"{settings.estimation_step:g} s"),
-                                     f"leaves {max(samples, 0)} samples between {settings.estimation_start:g} s and "
-                                     f"the stop time {system.stop_time:g} s; the estimation needs at least 10")])
+    _check_samples(system, settings)
     system = system.recording(refs)
     prepared, result = runner.simulate(system, backend, progress)
     t, u, y = result.time, result[settings.input], result[settings.output]
     if not np.any(u):
         raise ScenarioError([Problem(Location("--input", None, settings.input),
                                      "the input is zero throughout the run: nothing to identify")])
-    grid = None
-    if settings.f_max is not None:
-        grid = np.linspace(settings.f_max / settings.points, settings.f_max, settings.points)
+    grid = (np.linspace(settings.f_max / settings.points, settings.f_max, settings.points)
+            if settings.f_max is not None else None)
     response = ident.pulse_test(t, u, y, grid, settings.band_db)
     resonances = response.resonances()
 
@@ -144,6 +139,15 @@ def identify(system: System, settings: Settings, out: Path, backend: str = "fmu"
 
     write_run(out, prepared, result, backend, extra=write)
     return summary
+
+
+def _check_samples(system: System, settings: Settings) -> None:
+    """Refuse an estimation step that leaves fewer than 10 samples before the stop time."""
+    samples = math.floor((system.stop_time - settings.estimation_start) / settings.estimation_step + 1e-9) + 1
+    if samples < 10:
+        raise ScenarioError([Problem(Location("--estimation-step", None, f"{settings.estimation_step:g} s"),
+                                     f"leaves {max(samples, 0)} samples between {settings.estimation_start:g} s and "
+                                     f"the stop time {system.stop_time:g} s; the estimation needs at least 10")])
 
 
 def _model_block(model: ident.DiscreteModel) -> dict:

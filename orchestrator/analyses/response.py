@@ -63,13 +63,7 @@ def metrics(t: np.ndarray, r: np.ndarray, y: np.ndarray, u: np.ndarray | None = 
         return float(t[idx[0]] - t0) if len(idx) else None
 
     t10, t90 = first(z >= 0.1), first(z >= 0.9)
-    outside = np.nonzero(np.abs(y - r[-1]) > band * abs(change))[0]
-    if len(outside) == 0:
-        settling = 0.0
-    elif outside[-1] == len(t) - 1:
-        settling = None
-    else:
-        settling = float(t[outside[-1] + 1] - t0)
+    settling = _settling_time(t, y, r[-1], band * abs(change), t0)
     steady = t >= t[-1] - steady_fraction * (t[-1] - t[0])
     e = r - y
     out = {
@@ -90,6 +84,16 @@ def metrics(t: np.ndarray, r: np.ndarray, y: np.ndarray, u: np.ndarray | None = 
     out["first_peak"] = float(z[peaks[0]] * 100.0) if len(peaks) else None
     out["oscillation_hz"] = oscillation(t[t >= t0], y[t >= t0])[0]
     return out
+
+
+def _settling_time(t: np.ndarray, y: np.ndarray, final: float, tolerance: float, t0: float) -> float | None:
+    """From ``t0`` until ``y`` stays within ``tolerance`` of ``final``; None if it does not by the end."""
+    outside = np.nonzero(np.abs(y - final) > tolerance)[0]
+    if len(outside) == 0:
+        return 0.0
+    if outside[-1] == len(t) - 1:
+        return None
+    return float(t[outside[-1] + 1] - t0)
 
 
 def oscillation(t: np.ndarray, y: np.ndarray) -> tuple[float | None, float | None]:

@@ -148,7 +148,20 @@ def _initialise(system: System, backend: Backend, instances: dict[str, Component
         if inst.type.fixed_step and not inst.type.is_line:
             instances[name].set_parameters({"time_step": step})
             parameters[name]["time_step"] = step
+    _initialise_in_order(system, instances)
+    for name, inst in system.instances.items():
+        if inst.type.fixed_step:
+            needed = instances[name].calculated("communication_step")
+            if not abs(needed - step) <= STEP_CHECK_TOLERANCE * step:
+                raise ScenarioError([Problem(inst.where, f"{name} needs a step of {needed:.9g} s, the master uses "
+                                                         f"{step:.9g} s")])
+    output_every, warnings = _recording_and_warnings(system, step, setups)
+    return Prepared(system, backend, instances, step, n_steps, setups, parameters, output_every, warnings)
 
+
+def _initialise_in_order(system: System, instances: dict[str, ComponentInstance]) -> None:
+    """Leave initialisation mode, each instance after those it takes inputs from
+    (:func:`initialisation_order`); every rejected parameter of every instance at once."""
     problems: list[Problem] = []
     done: set[str] = set()
     for name in initialisation_order(system):
@@ -171,13 +184,10 @@ def _initialise(system: System, backend: Backend, instances: dict[str, Component
     if problems:
         raise ScenarioError(problems)
 
-    for name, inst in system.instances.items():
-        if inst.type.fixed_step:
-            needed = instances[name].calculated("communication_step")
-            if not abs(needed - step) <= STEP_CHECK_TOLERANCE * step:
-                raise ScenarioError([Problem(inst.where, f"{name} needs a step of {needed:.9g} s, the master uses "
-                                                         f"{step:.9g} s")])
 
+def _recording_and_warnings(system: System, step: float, setups: dict) -> tuple[int, list[str]]:
+    """Record every how many steps, and the warnings of the set-up (an output interval that is not
+    a whole number of steps, a wave speed off ``c0``)."""
     output_every, warnings = 1, []
     if system.output_interval is not None:
         output_every = max(1, round(system.output_interval / step))
@@ -191,7 +201,7 @@ def _initialise(system: System, backend: Backend, instances: dict[str, Component
                             f"{s.sections} sections at the step of {step:.6g} s (its natural step is "
                             f"{s.wave_travel_time / s.sections:.6g} s); 'step: auto' or sections = "
                             f"{max(1, round(s.wave_travel_time / step))} bring it within 1 %")
-    return Prepared(system, backend, instances, step, n_steps, setups, parameters, output_every, warnings)
+    return output_every, warnings
 
 
 def _check_work(system: System, step: float) -> int:
@@ -278,51 +288,17 @@ def run(prepared: Prepared, progress: Callable[[float, float], None] | None = No
     (:class:`~orchestrator.core.interrupt.Interrupted`, with the time reached).
     """
     system = prepared.system
-    inst = prepared.instances
-    h, n_steps, t0 = prepared.step, prepared.n_steps, system.start_time
-    every = prepared.output_every
-
-    plan, final_reads, columns, units = exchange_plan(system, inst)
+    plan, final_reads, columns, units = exchange_plan(system, prepared.instances)
     recorder = recorder if recorder is not None else MemoryRecorder()
     try:
         recorder.start(columns, units, prepared.rows)
     except MemoryError as e:
         raise ScenarioError([Problem(system.scenario.stop_time.where,
                                      f"{e}; record fewer rows with output_interval, or fewer variables")]) from None
-    stepping = list(inst.values())
-    total = n_steps * h
-    pending = interrupt.state
-
     started = time.perf_counter()
-    t = t0
-    row = [0.0] * len(columns)
     try:
         with interrupt.shielded():
-            for n in range(n_steps + 1):
-                t = t0 + n * h
-                row[0] = t
-                keep = n % every == 0 or n == n_steps
-                for reads, writes, recorded in plan:
-                    values = [i.get(handles) for i, handles in reads]
-                    for i, handles, picks in writes:
-                        i.set(handles, [values[a][b] for a, b in picks])
-                    if keep:
-                        for column, a, b in recorded:
-                            row[column] = values[a][b]
-                if keep:
-                    for i, handles, recorded in final_reads:
-                        values = i.get(handles)
-                        for column, b in recorded:
-                            row[column] = values[b]
-                    recorder.add(row)
-                if n == n_steps:
-                    break
-                for i in stepping:
-                    i.do_step(t, h)
-                if pending.pending is not None:
-                    interrupt.check(t + h, system.stop_time)
-                if progress is not None and n % REPORT_EVERY == 0:
-                    progress(n * h, total)
+            _steps(prepared, plan, final_reads, len(columns), recorder, progress)
         data = recorder.finish()
     except BaseException:
         abort = getattr(recorder, "abort", None)
@@ -330,12 +306,51 @@ def run(prepared: Prepared, progress: Callable[[float, float], None] | None = No
             abort()
         raise
     wall = time.perf_counter() - started
+    total = prepared.n_steps * prepared.step
     if progress is not None:
         progress(total, total)
     warnings = list(prepared.warnings)
-    for name, i in inst.items():
+    for name, i in prepared.instances.items():
         warnings += [f"{name}: {w}" for w in i.warnings]
-    return Result(columns, units, data, wall, n_steps, prepared.rows, recorder.streamed_to, every, warnings)
+    return Result(columns, units, data, wall, prepared.n_steps, prepared.rows, recorder.streamed_to,
+                  prepared.output_every, warnings)
+
+
+def _steps(prepared: Prepared, plan, final_reads, width: int, recorder, progress) -> None:
+    """The Jacobi loop: at each communication point the exchange stages in order, the recorded
+    row, then every instance steps from the same values (DESIGN section 3)."""
+    system = prepared.system
+    h, n_steps, t0 = prepared.step, prepared.n_steps, system.start_time
+    every = prepared.output_every
+    stepping = list(prepared.instances.values())
+    total = n_steps * h
+    pending = interrupt.state
+    row = [0.0] * width
+    for n in range(n_steps + 1):
+        t = t0 + n * h
+        row[0] = t
+        keep = n % every == 0 or n == n_steps
+        for reads, writes, recorded in plan:
+            values = [i.get(handles) for i, handles in reads]
+            for i, handles, picks in writes:
+                i.set(handles, [values[a][b] for a, b in picks])
+            if keep:
+                for column, a, b in recorded:
+                    row[column] = values[a][b]
+        if keep:
+            for i, handles, recorded in final_reads:
+                values = i.get(handles)
+                for column, b in recorded:
+                    row[column] = values[b]
+            recorder.add(row)
+        if n == n_steps:
+            break
+        for i in stepping:
+            i.do_step(t, h)
+        if pending.pending is not None:
+            interrupt.check(t + h, system.stop_time)
+        if progress is not None and n % REPORT_EVERY == 0:
+            progress(n * h, total)
 
 
 __all__ = ["LineSetup", "Prepared", "Result", "prepare", "run"]

@@ -28,7 +28,7 @@ from typing import Any
 from .catalog import Catalog, ComponentType
 from .errors import Location, Problem, ScenarioError
 from .reading import choices_text, suggest
-from .schema import DEFAULT_MAX_STEPS, Changes, Scenario, Value
+from .scenario import DEFAULT_MAX_STEPS, Changes, Scenario, Value
 from .units import MAX_MAGNITUDE, Unit, UnitProblem, short_repr, templated, to_si
 from .wiring import WAVE_VARIABLES, Link, connections, signal_units, split_ref, stages
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from .catalog import ComponentType
 from .errors import Location, Problem
 from .reading import choices_text, suggest
-from .schema import Scenario
+from .scenario import Scenario
 from .units import Unit
 
 WAVE_VARIABLES = ("c", "Zc")

@@ -132,29 +132,7 @@ def system_structure(system: System, step: float, parameters: dict[str, dict]) -
             used[name].add(variable)
 
     for name, inst in system.instances.items():
-        component = ET.SubElement(elements, _tag("ssd", "Component"),
-                                  {"name": name, "type": "application/x-fmu-sharedlibrary",
-                                   "source": f"resources/{inst.type.fmu.name}"})
-        connectors = ET.SubElement(component, _tag("ssd", "Connectors"))
-        for vname, var in inst.type.variables.items():  # model-description order
-            if vname not in used[name] or var.causality not in ("input", "output"):
-                continue
-            connector = ET.SubElement(connectors, _tag("ssd", "Connector"), {"name": vname, "kind": var.causality})
-            attributes = {"unit": var.unit.name} if var.type == "Real" and var.unit is not None else {}
-            ET.SubElement(connector, _tag("ssc", var.type if var.type != "Enumeration" else "Integer"), attributes)
-        bindings = ET.SubElement(component, _tag("ssd", "ParameterBindings"))
-        binding = ET.SubElement(bindings, _tag("ssd", "ParameterBinding"))
-        values = ET.SubElement(binding, _tag("ssd", "ParameterValues"))
-        parameter_set = ET.SubElement(values, _tag("ssv", "ParameterSet"), {"version": "1.0", "name": f"{name}"})
-        listed = ET.SubElement(parameter_set, _tag("ssv", "Parameters"))
-        for pname in inst.type.parameters:
-            var, value = inst.type.variables[pname], parameters[name][pname]
-            parameter = ET.SubElement(listed, _tag("ssv", "Parameter"), {"name": pname})
-            kind = _SSV_TYPES[var.type]
-            attributes = {"value": literal(var.type, value)}
-            if kind == "Real" and var.unit is not None:
-                attributes["unit"] = var.unit.name
-            ET.SubElement(parameter, _tag("ssv", kind), attributes)
+        _component(elements, name, inst, used[name], parameters[name])
 
     connections = ET.SubElement(node, _tag("ssd", "Connections"))
     for link in system.links:
@@ -162,6 +140,45 @@ def system_structure(system: System, step: float, parameters: dict[str, dict]) -
                       {"startElement": link.src[0], "startConnector": link.src[1],
                        "endElement": link.dst[0], "endConnector": link.dst[1]})
 
+    _units(root, system)
+    experiment = ET.SubElement(root, _tag("ssd", "DefaultExperiment"),
+                               {"startTime": _number(system.start_time), "stopTime": _number(system.stop_time)})
+    annotations = ET.SubElement(experiment, _tag("ssd", "Annotations"))
+    annotation = ET.SubElement(annotations, _tag("ssc", "Annotation"), {"type": "com.opensimulationplatform"})
+    algorithm = ET.SubElement(annotation, _tag("osp", "Algorithm"))
+    ET.SubElement(algorithm, _tag("osp", "FixedStepAlgorithm"), {"baseStepSize": _number(step)})
+    return root
+
+
+def _component(elements: ET.Element, name: str, inst, used: set[str], parameters: dict) -> None:
+    """An instance's ``Component``: its connected or recorded signals and its parameter values."""
+    component = ET.SubElement(elements, _tag("ssd", "Component"),
+                              {"name": name, "type": "application/x-fmu-sharedlibrary",
+                               "source": f"resources/{inst.type.fmu.name}"})
+    connectors = ET.SubElement(component, _tag("ssd", "Connectors"))
+    for vname, var in inst.type.variables.items():  # model-description order
+        if vname not in used or var.causality not in ("input", "output"):
+            continue
+        connector = ET.SubElement(connectors, _tag("ssd", "Connector"), {"name": vname, "kind": var.causality})
+        attributes = {"unit": var.unit.name} if var.type == "Real" and var.unit is not None else {}
+        ET.SubElement(connector, _tag("ssc", var.type if var.type != "Enumeration" else "Integer"), attributes)
+    bindings = ET.SubElement(component, _tag("ssd", "ParameterBindings"))
+    binding = ET.SubElement(bindings, _tag("ssd", "ParameterBinding"))
+    values = ET.SubElement(binding, _tag("ssd", "ParameterValues"))
+    parameter_set = ET.SubElement(values, _tag("ssv", "ParameterSet"), {"version": "1.0", "name": f"{name}"})
+    listed = ET.SubElement(parameter_set, _tag("ssv", "Parameters"))
+    for pname in inst.type.parameters:
+        var, value = inst.type.variables[pname], parameters[pname]
+        parameter = ET.SubElement(listed, _tag("ssv", "Parameter"), {"name": pname})
+        kind = _SSV_TYPES[var.type]
+        attributes = {"value": literal(var.type, value)}
+        if kind == "Real" and var.unit is not None:
+            attributes["unit"] = var.unit.name
+        ET.SubElement(parameter, _tag("ssv", kind), attributes)
+
+
+def _units(root: ET.Element, system: System) -> None:
+    """The ``Units`` of every Real variable of the system's types, by SI base units."""
     units = sorted({v.unit for inst in system.instances.values() for v in inst.type.variables.values()
                     if v.type == "Real" and v.unit is not None}, key=lambda u: u.name)
     if units:
@@ -172,14 +189,6 @@ def system_structure(system: System, step: float, parameters: dict[str, dict]) -
             if unit.factor != 1.0:
                 base["factor"] = _number(unit.factor)
             ET.SubElement(element, _tag("ssc", "BaseUnit"), base)
-
-    experiment = ET.SubElement(root, _tag("ssd", "DefaultExperiment"),
-                               {"startTime": _number(system.start_time), "stopTime": _number(system.stop_time)})
-    annotations = ET.SubElement(experiment, _tag("ssd", "Annotations"))
-    annotation = ET.SubElement(annotations, _tag("ssc", "Annotation"), {"type": "com.opensimulationplatform"})
-    algorithm = ET.SubElement(annotation, _tag("osp", "Algorithm"))
-    ET.SubElement(algorithm, _tag("osp", "FixedStepAlgorithm"), {"baseStepSize": _number(step)})
-    return root
 
 
 def written_here(path: Path) -> bool:

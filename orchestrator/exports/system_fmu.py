@@ -55,16 +55,10 @@ class ExportedFmu:
     warnings: tuple[str, ...]
 
 
-def _container_configuration(system: System, step: float, parameters: dict[str, dict]):
-    from fmpy import read_model_description
-    from fmpy.container_fmu.config import Component, Configuration, Connection
-    from fmpy.model_description import (BaseUnit, CoSimulation, DefaultExperiment, ModelDescription,
-                                        ModelVariable, Unit, Unknown)
-
-    descriptions = {name: read_model_description(str(inst.type.fmu)) for name, inst in system.instances.items()}
-    components = {name: Component(name=name, filename=Path(inst.type.fmu), modelDescription=descriptions[name])
-                  for name, inst in system.instances.items()}
-    variables = {name: {v.name: v for v in md.modelVariables} for name, md in descriptions.items()}
+def _model_description(system: System, step: float):
+    """The container's model description without its variables: a fixed step, and a default
+    experiment that ends on a whole number of steps."""
+    from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription
 
     md = ModelDescription(fmiVersion="2.0", modelName=system.scenario.path.stem,
                           description=system.scenario.description or system.scenario.path.stem)
@@ -76,6 +70,20 @@ def _container_configuration(system: System, step: float, parameters: dict[str, 
     steps = max(1, math.ceil((system.stop_time - system.start_time) / step - 1e-9))
     md.defaultExperiment = DefaultExperiment(startTime=str(system.start_time),
                                              stopTime=repr(system.start_time + steps * step), stepSize=repr(step))
+    return md
+
+
+def _container_configuration(system: System, step: float, parameters: dict[str, dict]):
+    from fmpy import read_model_description
+    from fmpy.container_fmu.config import Component, Configuration, Connection
+    from fmpy.model_description import BaseUnit, ModelVariable, Unit, Unknown
+
+    descriptions = {name: read_model_description(str(inst.type.fmu)) for name, inst in system.instances.items()}
+    components = {name: Component(name=name, filename=Path(inst.type.fmu), modelDescription=descriptions[name])
+                  for name, inst in system.instances.items()}
+    variables = {name: {v.name: v for v in md.modelVariables} for name, md in descriptions.items()}
+
+    md = _model_description(system, step)
     md.modelVariables.append(ModelVariable(name="time", valueReference=0, type="Real", causality="independent",
                                            variability="continuous", description="simulation time [s]"))
     units: dict[str, Unit] = {}
