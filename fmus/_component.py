@@ -18,6 +18,15 @@ parameter, its value and the rule) and then raised, so ``fmi2ExitInitializationM
 before any step; a step the model refuses (wrong step size, non-finite input) is logged at error
 level and ``do_step`` returns ``False``.
 
+Data for hosts that read it (the orchestrator does), besides what people read:
+
+- a rejected parameter is also logged in the category :data:`REJECTION` (declared in the model
+  description's ``LogCategories``) as JSON: ``{"parameter", "value", "unit", "rule", "message"}``;
+- a variable whose unit is a template in terms of the signal unit ``M`` (a controller's ``Kp``
+  [A/M]; the model declares it by starting the description with ``[A/M]``) is listed in the
+  model description's ``VendorAnnotations``, ``<Tool name="servo-line"><UnitTemplates>`` with a
+  ``<Template variable="Kp" unit="A/M"/>`` each (:data:`TOOL`).
+
 FMU state: the slave can get, set and serialise its state (``canGetAndSetFMUstate``,
 ``canSerializeFMUstate``), as rollback-capable masters need. The state is everything that
 defines the slave's future, which is far more than its FMI variables: the model object with
@@ -29,9 +38,11 @@ start time. See :meth:`ComponentSlave._get_fmu_state`.
 from __future__ import annotations
 
 import ctypes
+import json
 import math
 import operator
 import pickle
+import re
 from typing import Any
 from xml.etree.ElementTree import Element, SubElement
 
@@ -43,6 +54,11 @@ from models.parameters import ParameterError
 from models.volume import DEFAULT_STEP
 
 DEFAULT_STEPS = 175
+REJECTION = "servoLineRejection"
+"""The log category of a rejected parameter, whose message is JSON."""
+TOOL = "servo-line"
+"""The tool name of the model description's vendor annotation."""
+_TEMPLATE = re.compile(r"^\[([^\]]*\bM\b[^\]]*)\]")
 
 AUTHOR = "servo-line project"
 VERSION = "0.1.0"
@@ -98,6 +114,8 @@ class ComponentSlave(Fmi2Slave):
     model_class: type[Model]
     author = AUTHOR
     version = VERSION
+    log_categories = {**Fmi2Slave.log_categories,
+                      REJECTION: "a rejected parameter, as JSON: parameter, value, unit, rule, message"}
     # 175 steps of the defaults' Courant step (about 0.01 s): a whole number, so that a host that
     # runs the default experiment ends on a step the fixed-step components take.
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=DEFAULT_STEPS * DEFAULT_STEP,
@@ -244,6 +262,8 @@ class ComponentSlave(Fmi2Slave):
         if problems:
             for problem in problems:
                 self._error(f"{self.instance_name}: parameter {problem}")
+                self._error(json.dumps({"parameter": problem.name, "value": problem.value, "unit": problem.unit,
+                                        "rule": problem.text, "message": str(problem)}, default=repr), REJECTION)
             raise ParameterError(self._parameters_type.component, problems)
         try:
             self._restart(params)
@@ -292,10 +312,10 @@ class ComponentSlave(Fmi2Slave):
             return False
         return True
 
-    def _error(self, message: str) -> None:
+    def _error(self, message: str, category: str | None = None) -> None:
         """Log at error level. FMI log messages are printf formats (hosts format them), so a
         literal '%' is written '%%'."""
-        self.log(message.replace("%", "%%"), Fmi2Status.error)
+        self.log(message.replace("%", "%%"), Fmi2Status.error, category)
 
     # --- FMU state ----------------------------------------------------------------------------
     def _get_fmu_state(self) -> bytes:
@@ -375,6 +395,7 @@ class ComponentSlave(Fmi2Slave):
             SubElement(unit, "BaseUnit", {key: str(value) for key, value in UNITS[name].items()})
         root.insert(list(root).index(root.find("CoSimulation")) + 1, definitions)
 
+        self._unit_templates(root, variables)
         structure = root.find("ModelStructure")
         for child in list(structure):
             structure.remove(child)
@@ -391,3 +412,16 @@ class ComponentSlave(Fmi2Slave):
             for v in initial:
                 SubElement(node, "Unknown", index=str(index[v.name]))
         return root
+
+    @staticmethod
+    def _unit_templates(root: Element, variables) -> None:
+        """The unit templates (see the module docstring) as a vendor annotation, before the
+        model variables (FMI 2.0's order)."""
+        found = [(v.name, m.group(1)) for v in variables if (m := _TEMPLATE.match(v.description or ""))]
+        if not found:
+            return
+        annotations = Element("VendorAnnotations")
+        templates = SubElement(SubElement(annotations, "Tool", name=TOOL), "UnitTemplates")
+        for name, unit in found:
+            SubElement(templates, "Template", variable=name, unit=unit)
+        root.insert(list(root).index(root.find("ModelVariables")), annotations)

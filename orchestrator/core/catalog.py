@@ -10,17 +10,23 @@ take part in choosing the step:
   the master's step and checks the calculated parameter ``communication_step``;
 - a calculated parameter ``wave_travel_time`` [s] with an integer parameter ``sections``: a line,
   whose section count follows from the step (``step: auto``, DESIGN section 3).
+
+A unit-generic component (a source, a controller) declares the unit of each such variable as a
+template in terms of the signal unit ``M`` in its model description's vendor annotation
+(:data:`TOOL`): ``<Tool name="servo-line"><UnitTemplates><Template variable="Kp" unit="A/M"/>``.
 """
 
 from __future__ import annotations
 
-import re
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
+from xml.etree import ElementTree
 
 from .units import Unit
 
-_TEMPLATE = re.compile(r"^\[([^\]]*\bM\b[^\]]*)\]")
+TOOL = "servo-line"
+"""The tool name of our FMUs' vendor annotation."""
 
 PORT_VARIABLES = ("p", "q", "c", "Zc")
 
@@ -50,6 +56,8 @@ class ComponentType:
     variables: dict[str, Variable]
     ports: dict[str, str]
     feedthrough: dict[str, tuple[str, ...]]
+    unit_templates: dict[str, str] = field(default_factory=dict)
+    """Variable name -> its unit in terms of the signal unit M (``"A/M"``), from the vendor annotation."""
 
     def names(self, causality: str) -> list[str]:
         return [v.name for v in self.variables.values() if v.causality == causality]
@@ -107,12 +115,11 @@ class ComponentType:
 
     def unit_template(self, name: str) -> str | None:
         """The unit, in terms of the signal unit ``M``, of a "1"-unit variable of a generic
-        component: its description starts with it in brackets (``"[A/M] proportional gain"``)."""
+        component, as its model description's vendor annotation declares it."""
         v = self.variables[name]
         if v.unit is None or v.unit.name != "1":
             return None
-        m = _TEMPLATE.match(v.description or "")
-        return m.group(1) if m else None
+        return self.unit_templates.get(name)
 
 
 @dataclass
@@ -179,4 +186,21 @@ def read_component_type(fmu: Path) -> ComponentType:
         deps = unknown.dependencies
         feedthrough[unknown.variable.name] = tuple(inputs) if deps is None else tuple(
             d.name for d in deps if d.causality == "input")
-    return ComponentType(md.modelName, Path(fmu), md.description or "", variables, ports, feedthrough)
+    return ComponentType(md.modelName, Path(fmu), md.description or "", variables, ports, feedthrough,
+                         read_unit_templates(fmu))
+
+
+def read_unit_templates(fmu: Path) -> dict[str, str]:
+    """The unit templates of an FMU's vendor annotation (:data:`TOOL`); none for another tool's FMU."""
+    try:
+        with zipfile.ZipFile(fmu) as archive:
+            root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    except (OSError, KeyError, zipfile.BadZipFile, ElementTree.ParseError):
+        return {}
+    templates = {}
+    for tool in root.findall("VendorAnnotations/Tool"):
+        if tool.get("name") == TOOL:
+            for t in tool.findall("UnitTemplates/Template"):
+                if t.get("variable") and t.get("unit"):
+                    templates[t.get("variable")] = t.get("unit")
+    return templates

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import json
 import shutil
 from pathlib import Path
 from typing import Any
@@ -35,6 +36,10 @@ STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
 # componentEnvironment that says whose log a message belongs to.
 _LOGS: dict[int, list[str]] = {}
 _WARNINGS: dict[int, list[str]] = {}
+_REJECTIONS: dict[int, list[dict]] = {}
+REJECTION = "servoLineRejection"
+"""The log category in which our FMUs send a rejected parameter as JSON
+(``fmus._component.REJECTION``; the orchestrator knows the FMUs only by what they send)."""
 _next_key = iter(range(1, 1 << 62))
 _logger_function = None
 
@@ -44,11 +49,25 @@ def _log_message(environment, instance_name, status, category, message):
     if log is None:
         return
     text = message.decode("utf-8", "replace") if message else ""
+    if category == REJECTION.encode():
+        _rejected(environment or 0, text)
+        return
     log.append(f"[{STATUS[status] if 0 <= status < len(STATUS) else status}] {text}")
     del log[:-LOG_LINES_KEPT]
     warnings = _WARNINGS.get(environment or 0)
     if status == 1 and warnings is not None and len(warnings) < WARNINGS_KEPT:
         warnings.append(text)
+
+
+def _rejected(key: int, text: str) -> None:
+    """Keep a rejected parameter that an FMU sent as data (its human line is logged as well)."""
+    try:
+        rejection = json.loads(text)
+    except ValueError:
+        return
+    found = _REJECTIONS.get(key)
+    if found is not None and isinstance(rejection, dict) and isinstance(rejection.get("message"), str):
+        found.append(rejection)
 
 
 def _callbacks(key: int):
@@ -128,10 +147,12 @@ class FmuInstance:
         self.name = instance.name
         self.log: list[str] = []
         self._warnings: list[str] = []
+        self._rejections: list[dict] = []
         self._variables = {v.name: v for v in md.modelVariables}
         self._key = next(_next_key)
         _LOGS[self._key] = self.log
         _WARNINGS[self._key] = self._warnings
+        _REJECTIONS[self._key] = self._rejections
         self._callbacks = _callbacks(self._key)  # kept: the FMU holds a pointer to it
         self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(folder),
                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance.name)
@@ -172,18 +193,13 @@ class FmuInstance:
         """Leave initialisation mode; raise :class:`InitializationFailed` with the FMU's reasons."""
         from fmpy.fmi1 import FMICallException
 
-        start = len(self.log)
+        start, rejected = len(self.log), len(self._rejections)
         try:
             self._fmu.exitInitializationMode()
         except FMICallException as e:
-            lines = [line.split("] ", 1)[-1] for line in self.log[start:] if line.startswith("[ERROR]")]
-            problems = []
-            prefix = f"{self.name}: parameter "
-            for line in lines:
-                if line.startswith(prefix):
-                    rest = line[len(prefix):]
-                    problems.append((rest.split(" = ", 1)[0], rest))
-            if not problems:
+            problems = [(r.get("parameter") or None, r["message"]) for r in self._rejections[rejected:]]
+            if not problems:  # an FMU that does not send its reasons as data: what it logged, unlocated
+                lines = [line.split("] ", 1)[-1] for line in self.log[start:] if line.startswith("[ERROR]")]
                 problems = [(None, "; ".join(lines) or "the FMU refused to initialise (no reason logged)")]
             self._failed(e.status)
             raise InitializationFailed(problems) from None
@@ -270,6 +286,7 @@ class FmuInstance:
     def close(self) -> None:
         _LOGS.pop(self._key, None)
         _WARNINGS.pop(self._key, None)
+        _REJECTIONS.pop(self._key, None)
         if self._instantiated:
             try:
                 if not self._in_init:
