@@ -85,6 +85,19 @@ def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
     add_fmu_dir(p)
 
 
+def add_output_file(p: argparse.ArgumentParser, metavar: str, what: str) -> None:
+    """``-o/--output FILE``, required: the file an export writes."""
+    p.add_argument("-o", "--output", dest="output", type=Path, required=True, metavar=metavar, help=what)
+
+
+def load_system(args):
+    """The command line's scenario resolved: ``SCENARIO`` with ``--set``, FMUs from ``--fmu-dir``
+    (built first if stale)."""
+    from ..core import runner
+
+    return runner.load(args.scenario, args.overrides, args.fmu_dir, say=say)
+
+
 def add_fmu_dir(p: argparse.ArgumentParser, built: bool = True) -> None:
     """``--fmu-dir``."""
     p.add_argument("--fmu-dir", type=Path, default=None,

@@ -3,9 +3,7 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from . import add_scenario_arguments, say
+from . import add_output_file, add_scenario_arguments, load_system, say
 
 NAME = "export-ssp"
 HELP = ("write a scenario's system as an SSP 1.0 package (SystemStructure.ssd and the FMUs) for other "
@@ -15,15 +13,13 @@ ORDER = 80
 
 def add_arguments(p) -> None:
     add_scenario_arguments(p)
-    p.add_argument("-o", "--output", dest="output", type=Path, required=True, metavar="FILE.ssp",
-                   help="the package to write")
+    add_output_file(p, "FILE.ssp", "the package to write")
 
 
 def run(args) -> int:
-    from ..core import runner
     from ..exports.ssp import export_ssp
 
-    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=say)
+    system = load_system(args)
     done = export_ssp(system, args.output, say=say)
     print(f"{args.scenario}: {len(done.components)} components, {done.connections} connections, step "
           f"{done.step:.9g} s (libcosim, which truncates to whole ns: {int(done.step * 1e9)} ns), stop time "

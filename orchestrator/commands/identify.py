@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import add_backend, add_scenario_arguments, claim, commit, out_folder, problem, progress, quantities, refuse, say
+from . import (add_backend, add_scenario_arguments, claim, commit, load_system, out_folder, problem, progress,
+               quantities, refuse, say)
 
 NAME = "identify"
 HELP = "run a scenario, pulse-test it, estimate a second-order model and compare the linear models"
@@ -65,12 +66,11 @@ def settings(args):
 
 def run(args) -> int:
     from ..analyses.identify_report import identify
-    from ..core import runner
 
     chosen = settings(args)
     out = out_folder(args, "-identify")
     folder = claim(out, "identify")
-    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=say)
+    system = load_system(args)
     summary = identify(system, chosen, folder.path, args.backend, progress())
     out = commit(folder, out)
     band = summary["pulse_test"]["band_end_hz"]

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import EXIT_SIMULATION, add_backend, add_scenario_arguments, claim, commit, out_folder, progress, say, warn
+from . import (EXIT_SIMULATION, add_backend, add_scenario_arguments, claim, commit, load_system, out_folder, progress,
+               say, warn)
 
 NAME = "run"
 HELP = "run a scenario and write results.csv, run.json and plot.png"
@@ -24,7 +25,7 @@ def run(args) -> int:
 
     out = out_folder(args)
     folder = claim(out, "run")
-    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=say)
+    system = load_system(args)
     prepared, result = runner.simulate(system, args.backend, progress(), CsvRecorder(folder.path / "results.csv"))
     try:
         write_run(folder.path, prepared, result, args.backend)

@@ -7,8 +7,8 @@ import contextlib
 import os
 from pathlib import Path
 
-from . import (EXIT_SIMULATION, Claimed, add_backend, add_scenario_arguments, add_workers, claim, commit, out_folder,
-               problem, quantities, refuse, say)
+from . import (EXIT_SIMULATION, Claimed, add_backend, add_scenario_arguments, add_workers, claim, commit, load_system,
+               out_folder, problem, quantities, refuse, say)
 
 NAME = "tune"
 HELP = "tune a scenario's PID: Ziegler-Nichols from the open-loop step response, Powell's minimisation of the ISE"
@@ -106,10 +106,9 @@ def dask_batch(args, stack, system, loop):
 
 def run(args) -> int:
     from ..analyses import control_design as control, tune_report
-    from ..core import runner
 
     step_current, params = options(args)
-    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=say)
+    system = load_system(args)
     loop = control.find_loop(system, args.controller)
     inst = system.instances[loop.controller]
     start = start_gains(args, loop, inst)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from . import add_scenario_arguments, say
+from . import add_scenario_arguments, load_system, say
 
 NAME = "validate"
 HELP = "check a scenario (and its parameters in the FMUs) without running it"
@@ -17,7 +17,7 @@ def run(args) -> int:
     from ..core import runner
     from ..core.master import prepare
 
-    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=say)
+    system = load_system(args)
     prepared = prepare(system, runner.backend("fmu"))
     prepared.close()
     print(f"{args.scenario}: valid; {len(system.instances)} components, {len(system.scenario.connections)} "

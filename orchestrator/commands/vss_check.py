@@ -8,7 +8,7 @@ import json
 import math
 from pathlib import Path
 
-from . import add_backend, add_scenario_arguments, claim, commit, out_folder, problem, refuse, say
+from . import add_backend, add_scenario_arguments, claim, commit, load_system, out_folder, problem, refuse, say
 
 NAME = "vss-check"
 HELP = ("check the existence conditions of a VSS controller's sliding plane (eq 89-90) against a plant model, and "
@@ -92,10 +92,9 @@ def coefficients(values) -> list[float]:
 
 def run(args) -> int:
     from ..analyses import control_design as control, vss_report
-    from ..core import runner
     from ..core.errors import Location, Problem
 
-    system = runner.load(args.scenario, args.overrides, args.fmu_dir, say=say)
+    system = load_system(args)
     loop = control.find_loop(system, args.controller)
     inst = system.instances[loop.controller]
     if "c1" not in inst.parameters or "order" not in inst.parameters:
