@@ -9,3 +9,8 @@ modules named for what they are: :mod:`.response` (the figures of a response, sh
 (``compare``), :mod:`.grid_sweep` (``sweep``), :mod:`.line_study_report` (``line-study``) and
 :mod:`.linear_models` (the linear models of a servo system).
 """
+
+INPUT = "valve.i"
+"""The input an analysis takes unless told otherwise: the servovalve's current."""
+OUTPUT = "cylinder.v"
+"""The output an analysis takes unless told otherwise: the piston velocity."""

@@ -30,11 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import control_design as control, response
 from ..core.errors import Location, Problem, ScenarioError
-from ..core.results import LEGEND_OUTSIDE, display, pyplot, write_run
 from ..core.reading import line_of, read_yaml, unknown_keys
+from ..core.results import LEGEND_OUTSIDE, display, pyplot, write_run
 from ..core.schema import Value, value_text
+from . import INPUT, OUTPUT
+from . import control_design as control, response
 
 KEYS = ("description", "variable", "current", "reference", "cases")
 CASE_KEYS = ("scenario", "set")
@@ -62,8 +63,8 @@ class Case:
 class Comparison:
     path: Path
     cases: tuple[Case, ...]
-    variable: str = "cylinder.v"
-    current: str = "valve.i"
+    variable: str = OUTPUT
+    current: str = INPUT
     reference: object = None
     reference_where: Location | None = None
     description: str = ""
@@ -107,7 +108,7 @@ def load(path: Path) -> Comparison:
             problems.append(Problem(at(data, key), f"{key} is INSTANCE.VARIABLE, e.g. cylinder.v"))
     if problems:
         raise ScenarioError(problems)
-    return Comparison(path, tuple(cases), data.get("variable", "cylinder.v"), data.get("current", "valve.i"),
+    return Comparison(path, tuple(cases), data.get("variable", OUTPUT), data.get("current", INPUT),
                       data.get("reference"), at(data, "reference") if "reference" in data else None,
                       data.get("description", ""))
 

@@ -33,6 +33,7 @@ import yaml
 from ..core.errors import Location, Problem, ScenarioError
 from ..core.reading import line_of, read_yaml, unknown_keys
 from ..core.schema import Value, value_text
+from . import INPUT, OUTPUT
 
 SWEEP_KEYS = ("description", "scenario", "grid", "input", "output")
 COLUMNS = ("steady_output", "delay_s", "first_peak_time_s", "overshoot", "identified_frequency_hz", "identified_damping_ratio",
@@ -52,8 +53,8 @@ class Axis:
 class Sweep:
     scenario: Path
     axes: tuple[Axis, ...]
-    input: str = "valve.i"
-    output: str = "cylinder.v"
+    input: str = INPUT
+    output: str = OUTPUT
     description: str = ""
     fixed: tuple[str, ...] = ()
     """``--set`` overrides applied to every point."""
@@ -138,8 +139,8 @@ def load_sweep_file(path: Path) -> Sweep:
             axes.append(Axis(parameters, tuple(values), where))
     if problems:
         raise ScenarioError(problems)
-    return Sweep((path.parent / scenario).resolve(), tuple(axes), data.get("input", "valve.i"),
-                 data.get("output", "cylinder.v"), data.get("description", ""))
+    return Sweep((path.parent / scenario).resolve(), tuple(axes), data.get("input", INPUT),
+                 data.get("output", OUTPUT), data.get("description", ""))
 
 
 def check(sweep: Sweep, fmu_dir: Path | None, say: Callable[[str], None]):

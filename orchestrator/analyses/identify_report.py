@@ -27,20 +27,21 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from . import system_identification as ident
 from ..core import runner
-from .linear_models import NotAServoSystem, servo_parts
 from ..core.errors import Location, Problem, ScenarioError
 from ..core.results import LEGEND_OUTSIDE, display, pyplot, title, write_run
 from ..core.system import System
+from . import INPUT, OUTPUT
+from . import system_identification as ident
+from .linear_models import NotAServoSystem, servo_parts
 
 LINEAR_OUTPUTS = {"v": "velocity", "x": "position"}
 
 
 @dataclasses.dataclass(frozen=True)
 class Settings:
-    input: str = "valve.i"
-    output: str = "cylinder.v"
+    input: str = INPUT
+    output: str = OUTPUT
     band_db: float = 20.0
     f_max: float | None = None
     """[Hz] top of the frequency grid (default: 1 kHz or a quarter of the sampling rate)."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..analyses import INPUT, OUTPUT
 from . import (add_backend, add_scenario_arguments, claim, commit, load_system, out_folder, problem, progress,
                quantities, refuse, say)
 
@@ -16,8 +17,8 @@ ORDER = 20
 def add_arguments(p) -> None:
     add_scenario_arguments(p)
     p.add_argument("--out", type=Path, default=None, help="result folder (default: results/<scenario name>-identify)")
-    p.add_argument("--input", default="valve.i", help="input variable (default: valve.i)")
-    p.add_argument("--output", default="cylinder.v", help="output variable (default: cylinder.v)")
+    p.add_argument("--input", default=INPUT, help=f"input variable (default: {INPUT})")
+    p.add_argument("--output", default=OUTPUT, help=f"output variable (default: {OUTPUT})")
     p.add_argument("--band-db", type=float, default=20.0,
                    help="trust the response where the input's spectrum is within this many dB of its value at "
                         "zero frequency (default: 20)")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..analyses import INPUT, OUTPUT
 from . import (EXIT_SIMULATION, Claimed, add_scenario_arguments, add_workers, claim, commit, out_folder, problem,
                progress, refuse, say)
 
@@ -20,8 +21,8 @@ def add_arguments(p) -> None:
     add_workers(p, None, "local worker processes (default: one per core)",
                 "address of a running Dask scheduler, e.g. tcp://host:8786")
     p.add_argument("--out", type=Path, default=None, help="result folder (default: results/<name>-sweep)")
-    p.add_argument("--input", default=None, help="input variable for the figures (default: valve.i)")
-    p.add_argument("--output", default=None, help="output variable for the figures (default: cylinder.v)")
+    p.add_argument("--input", default=None, help=f"input variable for the figures (default: {INPUT})")
+    p.add_argument("--output", default=None, help=f"output variable for the figures (default: {OUTPUT})")
 
 
 def the_sweep(args):
