@@ -26,29 +26,110 @@ class ComponentInstance(Protocol):
     """What the component logged as warnings (a pressure below vacuum), for ``run.json``."""
 
     def set_parameters(self, values: dict[str, Any]) -> None:
-        """Set parameters (SI, or a string or integer where the parameter is one)."""
+        """Set parameters, before :meth:`enter_initialization`.
+
+        Parameters
+        ----------
+        values : dict[str, Any]
+            Parameter name -> value: SI floats, or a string or integer where the parameter is one.
+        """
 
     def enter_initialization(self, start_time: float, stop_time: float) -> None:
-        """Set up the experiment [s] and enter initialisation mode."""
+        """Set up the experiment and enter initialisation mode.
+
+        Parameters
+        ----------
+        start_time, stop_time : float
+            The experiment's start and stop time [s].
+        """
 
     def calculated(self, name: str) -> float:
-        """A calculated parameter's value (a line's ``wave_travel_time``, ``communication_step``)."""
+        """A calculated parameter's value, in initialisation mode.
+
+        Parameters
+        ----------
+        name : str
+            The calculated parameter, e.g. a line's ``wave_travel_time`` or ``communication_step``.
+
+        Returns
+        -------
+        float
+            Its value, SI; it may be NaN for non-physical parameters (:meth:`initialize` says which).
+        """
 
     def initialize(self) -> None:
-        """Leave initialisation mode (:class:`~orchestrator.core.errors.InitializationFailed` if a
-        parameter is rejected)."""
+        """Leave initialisation mode.
+
+        Raises
+        ------
+        ~orchestrator.core.errors.InitializationFailed
+            If a parameter is rejected, with every reason the component gives.
+        """
 
     def handles(self, names: Sequence[str]) -> Any:
-        """Handles of the variables ``names`` for :meth:`get` and :meth:`set`."""
+        """Handles of variables for :meth:`get` and :meth:`set`, made once before the run.
+
+        Parameters
+        ----------
+        names : sequence of str
+            Variable names (``A.p``, ``x``), as the model description has them.
+
+        Returns
+        -------
+        Any
+            Whatever :meth:`get` and :meth:`set` take, for these variables in this order.
+        """
 
     def get(self, handles: Any) -> Sequence[float]:
-        """The values of the variables of ``handles``, in their order."""
+        """The values of variables.
+
+        Parameters
+        ----------
+        handles : Any
+            What :meth:`handles` returned for them.
+
+        Returns
+        -------
+        sequence of float
+            Their values in the order of ``handles``, SI.
+
+        Raises
+        ------
+        ~orchestrator.core.errors.SimulationError
+            If the component cannot give them.
+        """
 
     def set(self, handles: Any, values: Sequence[float]) -> None:
-        """Set the variables of ``handles`` to ``values``."""
+        """Set variables (inputs; before initialisation ends, start values).
+
+        Parameters
+        ----------
+        handles : Any
+            What :meth:`handles` returned for them.
+        values : sequence of float
+            Their new values in the order of ``handles``, SI.
+
+        Raises
+        ------
+        ~orchestrator.core.errors.SimulationError
+            If the component refuses them.
+        """
 
     def do_step(self, t: float, h: float) -> None:
-        """Step from ``t`` by ``h`` [s] (:class:`~orchestrator.core.errors.SimulationError` if refused)."""
+        """Step from one communication point to the next.
+
+        Parameters
+        ----------
+        t : float
+            The communication point stepped from, ``t0 + n*h`` [s].
+        h : float
+            The communication step [s].
+
+        Raises
+        ------
+        ~orchestrator.core.errors.SimulationError
+            If the component refuses the step.
+        """
 
     def close(self) -> None:
         """Terminate and free the instance (safe after any failure)."""
@@ -62,7 +143,23 @@ class Backend(Protocol):
     """``"fmu"`` or ``"in-process"``, as the command line says it."""
 
     def instantiate(self, instance: Instance) -> ComponentInstance:
-        """A new instance of ``instance``'s component type, its parameters not yet set."""
+        """A new instance of a component type.
+
+        Parameters
+        ----------
+        instance : Instance
+            The system's instance: its name and component type.
+
+        Returns
+        -------
+        ComponentInstance
+            The instance, its parameters not yet set.
+
+        Raises
+        ------
+        ~orchestrator.core.errors.SimulationError
+            If the component cannot be instantiated.
+        """
 
     def close(self) -> None:
         """Release what the backend holds for its instances (after they are closed)."""

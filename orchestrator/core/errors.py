@@ -14,7 +14,17 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Location:
-    """Where in the input something is: ``pulse_test.yaml:14 connections[2]``."""
+    """Where in the input something is: ``pulse_test.yaml:14 connections[2]``.
+
+    Attributes
+    ----------
+    source : str
+        The file name as given, or ``--set``.
+    line : int or None
+        The line in ``source`` (1-based), ``None`` where there is none (a mapping built in Python).
+    path : str
+        The key path, e.g. ``components.line_a.parameters.length`` (may be empty).
+    """
 
     source: str
     """File name as given, or ``--set``."""
@@ -29,6 +39,16 @@ class Location:
 
 @dataclass(frozen=True)
 class Problem:
+    """One problem found in the input, printed as ``where: message``.
+
+    Attributes
+    ----------
+    where : Location
+        Where it was written.
+    message : str
+        What is wrong, and where possible the valid choices.
+    """
+
     where: Location
     message: str
 
@@ -37,7 +57,19 @@ class Problem:
 
 
 class ScenarioError(Exception):
-    """Every problem found in a scenario (or the command line), all at once."""
+    """Every problem found in a scenario (or the command line), all at once.
+
+    The CLI prints it without a traceback and exits with code 2.
+
+    Parameters
+    ----------
+    problems : list of Problem
+        Every problem found; the message is one line per problem.
+
+    Attributes
+    ----------
+    problems : list of Problem
+    """
 
     def __init__(self, problems: list[Problem]):
         self.problems = list(problems)
@@ -45,7 +77,28 @@ class ScenarioError(Exception):
 
 
 class SimulationError(Exception):
-    """A run that could not go on: the instance, the time, what the FMU said."""
+    """A run that could not go on: the instance, the time, what the FMU said.
+
+    The CLI exits with code 1.
+
+    Parameters
+    ----------
+    instance : str
+        The instance's name in the scenario (or the column's instance, for a non-finite value).
+    time : float or None
+        The simulated time [s] at which it failed; ``None`` outside the stepping (instantiation).
+    message : str
+        What went wrong.
+    log : list of str or tuple of str, optional
+        The FMU's log lines, quoted below the message.
+
+    Attributes
+    ----------
+    instance : str
+    time : float or None
+    message : str
+    log : list of str
+    """
 
     def __init__(self, instance: str, time: float | None, message: str, log: list[str] | tuple[str, ...] = ()):
         self.instance = instance
@@ -60,8 +113,19 @@ class SimulationError(Exception):
 
 
 class InitializationFailed(Exception):
-    """An instance refused to initialise (between a backend and the master); ``problems`` is a
-    list of ``(parameter name or None, message)``."""
+    """An instance refused to initialise (between a backend and the master).
+
+    The master turns it into a :class:`ScenarioError` at the parameter's place in the scenario.
+
+    Parameters
+    ----------
+    problems : list of tuple of (str or None, str)
+        ``(parameter name or None, message)`` for each reason the instance gave.
+
+    Attributes
+    ----------
+    problems : list of tuple of (str or None, str)
+    """
 
     def __init__(self, problems: list[tuple[str | None, str]]):
         self.problems = list(problems)
