@@ -131,6 +131,22 @@ class FmuBackend:
     name = "fmu"
 
     def instantiate(self, instance: Instance) -> "FmuInstance":
+        """An FMU instance of ``instance``'s component type, its FMU unzipped on first use.
+
+        Parameters
+        ----------
+        instance : Instance
+            The system's instance; its type names the ``.fmu`` file.
+
+        Returns
+        -------
+        FmuInstance
+
+        Raises
+        ------
+        SimulationError
+            If the FMU cannot be instantiated (``fmi2Instantiate`` fails), with its log.
+        """
         md, folder = _unzipped(instance.type.fmu)
         return FmuInstance(instance, md, folder)
 
@@ -139,7 +155,29 @@ class FmuBackend:
 
 
 class FmuInstance:
-    """One FMU instance (FMI 2.0 co-simulation) driven through FMPy."""
+    """One FMU instance (FMI 2.0 co-simulation) driven through FMPy.
+
+    Parameters
+    ----------
+    instance : Instance
+        The system's instance; its name is the FMU's instance name.
+    md : fmpy.model_description.ModelDescription
+        The FMU's model description, which maps variable names to value references.
+    folder : Path
+        Where the FMU is unzipped.
+
+    Attributes
+    ----------
+    name : str
+        The instance's name in the scenario.
+    log : list of str
+        The FMU's log, ``[STATUS] message``, the last :data:`LOG_LINES_KEPT` lines.
+
+    Raises
+    ------
+    SimulationError
+        If ``fmi2Instantiate`` fails.
+    """
 
     def __init__(self, instance: Instance, md, folder: Path):
         from fmpy.fmi2 import FMU2Slave
@@ -169,6 +207,13 @@ class FmuInstance:
 
     # --- set-up ---------------------------------------------------------------------------
     def set_parameters(self, values: dict[str, Any]) -> None:
+        """``fmi2Set<Type>`` of each parameter, as the variable's type (Real, Integer, Boolean, String) takes it.
+
+        Parameters
+        ----------
+        values : dict[str, Any]
+            Variable name -> value, SI.
+        """
         for name, value in values.items():
             v = self._variables[name]
             vr = [v.valueReference]
@@ -182,15 +227,24 @@ class FmuInstance:
                 self._fmu.setString(vr, [str(value)])
 
     def enter_initialization(self, start_time: float, stop_time: float) -> None:
+        """``fmi2SetupExperiment`` from ``start_time`` to ``stop_time`` [s], then ``fmi2EnterInitializationMode``."""
         self._fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
         self._fmu.enterInitializationMode()
         self._in_init = True
 
     def calculated(self, name: str) -> float:
+        """``fmi2GetReal`` of the calculated parameter ``name``, SI."""
         return self._fmu.getReal([self._variables[name].valueReference])[0]
 
     def initialize(self) -> None:
-        """Leave initialisation mode; raise :class:`InitializationFailed` with the FMU's reasons."""
+        """Leave initialisation mode (``fmi2ExitInitializationMode``).
+
+        Raises
+        ------
+        InitializationFailed
+            If the FMU refuses, with its reasons: the rejections it sent as data
+            (:data:`REJECTION`), located by parameter; else its ``[ERROR]`` log lines, unlocated.
+        """
         from fmpy.fmi1 import FMICallException
 
         start, rejected = len(self.log), len(self._rejections)
@@ -207,11 +261,25 @@ class FmuInstance:
 
     # --- per step ---------------------------------------------------------------------------
     def handles(self, names: list[str]):
+        """The value references of ``names`` and a buffer for their values, as ctypes objects.
+
+        Returns
+        -------
+        tuple
+            ``(value references, count, buffer)``, made once: the per-step calls convert nothing.
+        """
         n = len(names)
         vrs = (ctypes.c_uint * n)(*(self._variables[name].valueReference for name in names))
         return vrs, ctypes.c_size_t(n), (ctypes.c_double * n)()
 
     def get(self, handles) -> list[float]:
+        """``fmi2GetReal`` of the variables of ``handles`` (from :meth:`handles`); their values, SI.
+
+        Raises
+        ------
+        SimulationError
+            If the FMU returns ``fmi2Error`` or worse, with its log.
+        """
         vrs, n, buffer = handles
         status = self._get_real(self._component, vrs, n, buffer)
         if status > 1:
@@ -220,6 +288,13 @@ class FmuInstance:
         return buffer[:]
 
     def set(self, handles, values) -> None:
+        """``fmi2SetReal`` of the variables of ``handles`` (from :meth:`handles`) to ``values``, SI.
+
+        Raises
+        ------
+        SimulationError
+            If the FMU returns ``fmi2Error`` or worse, with its log.
+        """
         vrs, n, buffer = handles
         buffer[:] = values
         status = self._set_real(self._component, vrs, n, buffer)
@@ -237,6 +312,14 @@ class FmuInstance:
             self._instantiated = False
 
     def do_step(self, t: float, h: float) -> None:
+        """``fmi2DoStep`` from ``t`` by ``h`` [s], with ``noSetFMUStatePriorToCurrentPoint`` true.
+
+        Raises
+        ------
+        SimulationError
+            If the FMU returns ``fmi2Error`` or worse: at time ``t``, with the last error it logged
+            (or the status) and the last ten lines of its log.
+        """
         status = self._do_step(self._component, ctypes.c_double(t), ctypes.c_double(h), _TRUE)
         if status > 1:
             self._failed(status)
@@ -248,6 +331,7 @@ class FmuInstance:
             raise SimulationError(self.name, t, message, self.log[-10:])
 
     # --- FMU state (for rollback: the FMUs declare canGetAndSetFMUstate, canSerializeFMUstate) --
+    # Each raises SimulationError, with the end of the FMU's log, if the FMU refuses the call.
     def get_state(self):
         """The instance's state now, an opaque FMI handle; release it with :meth:`free_state`."""
         return self._state_call("fmi2GetFMUstate", self._fmu.getFMUstate)
@@ -284,6 +368,7 @@ class FmuInstance:
         return [w[len(prefix):] if w.startswith(prefix) else w for w in self._warnings]
 
     def close(self) -> None:
+        """Terminate and free the instance, safe after any failure (a fatal stock binary is left alone)."""
         _LOGS.pop(self._key, None)
         _WARNINGS.pop(self._key, None)
         _REJECTIONS.pop(self._key, None)

@@ -18,22 +18,54 @@ from .system import Instance
 
 
 class InProcessBackend:
-    """Creates :class:`InProcessInstance` objects."""
+    """Creates :class:`InProcessInstance` objects (a :class:`~orchestrator.core.backend.Backend`)."""
 
     name = "in-process"
 
     def instantiate(self, instance: Instance) -> "InProcessInstance":
+        """The ``models`` component named like ``instance``'s component type, behind the instance interface.
+
+        Parameters
+        ----------
+        instance : Instance
+            The system's instance; its type's name is looked up in ``models.COMPONENTS``.
+
+        Returns
+        -------
+        InProcessInstance
+
+        Raises
+        ------
+        SimulationError
+            If ``models`` has no component of that name.
+        """
         if instance.type.name not in COMPONENTS:
             raise SimulationError(instance.name, None, f"{instance.type.name} has no in-process model "
                                                        f"(models: {', '.join(COMPONENTS)})")
         return InProcessInstance(instance)
 
     def close(self) -> None:
-        pass
+        """Nothing to release: each instance holds its own model."""
 
 
 class InProcessInstance:
-    """One ``models`` component behind the instance interface."""
+    """One ``models`` component behind the instance interface.
+
+    Each variable's handle is the model attribute that holds it; the model itself is built only
+    when :meth:`initialize` has every parameter.
+
+    Parameters
+    ----------
+    instance : Instance
+        The system's instance (a type in ``models.COMPONENTS``).
+
+    Attributes
+    ----------
+    name : str
+        The instance's name in the scenario.
+    log : list of str
+        Always empty: the models log nothing but their :attr:`warnings`.
+    """
 
     def __init__(self, instance: Instance):
         self.name = instance.name
@@ -46,18 +78,39 @@ class InProcessInstance:
         self._start_time = 0.0
 
     def set_parameters(self, values: dict[str, Any]) -> None:
+        """Note parameter values (name -> SI value) for the model :meth:`initialize` builds."""
         self._values.update(values)
 
     def enter_initialization(self, start_time: float, stop_time: float) -> None:
+        """Note the start time [s] the model starts at; the stop time [s] is not needed."""
         self._start_time = start_time
 
     def calculated(self, name: str) -> float:
+        """A calculated parameter, as the ``Parameters`` class computes it from the values noted.
+
+        Parameters
+        ----------
+        name : str
+            The ``Parameters`` attribute (``wave_travel_time``, ``communication_step``).
+
+        Returns
+        -------
+        float
+            Its value, SI; NaN for non-physical parameters (:meth:`initialize` says which).
+        """
         try:
             return float(getattr(self._cls.Parameters(**self._values), name))
         except (ArithmeticError, ValueError):
             return math.nan  # non-physical parameters: initialize() says which
 
     def initialize(self) -> None:
+        """Build and start the model from the parameters, with the inputs set before.
+
+        Raises
+        ------
+        InitializationFailed
+            With each of the ``ParameterError``'s problems, located by parameter name.
+        """
         try:
             self._model = self._cls(self._cls.Parameters(**self._values))
         except ParameterError as e:
@@ -67,13 +120,20 @@ class InProcessInstance:
         self._model.start(self._start_time)
 
     def handles(self, names: list[str]) -> list[str]:
+        """The model attributes that hold the variables ``names`` (``A.p`` -> ``p_A``, say)."""
         return [self._attrs[name] for name in names]
 
     def get(self, attrs: list[str]) -> list[float]:
+        """The model's values of the attributes ``attrs`` (from :meth:`handles`), as floats, SI."""
         model = self._model
         return [float(getattr(model, a)) for a in attrs]
 
     def set(self, attrs: list[str], values) -> None:
+        """Set the attributes ``attrs`` (from :meth:`handles`) to ``values``, SI.
+
+        Before :meth:`initialize` there is no model yet: the values are held and set on the model
+        when it is built.
+        """
         model = self._model
         if model is None:
             self._held.update(zip(attrs, values))
@@ -82,6 +142,13 @@ class InProcessInstance:
             setattr(model, a, value)
 
     def do_step(self, t: float, h: float) -> None:
+        """Step the model from ``t`` by ``h`` [s].
+
+        Raises
+        ------
+        SimulationError
+            If the model raises ``StepError``, at time ``t``.
+        """
         try:
             self._model.step(t, h)
         except StepError as e:
@@ -93,4 +160,5 @@ class InProcessInstance:
         return list(self._model.warnings) if self._model is not None else []
 
     def close(self) -> None:
+        """Drop the model (safe at any point)."""
         self._model = None
