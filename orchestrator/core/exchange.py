@@ -17,15 +17,30 @@ from .system import System
 # The exchange plan: named tuples (the per-step loop unpacks them as plain tuples, no attribute
 # lookups in the hot path).
 class Read(NamedTuple):
-    """Read the variables of ``handles`` from ``instance`` (one read per instance and stage)."""
+    """Read the variables of ``handles`` from ``instance`` (one read per instance and stage).
+
+    Attributes
+    ----------
+    instance : ComponentInstance
+    handles : Any
+        From ``instance.handles(names)``.
+    """
 
     instance: ComponentInstance
     handles: Any
 
 
 class Write(NamedTuple):
-    """Set the variables of ``handles`` of ``instance`` to the stage's read values ``picks``:
-    ``(a, b)`` is value ``b`` of the stage's read ``a``."""
+    """Set the variables of ``handles`` of ``instance`` to the stage's read values ``picks``.
+
+    Attributes
+    ----------
+    instance : ComponentInstance
+    handles : Any
+        From ``instance.handles(names)``.
+    picks : list of tuple of (int, int)
+        One per variable, in the order of ``handles``: ``(a, b)`` is value ``b`` of the stage's read ``a``.
+    """
 
     instance: ComponentInstance
     handles: Any
@@ -33,8 +48,15 @@ class Write(NamedTuple):
 
 
 class Stage(NamedTuple):
-    """One stage of the exchange: its reads, then its writes; ``recorded`` holds ``(column, a,
-    b)``: record column ``column`` from value ``b`` of read ``a``."""
+    """One stage of the exchange: its reads, then its writes.
+
+    Attributes
+    ----------
+    reads : list of Read
+    writes : list of Write
+    recorded : list of tuple of (int, int, int)
+        ``(column, a, b)``: record column ``column`` from value ``b`` of read ``a``.
+    """
 
     reads: list[Read]
     writes: list[Write]
@@ -42,7 +64,15 @@ class Stage(NamedTuple):
 
 
 class FinalRead(NamedTuple):
-    """A read for recorded values no stage read: ``recorded`` holds ``(column, b)``."""
+    """A read for recorded values no stage read.
+
+    Attributes
+    ----------
+    instance : ComponentInstance
+    handles : Any
+    recorded : list of tuple of (int, int)
+        ``(column, b)``: record column ``column`` from value ``b`` of this read.
+    """
 
     instance: ComponentInstance
     handles: Any
@@ -50,7 +80,19 @@ class FinalRead(NamedTuple):
 
 
 class ExchangePlan(NamedTuple):
-    """The whole exchange of a communication point, and the record's columns and units."""
+    """The whole exchange of a communication point, and the record's columns and units.
+
+    Attributes
+    ----------
+    stages : list of Stage
+        In the order the master carries them out.
+    final_reads : list of FinalRead
+        After the stages, on the points that are recorded.
+    columns : list of str
+        ``time``, then ``<instance>.<variable>`` for each recorded variable.
+    units : list of str
+        The unit of each column (``s`` for ``time``), SI.
+    """
 
     stages: list[Stage]
     final_reads: list[FinalRead]
@@ -59,10 +101,24 @@ class ExchangePlan(NamedTuple):
 
 
 def exchange_plan(system: System, inst: dict[str, ComponentInstance]) -> ExchangePlan:
-    """Per stage: the reads (one per instance), the writes (one per instance) and which read
+    """The exchange plan of ``system`` with the instances ``inst``, made once before the run.
+
+    Per stage: the reads (one per instance), the writes (one per instance) and which read
     values are recorded; then the reads for recorded values no stage read. A recorded output
     without feed-through is taken from any read of its instance; a recorded input is read after
-    the stage that writes it."""
+    the stage that writes it.
+
+    Parameters
+    ----------
+    system : System
+        Its :attr:`~orchestrator.core.system.System.stages` and recorded variables.
+    inst : dict[str, ComponentInstance]
+        The instances by name; the plan holds their handles.
+
+    Returns
+    -------
+    ExchangePlan
+    """
     record_at = {ref: 1 + k for k, ref in enumerate(system.record)}
     written_in = {link.dst: k for k, links in enumerate(system.stages) for link in links}
     pending = dict(record_at)

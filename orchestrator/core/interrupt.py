@@ -22,8 +22,23 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class Interrupted(BaseException):
-    """The command was interrupted by ``signum``; ``time`` is the simulated time reached, if a
-    co-simulation was running."""
+    """The command was interrupted by a signal.
+
+    Parameters
+    ----------
+    signum : int
+        The signal (``signal.SIGINT``, ``signal.SIGTERM``); the exception's text is its name.
+    time : float, optional
+        The simulated time reached [s], if a co-simulation was running.
+    stop_time : float, optional
+        That co-simulation's stop time [s].
+
+    Attributes
+    ----------
+    signum : int
+    time : float or None
+    stop_time : float or None
+    """
 
     def __init__(self, signum: int, time: float | None = None, stop_time: float | None = None):
         self.signum = signum
@@ -37,6 +52,7 @@ class Interrupted(BaseException):
         return 128 + self.signum
 
     def where(self) -> str:
+        """``" at t = 1.2 s of 3 s"`` for the message, or ``""`` if no co-simulation was running."""
         if self.time is None:
             return ""
         of = f" of {self.stop_time:.6g} s" if self.stop_time is not None else ""
@@ -79,7 +95,20 @@ def uninstall() -> None:
 
 
 def check(time: float | None = None, stop_time: float | None = None) -> None:
-    """Raise :class:`Interrupted` if a signal came (at simulated ``time``, if given)."""
+    """Raise the signal that came while shielded, if one did and it has not been raised yet.
+
+    Parameters
+    ----------
+    time : float, optional
+        The simulated time reached [s], for the message.
+    stop_time : float, optional
+        The co-simulation's stop time [s].
+
+    Raises
+    ------
+    Interrupted
+        If a signal came (at simulated ``time``, if given).
+    """
     if state.pending is not None and not state.raised:
         state.raised = True
         raise Interrupted(state.pending, time, stop_time)
@@ -87,7 +116,13 @@ def check(time: float | None = None, stop_time: float | None = None) -> None:
 
 @contextlib.contextmanager
 def shielded() -> Iterator[None]:
-    """A section in which a signal is only noted (FMU calls); :func:`check` raises it."""
+    """A section in which a signal is only noted (FMU calls); :func:`check` raises it.
+
+    Yields
+    ------
+    None
+        Sections nest; the handler raises at once again only outside the outermost one.
+    """
     state.shield += 1
     try:
         yield
@@ -98,7 +133,13 @@ def shielded() -> Iterator[None]:
 @contextlib.contextmanager
 def ignored_in_children() -> Iterator[None]:
     """Start child processes (Dask workers) with SIGINT ignored, so that a Ctrl-C at the terminal,
-    which reaches the whole process group, stops only this process, which then closes them."""
+    which reaches the whole process group, stops only this process, which then closes them.
+
+    Yields
+    ------
+    None
+        SIGINT is ignored in this process too until the block ends (only once :func:`install` ran).
+    """
     if not state.installed:
         yield
         return

@@ -16,6 +16,18 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     A local cluster keeps its scratch files, and its workers their temporary folders (the FMUs
     they unzip), in a temporary folder of this process, removed afterwards (or by the next command
     if this one is killed); its workers ignore SIGINT: a Ctrl-C stops this process, which closes them.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Worker processes of a local cluster (default ``os.cpu_count()``); ignored with ``scheduler``.
+    scheduler : str, optional
+        The address of a running scheduler (``tcp://host:8786``) to connect to instead.
+
+    Yields
+    ------
+    dask.distributed.Client
+        Closed, with its local cluster and scratch folder, when the ``with`` block ends.
     """
     import dask
     from dask.distributed import Client, LocalCluster

@@ -41,7 +41,22 @@ def _bar(what: str, stream, refresh: float):
 
 
 class Progress:
-    """``progress(done, total)``: ``unit`` ``"s"`` for simulated seconds, else a count of ``unit``."""
+    """``progress(done, total)``: ``unit`` ``"s"`` for simulated seconds, else a count of ``unit``.
+
+    Parameters
+    ----------
+    what : str, optional
+        The bar's label (``"simulating"``, ``"sweep"``).
+    unit : str, optional
+        ``"s"``: ``done`` and ``total`` are simulated seconds, shown with the real-time factor;
+        anything else: a count of ``unit`` (``"points"``).
+    stream : file, optional
+        Where the bar is drawn (default standard error); nothing is drawn unless it is a terminal.
+    delay : float, optional
+        Seconds of work before the bar appears [s] (default :data:`DELAY`).
+    refresh : float, optional
+        The least time between two redraws [s].
+    """
 
     def __init__(self, what: str = "simulating", unit: str = "s", stream=None, delay: float = DELAY,
                  refresh: float = 0.5):
@@ -54,6 +69,7 @@ class Progress:
         self._enabled = bool(getattr(self.stream, "isatty", lambda: False)())
 
     def __call__(self, done: float, total: float) -> None:
+        """Report ``done`` of ``total`` (in ``unit``); the bar closes when ``done`` reaches ``total``."""
         if not self._enabled or total <= 0:
             return
         now = time.perf_counter()
@@ -77,6 +93,7 @@ class Progress:
             self.close()
 
     def close(self) -> None:
+        """Close the bar, if one is drawn (it stays on the terminal)."""
         if self._bar is not None:
             self._bar.close()
             self._bar = None
