@@ -33,7 +33,24 @@ PORT_VARIABLES = ("p", "q", "c", "Zc")
 
 @dataclass(frozen=True)
 class Variable:
-    """One FMU variable as the orchestrator sees it."""
+    """One FMU variable as the orchestrator sees it.
+
+    Attributes
+    ----------
+    name : str
+        The structured name (``A.p``, ``supply_pressure``).
+    causality : str
+        FMI causality: ``parameter``, ``calculatedParameter``, ``input``, ``output``, ``local``, ...
+    type : str
+        FMI type: ``Real``, ``Integer``, ``Boolean`` or ``String``.
+    unit : Unit or None
+        Its unit as the model description defines it, ``None`` if it declares none.
+    start : object
+        The start value (float for a Real, int for an Integer), or ``None``.
+    description : str
+    minimum, maximum : float or None
+        The bounds the model description declares (``min``, ``max``), if any.
+    """
 
     name: str
     causality: str
@@ -48,7 +65,24 @@ class Variable:
 
 @dataclass(frozen=True)
 class ComponentType:
-    """A component type: one FMU and what its model description says."""
+    """A component type: one FMU and what its model description says.
+
+    Attributes
+    ----------
+    name : str
+        The FMU's model name (``Line``, ``Servovalve``), as a scenario's ``type`` gives it.
+    fmu : Path
+        The ``.fmu`` file.
+    description : str
+    variables : dict[str, Variable]
+        Every variable by name, in the model description's order.
+    ports : dict[str, str]
+        TLM port name -> ``"C"`` or ``"Q"`` (DESIGN section 2).
+    feedthrough : dict[str, tuple of str]
+        Output name -> the inputs it depends on directly (``ModelStructure/Outputs``).
+    unit_templates : dict[str, str]
+        Variable name -> its unit in terms of the signal unit M (``"A/M"``), from the vendor annotation.
+    """
 
     name: str
     fmu: Path
@@ -60,40 +94,71 @@ class ComponentType:
     """Variable name -> its unit in terms of the signal unit M (``"A/M"``), from the vendor annotation."""
 
     def names(self, causality: str) -> list[str]:
+        """The names of the variables of FMI causality ``causality`` (``"input"``), in order."""
         return [v.name for v in self.variables.values() if v.causality == causality]
 
     @property
     def parameters(self) -> list[str]:
+        """The names of the parameters."""
         return self.names("parameter")
 
     @property
     def inputs(self) -> list[str]:
+        """The names of the inputs (port variables too)."""
         return self.names("input")
 
     @property
     def outputs(self) -> list[str]:
+        """The names of the outputs (port variables too)."""
         return self.names("output")
 
     @property
     def calculated(self) -> list[str]:
+        """The names of the calculated parameters (a line's ``wave_travel_time``)."""
         return self.names("calculatedParameter")
 
     def max_of(self, name: str, default: float) -> float:
-        """The declared maximum of variable ``name``, or ``default``."""
+        """The declared maximum of variable ``name``, or ``default``.
+
+        Parameters
+        ----------
+        name : str
+            A variable, which need not exist.
+        default : float
+            What to return without a declared maximum (``math.inf``).
+
+        Returns
+        -------
+        float
+            In the variable's unit, SI.
+        """
         v = self.variables.get(name)
         return v.maximum if v is not None and v.maximum is not None else default
 
     def port_of(self, name: str) -> str | None:
-        """The TLM port a variable belongs to (``"A.p"`` -> ``"A"``), or ``None``."""
+        """The TLM port a variable belongs to.
+
+        Parameters
+        ----------
+        name : str
+            A variable name (``"A.p"``).
+
+        Returns
+        -------
+        str or None
+            The port (``"A"``), or ``None`` for a variable of no port (a signal).
+        """
         port, _, var = name.rpartition(".")
         return port if port in self.ports and var in PORT_VARIABLES else None
 
     @property
     def signal_inputs(self) -> list[str]:
+        """The inputs that belong to no TLM port (a valve's current ``i``)."""
         return [n for n in self.inputs if self.port_of(n) is None]
 
     @property
     def signal_outputs(self) -> list[str]:
+        """The outputs that belong to no TLM port (a cylinder's position ``x``)."""
         return [n for n in self.outputs if self.port_of(n) is None]
 
     @property
@@ -115,7 +180,23 @@ class ComponentType:
 
     def unit_template(self, name: str) -> str | None:
         """The unit, in terms of the signal unit ``M``, of a "1"-unit variable of a generic
-        component, as its model description's vendor annotation declares it."""
+        component, as its model description's vendor annotation declares it.
+
+        Parameters
+        ----------
+        name : str
+            A variable of this type.
+
+        Returns
+        -------
+        str or None
+            The template (``"A/M"``), or ``None`` unless the variable's unit is "1" and it has one.
+
+        Raises
+        ------
+        KeyError
+            If the type has no variable ``name``.
+        """
         v = self.variables[name]
         if v.unit is None or v.unit.name != "1":
             return None
@@ -124,13 +205,35 @@ class ComponentType:
 
 @dataclass
 class Catalog:
-    """Every component type found in a folder of FMUs, by model name."""
+    """Every component type found in a folder of FMUs, by model name.
+
+    ``name in catalog`` and ``catalog[name]`` look a type up by its model name.
+
+    Attributes
+    ----------
+    folder : Path
+        The folder of ``.fmu`` files.
+    types : dict[str, ComponentType]
+        By model name.
+    """
 
     folder: Path
     types: dict[str, ComponentType] = field(default_factory=dict)
 
     @classmethod
     def from_folder(cls, folder: Path) -> "Catalog":
+        """Read every ``*.fmu`` in ``folder`` (not its subfolders), in name order.
+
+        Parameters
+        ----------
+        folder : Path
+            The folder of FMUs (:func:`orchestrator.core.runner.default_fmu_dir`).
+
+        Returns
+        -------
+        Catalog
+            Its types; a later FMU of the same model name replaces an earlier one.
+        """
         catalog = cls(Path(folder))
         for fmu in sorted(Path(folder).glob("*.fmu")):
             t = read_component_type(fmu)
@@ -145,7 +248,20 @@ class Catalog:
 
 
 def read_component_type(fmu: Path) -> ComponentType:
-    """Read one FMU's model description into a :class:`ComponentType`."""
+    """Read one FMU's model description into a :class:`ComponentType`.
+
+    Feed-through from ``ModelStructure/Outputs``: an output without a dependency list depends on
+    every input. Unit templates: :func:`read_unit_templates`.
+
+    Parameters
+    ----------
+    fmu : Path
+        The FMU, read with FMPy.
+
+    Returns
+    -------
+    ComponentType
+    """
     from fmpy import read_model_description
 
     md = read_model_description(str(fmu))
@@ -191,7 +307,19 @@ def read_component_type(fmu: Path) -> ComponentType:
 
 
 def read_unit_templates(fmu: Path) -> dict[str, str]:
-    """The unit templates of an FMU's vendor annotation (:data:`TOOL`); none for another tool's FMU."""
+    """The unit templates of an FMU's vendor annotation (:data:`TOOL`); none for another tool's FMU.
+
+    Parameters
+    ----------
+    fmu : Path
+        The ``.fmu`` file.
+
+    Returns
+    -------
+    dict[str, str]
+        Variable name -> unit template (``"A/M"``); empty if the FMU or its model description
+        cannot be read, or has no such annotation.
+    """
     try:
         with zipfile.ZipFile(fmu) as archive:
             root = ElementTree.fromstring(archive.read("modelDescription.xml"))
