@@ -78,18 +78,50 @@ _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _sequen
 
 
 def suggest(word: str, choices: list[str] | tuple[str, ...]) -> str:
-    """``" (did you mean 'x'?)"`` for a close match among ``choices``, else ``""``."""
+    """A guess at what a misspelt name meant, to append to a message.
+
+    Parameters
+    ----------
+    word : str
+        The name as written (any value; compared as text).
+    choices : list or tuple of str
+        The valid names.
+
+    Returns
+    -------
+    str
+        ``" (did you mean 'x'?)"`` for a close match among ``choices``, else ``""``.
+    """
     close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.6)
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def choices_text(choices) -> str:
+    """The valid choices for a message: ``"A, B, T"``, or ``"none"`` if there are none."""
     return ", ".join(str(c) for c in choices) if choices else "none"
 
 
 def read_text(path: Path, what: str) -> str:
-    """The text of ``path``: UTF-8 (a byte-order mark allowed), at most :data:`MAX_FILE_BYTES`;
-    raise :class:`ScenarioError` saying what is wrong, and where, otherwise."""
+    """The text of ``path``: UTF-8 (a byte-order mark allowed), at most :data:`MAX_FILE_BYTES`.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    what : str
+        What the file is (``"scenario"``), for the messages.
+
+    Returns
+    -------
+    str
+        The text, without a byte-order mark.
+
+    Raises
+    ------
+    ScenarioError
+        Saying what is wrong, and where: the file cannot be read, is too large, is UTF-16 or
+        UTF-32, or is not UTF-8 (with the line of the first byte that is not).
+    """
     source = str(path)
     try:
         with open(path, "rb") as f:
@@ -199,7 +231,27 @@ def read_yaml(path: Path, what: str) -> tuple[object, list[Problem], str]:
 
 
 def parse_yaml(text: str, source: str) -> tuple[object, list[Problem]]:
-    """Parse YAML ``text`` as :func:`read_yaml` parses a file's; ``source`` names it in the messages."""
+    """Parse YAML ``text`` as :func:`read_yaml` parses a file's.
+
+    Parameters
+    ----------
+    text : str
+        The YAML.
+    source : str
+        What names it in the messages (a file name, ``"<scenario>"``).
+
+    Returns
+    -------
+    data : object
+        The YAML's value; its mappings and lists remember their lines (:func:`line_of`).
+    problems : list of Problem
+        The duplicate keys, each with its line and key path.
+
+    Raises
+    ------
+    ScenarioError
+        If ``text`` is not YAML, is nested too deep or expands to too many values.
+    """
     _check_size(text, source)
     loader = _Loader(text)
     loader.duplicates = []
@@ -216,8 +268,21 @@ def parse_yaml(text: str, source: str) -> tuple[object, list[Problem]]:
 
 
 def line_of(container, key) -> int | None:
-    """The line of ``key`` in a mapping (or of item ``key`` in a list) that :func:`read_yaml`
-    made; None for any other container (a mapping built in Python)."""
+    """The line of ``key`` in a mapping (or of item ``key`` in a list) that :func:`read_yaml` made.
+
+    Parameters
+    ----------
+    container : dict or list
+        A mapping or list from :func:`read_yaml` or :func:`parse_yaml`, or any other.
+    key : object
+        A key of the mapping, or an index into the list.
+
+    Returns
+    -------
+    int or None
+        The 1-based line; None for any other container (a mapping built in Python) or a key it
+        does not have.
+    """
     lines = getattr(container, "lines", None)
     if isinstance(lines, dict):
         return lines.get(key)
@@ -227,8 +292,24 @@ def line_of(container, key) -> int | None:
 
 
 def unknown_keys(mapping: dict, valid, source: str, prefix: str = "") -> list[Problem]:
-    """A problem for each key of ``mapping`` not in ``valid``, with a guess and the valid keys;
-    ``prefix`` is the mapping's key path (``"components.valve."``)."""
+    """A problem for each key of ``mapping`` not in ``valid``, with a guess and the valid keys.
+
+    Parameters
+    ----------
+    mapping : dict
+        The mapping as read (its keys' lines are used where it has them).
+    valid : sequence of str
+        The keys it may have.
+    source : str
+        The file name, for the locations.
+    prefix : str, optional
+        The mapping's key path (``"components.valve."``).
+
+    Returns
+    -------
+    list of Problem
+        Empty if every key is valid.
+    """
     return [Problem(Location(source, line_of(mapping, key), f"{prefix}{key}"),
                     f"unknown key{suggest(key, valid)}; valid keys: {choices_text(valid)}")
             for key in mapping if key not in valid]

@@ -32,7 +32,20 @@ MEMORY_LIMIT = 2**30
 
 
 def non_finite(columns: list[str], data: np.ndarray) -> SimulationError | None:
-    """The error for the first non-finite value in ``data`` (rows, time first), or ``None``."""
+    """The error for the first non-finite value in ``data``, or ``None``.
+
+    Parameters
+    ----------
+    columns : list of str
+        The column names, ``time`` first, then ``<instance>.<variable>``.
+    data : numpy.ndarray
+        Rows of values, time [s] in column 0.
+
+    Returns
+    -------
+    SimulationError or None
+        Naming the column's instance, the time and the column; ``None`` if every value is finite.
+    """
     bad = ~np.isfinite(data)
     if not bad.any():
         return None
@@ -42,22 +55,55 @@ def non_finite(columns: list[str], data: np.ndarray) -> SimulationError | None:
 
 
 def csv_header(columns: list[str]) -> str:
+    """The first line of ``results.csv``: the column names, comma-separated, with the newline."""
     return ",".join(columns) + "\n"
 
 
 def write_csv(path: Path, columns: list[str], data: np.ndarray) -> None:
-    """``results.csv`` from a record in memory."""
+    """``results.csv`` from a record in memory.
+
+    Parameters
+    ----------
+    path : Path
+        The file to write (replaced if it exists).
+    columns : list of str
+        The column names, ``time`` first.
+    data : numpy.ndarray
+        The rows, SI, written as :data:`CSV_FORMAT`.
+    """
     with open(path, "w") as f:
         f.write(csv_header(columns))
         np.savetxt(f, data, delimiter=",", fmt=CSV_FORMAT)
 
 
 class MemoryRecorder:
-    """Every row in memory (see the module docstring)."""
+    """Every row in memory (see the module docstring).
+
+    Attributes
+    ----------
+    streamed_to : None
+        Always ``None``: the record is in memory only.
+    """
 
     streamed_to: Path | None = None
 
     def start(self, columns: list[str], units: list[str], rows: int) -> None:
+        """Allocate the record, once, before the first row.
+
+        Parameters
+        ----------
+        columns : list of str
+            The column names, ``time`` first.
+        units : list of str
+            Their units (not needed here).
+        rows : int
+            How many rows the run records.
+
+        Raises
+        ------
+        MemoryError
+            If the record would take more than :data:`MEMORY_LIMIT` bytes (before anything is allocated).
+        """
         need = rows * len(columns) * 8
         if need > MEMORY_LIMIT:
             raise MemoryError(f"the record of {rows} rows of {len(columns)} values needs {need / 2**30:.1f} GiB "
@@ -67,10 +113,23 @@ class MemoryRecorder:
         self.rows = 0
 
     def add(self, row: list[float]) -> None:
+        """Keep one row (time [s] first, then the recorded values, SI); the list may be reused."""
         self.data[self.rows] = row
         self.rows += 1
 
     def finish(self) -> np.ndarray:
+        """The record.
+
+        Returns
+        -------
+        numpy.ndarray
+            The rows added, ``(rows, columns)``.
+
+        Raises
+        ------
+        SimulationError
+            For the first non-finite value (:func:`non_finite`).
+        """
         data = self.data[:self.rows]
         error = non_finite(self.columns, data)
         if error is not None:
@@ -79,12 +138,31 @@ class MemoryRecorder:
 
 
 class CsvRecorder:
-    """Rows streamed to ``path`` in chunks; a bounded copy kept for the plot."""
+    """Rows streamed to ``path`` in chunks; a bounded copy kept for the plot.
+
+    Parameters
+    ----------
+    path : Path
+        The ``results.csv`` to write (replaced if it exists).
+
+    Attributes
+    ----------
+    streamed_to : Path
+        ``path``, where the rows went.
+    """
 
     def __init__(self, path: Path):
         self.streamed_to = Path(path)
 
     def start(self, columns: list[str], units: list[str], rows: int) -> None:
+        """Open the file and write its header (arguments as :meth:`MemoryRecorder.start`); of a
+        record of more than :data:`PLOT_ROWS` rows the plot's copy keeps the envelope.
+
+        Raises
+        ------
+        OSError
+            If the file cannot be opened.
+        """
         self.columns = columns
         self.rows = 0
         self._file = open(self.streamed_to, "w")
@@ -96,6 +174,13 @@ class CsvRecorder:
         self._plot: list[np.ndarray] = []
 
     def add(self, row: list[float]) -> None:
+        """Add one row to the chunk; a full chunk is checked and written.
+
+        Raises
+        ------
+        SimulationError
+            For the first non-finite value of a chunk written (the file is closed).
+        """
         self._chunk[self._filled] = row
         self._filled += 1
         if self._filled == len(self._chunk):
@@ -113,19 +198,45 @@ class CsvRecorder:
         self._filled = 0
 
     def finish(self) -> np.ndarray:
+        """Write the last rows and close the file.
+
+        Returns
+        -------
+        numpy.ndarray
+            The copy for the plot: every row, or each bucket's envelope (:func:`envelope`).
+
+        Raises
+        ------
+        SimulationError
+            For the first non-finite value of the last rows.
+        """
         if self._filled:
             self._flush()
         self._file.close()
         return np.concatenate(self._plot) if self._plot else np.empty((0, len(self.columns)))
 
     def abort(self) -> None:
+        """Close the file after a failed run (``orchestrate run`` discards the result folder it is in)."""
         if not self._file.closed:
             self._file.close()
 
 
 def envelope(block: np.ndarray, bucket: int) -> np.ndarray:
     """``block`` reduced to two rows per ``bucket`` rows: in each column the bucket's minimum and
-    maximum, in the order they occurred, at the bucket's first and last time (``bucket`` 1: as is)."""
+    maximum, in the order they occurred, at the bucket's first and last time (``bucket`` 1: as is).
+
+    Parameters
+    ----------
+    block : numpy.ndarray
+        Rows, time [s] in column 0.
+    bucket : int
+        Rows per bucket; a last, shorter bucket is reduced alike.
+
+    Returns
+    -------
+    numpy.ndarray
+        Two rows per bucket (a copy of ``block`` for ``bucket`` 1).
+    """
     if bucket == 1:
         return block.copy()
     out = []
