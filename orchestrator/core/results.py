@@ -42,6 +42,7 @@ LEGEND_OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxe
 
 
 def versions() -> dict[str, str]:
+    """Python's version and each of :data:`PACKAGES`' (``"not installed"`` if missing), for ``run.json``."""
     found = {"python": platform.python_version()}
     for name in PACKAGES:
         try:
@@ -52,6 +53,22 @@ def versions() -> dict[str, str]:
 
 
 def run_metadata(prepared: Prepared, result: Result, backend: str) -> dict:
+    """The content of ``run.json`` (see the module docstring).
+
+    Parameters
+    ----------
+    prepared : Prepared
+        The set-up: the scenario, the step [s], each line's sections, every parameter as set (SI).
+    result : Result
+        The run: steps, rows, warnings, wall time [s] and the columns' units.
+    backend : str
+        The backend's name (``"fmu"``, ``"in-process"``).
+
+    Returns
+    -------
+    dict
+        JSON-ready; times in s, ``end_time`` being ``start_time + steps * step``.
+    """
     system = prepared.system
     scenario = system.scenario
     return {
@@ -84,6 +101,7 @@ def run_metadata(prepared: Prepared, result: Result, backend: str) -> dict:
 
 
 def write_csv(path: Path, result: Result) -> None:
+    """``results.csv`` of a result in memory (:func:`orchestrator.core.recording.write_csv`)."""
     _write_csv(path, result.columns, result.data)
 
 
@@ -98,12 +116,25 @@ def pyplot():
 
 
 def display(unit: str) -> tuple[str, float]:
-    """The engineering unit a quantity in SI ``unit`` is shown in, and the factor to it."""
+    """The engineering unit a quantity in SI ``unit`` is shown in, and the factor to it.
+
+    Parameters
+    ----------
+    unit : str
+        An SI unit as the model description names it, e.g. ``"Pa"`` or ``"m3/s"``.
+
+    Returns
+    -------
+    shown : str
+        The unit shown (``"MPa"``; ``unit`` itself where :data:`DISPLAY_UNITS` has none).
+    factor : float
+        What an SI value is multiplied by to be in ``shown`` (``1e-6``).
+    """
     return DISPLAY_UNITS.get(unit, (unit, 1.0))
 
 
 def short(text: str, limit: int = TITLE_CHARACTERS) -> str:
-    """``text`` on one line, cut to ``limit`` characters."""
+    """``text`` on one line (white space folded), cut to ``limit`` characters, ``...`` included."""
     text = " ".join(str(text).split())
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
@@ -116,7 +147,20 @@ def _engineering(value: float, unit: str) -> str:
 def parameter_summary(system, sections: dict[str, int] | None = None) -> str:
     """The resolved values a reader of a plot needs first: each line's length, bore and sections
     (``sections``: as the run set them), each source's kind and size, the supply pressure, the
-    piston's mass."""
+    piston's mass.
+
+    Parameters
+    ----------
+    system : System
+        The resolved system.
+    sections : dict[str, int], optional
+        Each line's sections as the run set them (else as the scenario gives them, or ``auto``).
+
+    Returns
+    -------
+    str
+        ``"; "``-separated, in engineering units (``line_a 254 mm x 6.35 mm, 4 sections; ...``).
+    """
     parts = []
     for name, inst in system.instances.items():
         p, kind = inst.parameters, inst.type.name
@@ -136,7 +180,22 @@ def parameter_summary(system, sections: dict[str, int] | None = None) -> str:
 
 def title(system, what: str = "", sections: dict[str, int] | None = None) -> str:
     """Two lines: the scenario (its description, the ``--set`` changes), then the resolved
-    parameters (:func:`parameter_summary`)."""
+    parameters (:func:`parameter_summary`).
+
+    Parameters
+    ----------
+    system : System
+        The resolved system.
+    what : str, optional
+        What the plot shows, put before the first line (``"sweep"``).
+    sections : dict[str, int], optional
+        As :func:`parameter_summary` takes it.
+
+    Returns
+    -------
+    str
+        The title; just the first line if there is no summary.
+    """
     scenario = system.scenario
     first = short(scenario.description or scenario.path.stem)
     if scenario.overrides:
@@ -148,7 +207,17 @@ def title(system, what: str = "", sections: dict[str, int] | None = None) -> str
 
 
 def plot(path: Path, result: Result, title_text: str) -> None:
-    """One panel per unit, engineering display units, time in ms for short runs."""
+    """One panel per unit, engineering display units, time in ms for short runs.
+
+    Parameters
+    ----------
+    path : Path
+        The PNG file to write.
+    result : Result
+        The record; its time column is the x axis.
+    title_text : str
+        The figure's title (:func:`title`).
+    """
     plt = pyplot()
 
     groups: dict[str, list[int]] = {}
@@ -174,9 +243,31 @@ def plot(path: Path, result: Result, title_text: str) -> None:
 
 def write_run(folder: Path, prepared: Prepared, result: Result, backend: str,
               extra: Callable[[Path], None] | None = None) -> Path:
-    """Write the three result files into ``folder`` (made if missing; a claimed result folder,
-    :mod:`orchestrator.core.output`), ``results.csv`` unless the run streamed it there, and whatever
-    ``extra`` writes (an analysis's files); return ``folder``."""
+    """Write the three result files into ``folder``, ``results.csv`` unless the run streamed it there.
+
+    Parameters
+    ----------
+    folder : Path
+        Made if missing; a claimed result folder (:mod:`orchestrator.core.output`).
+    prepared : Prepared
+        The run's set-up.
+    result : Result
+        Its record.
+    backend : str
+        The backend's name, for ``run.json``.
+    extra : callable, optional
+        ``extra(folder)`` writes an analysis's files too.
+
+    Returns
+    -------
+    Path
+        ``folder``.
+
+    Raises
+    ------
+    ValueError
+        If the run streamed its record to a ``results.csv`` other than ``folder``'s.
+    """
     folder = Path(folder)
     folder.mkdir(exist_ok=True)
     if result.streamed_to is None:

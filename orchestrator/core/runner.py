@@ -24,7 +24,7 @@ FMU_DIR_VARIABLE = "SERVO_FMU_DIR"
 
 
 def default_fmu_dir() -> Path:
-    """``$SERVO_FMU_DIR`` if set, else ``build/fmus`` of this repository."""
+    """The folder of FMUs: ``$SERVO_FMU_DIR`` if set, else ``build/fmus`` of this repository."""
     if os.environ.get(FMU_DIR_VARIABLE):
         return Path(os.environ[FMU_DIR_VARIABLE])
     import build_fmus
@@ -33,7 +33,21 @@ def default_fmu_dir() -> Path:
 
 
 def catalog(fmu_dir: Path | None = None, build: bool = True, say: Callable[[str], None] = print) -> Catalog:
-    """The component types in ``fmu_dir``, building the FMUs first if they are stale."""
+    """The component types in ``fmu_dir``, building the FMUs first if they are stale.
+
+    Parameters
+    ----------
+    fmu_dir : Path, optional
+        The folder of FMUs (default :func:`default_fmu_dir`).
+    build : bool, optional
+        Build the FMUs into ``fmu_dir`` first if they are missing or older than the sources.
+    say : callable, optional
+        ``say(text)`` tells the user that the FMUs are being built.
+
+    Returns
+    -------
+    Catalog
+    """
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     if build:
         import build_fmus
@@ -44,21 +58,73 @@ def catalog(fmu_dir: Path | None = None, build: bool = True, say: Callable[[str]
 
 def load(path: str | Path, overrides: list[str] = (), fmu_dir: Path | None = None, build: bool = True,
          say: Callable[[str], None] = print) -> System:
-    """Load, check and resolve a scenario; raise :class:`~orchestrator.core.errors.ScenarioError`."""
+    """Load, check and resolve a scenario.
+
+    Parameters
+    ----------
+    path : str or Path
+        The scenario file.
+    overrides : list of str, optional
+        ``--set`` changes as text (:func:`orchestrator.core.schema.load_scenario`).
+    fmu_dir, build, say
+        As :func:`catalog` takes them.
+
+    Returns
+    -------
+    System
+
+    Raises
+    ------
+    ~orchestrator.core.errors.ScenarioError
+        Listing every problem of the file and the changes, each where it was written.
+    """
     scenario = load_scenario(path, list(overrides))
     return resolve(scenario, catalog(fmu_dir, build, say))
 
 
 def from_mapping(data, source: str = "<scenario>", fmu_dir: Path | None = None, build: bool = True,
                  say: Callable[[str], None] = print) -> System:
-    """A system from a mapping with a scenario file's keys and values (numbers in SI, or quantities
-    such as ``"10 in"``), checked as a file is; ``source`` names it in the messages. Raise
-    :class:`~orchestrator.core.errors.ScenarioError`."""
+    """A system from a mapping with a scenario file's keys and values, checked as a file is.
+
+    Parameters
+    ----------
+    data : Mapping
+        The scenario's keys and values: numbers in SI, or quantities such as ``"10 in"``.
+    source : str, optional
+        Names it in the messages.
+    fmu_dir, build, say : optional
+        Where the component types come from, as for :func:`catalog`.
+
+    Returns
+    -------
+    System
+        Its :attr:`~orchestrator.core.system.System.scenario` has ``source`` as its path.
+
+    Raises
+    ------
+    ~orchestrator.core.errors.ScenarioError
+        Listing every problem, each at its key path in ``source``.
+    """
     return resolve(scenario_from_mapping(data, source), catalog(fmu_dir, build, say))
 
 
 def backend(name: str = "fmu") -> Backend:
-    """A new backend: ``"fmu"`` (FMPy, the default) or ``"in-process"`` (``models`` directly)."""
+    """A new backend.
+
+    Parameters
+    ----------
+    name : str, optional
+        ``"fmu"`` (FMPy, the default) or ``"in-process"`` (``models`` directly).
+
+    Returns
+    -------
+    Backend
+
+    Raises
+    ------
+    ValueError
+        For any other name.
+    """
     if name == "fmu":
         from .fmu_backend import FmuBackend
 
@@ -72,7 +138,31 @@ def backend(name: str = "fmu") -> Backend:
 
 def simulate(system: System, backend_name: str = "fmu", progress: Callable[[float, float], None] | None = None,
              recorder=None) -> tuple[Prepared, Result]:
-    """Set up, run and close one co-simulation of ``system`` (``recorder``: see :func:`master.run`)."""
+    """Set up, run and close one co-simulation of ``system``.
+
+    Parameters
+    ----------
+    system : System
+        The resolved scenario.
+    backend_name : str, optional
+        As :func:`backend` takes it.
+    progress, recorder : optional
+        As :func:`orchestrator.core.master.run` takes them.
+
+    Returns
+    -------
+    prepared : Prepared
+        The set-up (closed already: its instances are freed).
+    result : Result
+        The record.
+
+    Raises
+    ------
+    ~orchestrator.core.errors.ScenarioError
+        If the set-up rejects the system (a parameter, the step, ``max_steps``).
+    ~orchestrator.core.errors.SimulationError
+        If the run fails.
+    """
     prepared = prepare(system, backend(backend_name))
     try:
         return prepared, run(prepared, progress, recorder)
