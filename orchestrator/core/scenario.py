@@ -25,7 +25,14 @@ about ten minutes of the servo system through the FMUs."""
 
 @dataclass(frozen=True)
 class Value:
-    """A value as written (a number, or a string such as ``"10 in"``), with where it was."""
+    """A value as written (a number, or a string such as ``"10 in"``), with where it was.
+
+    Attributes
+    ----------
+    raw : Any
+        As YAML read it (or as a mapping or a change gave it), not yet converted to SI.
+    where : Location
+    """
 
     raw: Any
     where: Location
@@ -33,6 +40,22 @@ class Value:
 
 @dataclass(frozen=True)
 class ComponentSpec:
+    """A component instance as the scenario writes it.
+
+    Attributes
+    ----------
+    name : str
+        The instance name (an identifier).
+    type : str
+        The component type (an FMU model name); ``""`` if missing (reported already).
+    parameters : dict[str, Value]
+        Parameter name -> its value as written.
+    where : Location
+        Of the instance's key.
+    type_where : Location
+        Of its ``type``.
+    """
+
     name: str
     type: str
     parameters: dict[str, Value]
@@ -42,6 +65,15 @@ class ComponentSpec:
 
 @dataclass(frozen=True)
 class ConnectionSpec:
+    """A connection as the scenario writes it: two ports, or an output and an input.
+
+    Attributes
+    ----------
+    ends : tuple of (str, str)
+        ``("valve.A", "line_a.a")``, ``("signal.y", "valve.i")``.
+    where : Location
+    """
+
     ends: tuple[str, str]
     where: Location
 
@@ -55,7 +87,28 @@ number in SI, a quantity such as ``"10 in"``, or a :class:`Value` that says wher
 
 @dataclass(frozen=True)
 class Scenario:
-    """A scenario as written, checked for structure (not yet against the components)."""
+    """A scenario as written, checked for structure (not yet against the components).
+
+    Attributes
+    ----------
+    path : Path
+        The file, or the ``source`` that names a scenario from text or a mapping.
+    description : str
+    start_time, stop_time : Value
+        Times as written (``"1 s"``); SI once resolved.
+    step : Value
+        ``"auto"`` or a time as written.
+    components : dict[str, ComponentSpec]
+        By instance name.
+    connections : tuple of ConnectionSpec
+    record : tuple of Value or None
+        The ``instance.variable`` names to record; ``None``: the default (see
+        :mod:`orchestrator.core.system`).
+    text : str
+        The YAML text, for ``run.json`` (empty for a mapping).
+    output_interval, max_steps : Value or None
+        As written, if given.
+    """
 
     path: Path
     description: str
@@ -112,7 +165,14 @@ class Scenario:
 
 @dataclass(frozen=True)
 class Plant:
-    """A transfer function from the valve current [A] to the measured variable, SI."""
+    """A transfer function from the valve current [A] to the measured variable, SI.
+
+    Attributes
+    ----------
+    numerator, denominator : tuple of float
+        The coefficients, highest power of ``s`` first.
+    where : Location
+    """
 
     numerator: tuple[float, ...]
     denominator: tuple[float, ...]
@@ -120,14 +180,39 @@ class Plant:
 
 
 def value_text(value) -> str:
-    """A change's value as text: a quantity as written, a number as Python writes it."""
+    """A change's value as text: a quantity as written, a number as Python writes it.
+
+    Parameters
+    ----------
+    value : object
+        A number, a string (``"10 in"``) or another value as YAML reads it.
+
+    Returns
+    -------
+    str
+        ``value`` itself if it is a string, else ``repr(value)``.
+    """
     return value if isinstance(value, str) else repr(value)
 
 
 def change_parameter(components: dict[str, ComponentSpec], target: str, value: Value,
                      problems: list[Problem], malformed: bool = False) -> None:
     """Set ``instance.parameter`` (``target``) to ``value`` in ``components`` (a new spec for the
-    instance; the old one is unchanged), or note why not."""
+    instance; the old one is unchanged), or note why not.
+
+    Parameters
+    ----------
+    components : dict[str, ComponentSpec]
+        Changed in place.
+    target : str
+        ``"instance.parameter"``; whether the parameter exists is checked on resolving.
+    value : Value
+        The new value, with where the change was given.
+    problems : list of Problem
+        Gets a problem if ``target`` is malformed or names no instance.
+    malformed : bool, optional
+        The change was malformed already (no ``=`` or no value): only note it.
+    """
     instance, dot, pname = target.partition(".")
     if malformed or not dot or not instance or not pname:
         problems.append(Problem(value.where, f"expected INSTANCE.PARAMETER=VALUE, e.g. line_a.length='100 in', or "

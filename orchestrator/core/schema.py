@@ -60,7 +60,21 @@ MAX_DESCRIPTION = 2000
 
 class Override(str):
     """An ``INSTANCE.PARAM=VALUE`` (or ``KEY=VALUE``) change as text, with where it was given
-    (``--set``, a ``--grid`` axis, a sweep or comparison file's line)."""
+    (``--set``, a ``--grid`` axis, a sweep or comparison file's line).
+
+    A ``str`` that keeps its place when it is pickled.
+
+    Parameters
+    ----------
+    text : str
+        The change.
+    where : Location, optional
+        Where it was given (default: ``--set``, the change itself as the key path).
+
+    Attributes
+    ----------
+    where : Location
+    """
 
     where: Location
 
@@ -99,16 +113,53 @@ def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
 
 
 def scenario_from_text(text: str, source: str = "<scenario>", overrides: list[str] = ()) -> Scenario:
-    """A scenario from YAML ``text``, checked as :func:`load_scenario` checks a file's;
-    ``source`` names it in the messages (and is its :attr:`Scenario.path`)."""
+    """A scenario from YAML ``text``, checked as :func:`load_scenario` checks a file's.
+
+    Parameters
+    ----------
+    text : str
+        The YAML.
+    source : str, optional
+        Names it in the messages (and is its :attr:`Scenario.path`).
+    overrides : list of str, optional
+        Changes as text, as :func:`load_scenario` takes them.
+
+    Returns
+    -------
+    Scenario
+        Its :attr:`Scenario.text` is ``text``.
+
+    Raises
+    ------
+    ScenarioError
+        Listing every problem, each with line and key.
+    """
     data, problems = parse_yaml(text, source)
     return _scenario(data, problems, overrides, Path(source), text)
 
 
 def scenario_from_mapping(data: Mapping, source: str = "<scenario>", overrides: list[str] = ()) -> Scenario:
-    """A scenario from a mapping built in Python, with the keys and values a scenario file has
-    (numbers in SI or quantities such as ``"10 in"``), checked as :func:`load_scenario` checks a
-    file's; ``source`` names it in the messages (which have no line) and is its :attr:`Scenario.path`."""
+    """A scenario from a mapping built in Python, checked as :func:`load_scenario` checks a file's.
+
+    Parameters
+    ----------
+    data : Mapping
+        The keys and values a scenario file has (numbers in SI or quantities such as ``"10 in"``).
+    source : str, optional
+        Names it in the messages (which have no line) and is its :attr:`Scenario.path`.
+    overrides : list of str, optional
+        Changes as text, as :func:`load_scenario` takes them.
+
+    Returns
+    -------
+    Scenario
+        With an empty :attr:`Scenario.text`.
+
+    Raises
+    ------
+    ScenarioError
+        Listing every problem, each at its key path.
+    """
     return _scenario(data, [], overrides, Path(source), "")
 
 
