@@ -35,7 +35,13 @@ BASE_UNITS = {"kg": "kilogram", "m": "meter", "s": "second", "A": "ampere", "K":
 
 @functools.lru_cache(maxsize=1)
 def registry():
-    """The pint unit registry (built once: it takes about half a second)."""
+    """The pint unit registry (built once: it takes about half a second).
+
+    Returns
+    -------
+    pint.UnitRegistry
+        The same registry on every call, so that its quantities can be combined.
+    """
     import pint
 
     return pint.UnitRegistry()
@@ -43,7 +49,18 @@ def registry():
 
 @dataclass(frozen=True)
 class Unit:
-    """An FMU unit: its name and its SI base-unit exponents and factor."""
+    """An FMU unit: its name and its SI base-unit exponents and factor.
+
+    Attributes
+    ----------
+    name : str
+        As the model description names it (``"Pa"``, ``"m3/s"``, ``"1"``).
+    exponents : tuple of (str, int)
+        ``(base unit, power)`` over ``kg``, ``m``, ``s``, ``A``, ``K``, ``mol``, ``cd``, ``rad``:
+        ``(("kg", 1), ("m", -1), ("s", -2))`` for Pa.
+    factor : float
+        One of this unit in the base units (``BaseUnit`` ``factor``: 1 for SI units).
+    """
 
     name: str
     exponents: tuple[tuple[str, int], ...] = ()
@@ -51,9 +68,11 @@ class Unit:
 
     @property
     def dimensionless(self) -> bool:
+        """Whether every exponent is 0 (radians aside)."""
         return all(base == "rad" or power == 0 for base, power in self.exponents)
 
     def pint_unit(self):
+        """The pint unit of the base-unit exponents (not the factor): the target of a conversion."""
         ureg = registry()
         unit = ureg.dimensionless
         for base, power in self.exponents:
@@ -62,6 +81,7 @@ class Unit:
         return unit
 
     def same_dimension(self, other: "Unit") -> bool:
+        """Whether ``other`` has the same base-unit exponents (whatever the names and factors)."""
         return {b: p for b, p in self.exponents if p} == {b: p for b, p in other.exponents if p}
 
 
@@ -71,7 +91,20 @@ _DIMENSIONS = {"[mass]": "kg", "[length]": "m", "[time]": "s", "[current]": "A",
 
 def templated(template: str, signal: Unit) -> Unit:
     """The unit ``template`` means with ``M`` standing for ``signal``: ``"A/M"`` with m/s is
-    A.s/m, named ``"A/(m/s)"``."""
+    A.s/m, named ``"A/(m/s)"``.
+
+    Parameters
+    ----------
+    template : str
+        A unit expression in ``M`` (``"A/M"``, ``"M"``), from a model description's vendor annotation.
+    signal : Unit
+        The instance's signal unit.
+
+    Returns
+    -------
+    Unit
+        Named as ``template`` with ``M`` replaced, with the exponents and factor it comes to.
+    """
     ureg = registry()
     name = signal.name if template == "M" or re.fullmatch(r"\w+", signal.name) else f"({signal.name})"
     quantity = (ureg.parse_expression(template, M=signal.factor * ureg.Quantity(1, signal.pint_unit()))
@@ -101,8 +134,19 @@ def _tokens(text: str) -> list[tuple[str, str]]:
 
 
 def check_quantity(text: str) -> None:
-    """Raise :class:`UnitProblem` unless ``text`` is ``[sign] [number] [unit expression]`` in the
-    grammar of the module docstring."""
+    """Check ``text`` against the grammar of the module docstring, before pint sees it.
+
+    Parameters
+    ----------
+    text : str
+        A value as written (``"10 in"``, ``"0.5 in^3"``, ``"-3 mA"``).
+
+    Raises
+    ------
+    UnitProblem
+        Unless ``text`` is ``[sign] [number] [unit expression]`` in that grammar, saying what is
+        wrong (and where, for an unexpected character).
+    """
     if len(text) > MAX_TEXT:
         raise UnitProblem(f"a value is at most {MAX_TEXT} characters; this one is {len(text)}")
     tokens = _tokens(text)
@@ -172,7 +216,25 @@ def _exponent(text: str, tokens: list[tuple[str, str]], at: int) -> int:
 
 
 def bounded(value: float, text: object) -> float:
-    """``value`` if it is finite and at most :data:`MAX_MAGNITUDE` in size, else :class:`UnitProblem`."""
+    """``value`` if it is finite and at most :data:`MAX_MAGNITUDE` in size.
+
+    Parameters
+    ----------
+    value : float
+        A value in SI.
+    text : object
+        The value as written, for the message.
+
+    Returns
+    -------
+    float
+        ``value``.
+
+    Raises
+    ------
+    UnitProblem
+        If ``value`` is not finite or is larger than :data:`MAX_MAGNITUDE` in size.
+    """
     if not math.isfinite(value):
         raise UnitProblem(f"{text!r} is not a finite number")
     if abs(value) > MAX_MAGNITUDE:
@@ -184,9 +246,24 @@ def bounded(value: float, text: object) -> float:
 def to_si(value: Any, unit: Unit) -> float:
     """The number, in ``unit``, that ``value`` means.
 
-    ``value`` is a number (taken as already in ``unit``) or a string with a unit (``"10 in"``,
-    ``"500 psi"``); a string without a unit is a number. Raises :class:`UnitProblem` if the
-    string does not parse or its dimension is not ``unit``'s.
+    Parameters
+    ----------
+    value : int, float or str
+        A number (taken as already in ``unit``) or a string with a unit (``"10 in"``,
+        ``"500 psi"``); a string without a unit is a number.
+    unit : Unit
+        The unit wanted (an FMU variable's), SI for the project's FMUs.
+
+    Returns
+    -------
+    float
+        Rounded to 15 significant digits after a conversion.
+
+    Raises
+    ------
+    UnitProblem
+        If ``value`` is a boolean or another type, if the string does not parse or its dimension
+        is not ``unit``'s, or if the value is not finite or beyond :data:`MAX_MAGNITUDE`.
     """
     if isinstance(value, bool):
         raise UnitProblem(f"{value!r} is not a number")
@@ -237,6 +314,17 @@ def _text_to_si(value: str, unit: Unit) -> float:
 
 
 def short_repr(value: object) -> str:
-    """``repr(value)``, cut short: a value as written can be large (a nested YAML list)."""
+    """``repr(value)``, cut short: a value as written can be large (a nested YAML list).
+
+    Parameters
+    ----------
+    value : object
+        Any value.
+
+    Returns
+    -------
+    str
+        At most 80 characters, ``...`` at the end where it was cut.
+    """
     text = reprlib.repr(value)
     return text if len(text) <= 80 else text[:77] + "..."

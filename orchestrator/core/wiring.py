@@ -21,7 +21,15 @@ WAVE_VARIABLES = ("c", "Zc")
 
 @dataclass(frozen=True)
 class Link:
-    """``dst`` input takes the value of ``src`` output at every communication point."""
+    """``dst`` input takes the value of ``src`` output at every communication point.
+
+    Attributes
+    ----------
+    src, dst : tuple of (str, str)
+        ``(instance, variable)``: ``("valve", "A.p")``, ``("line_a", "a.p")``.
+    where : Location
+        Of the connection it comes from.
+    """
 
     src: tuple[str, str]
     dst: tuple[str, str]
@@ -29,6 +37,7 @@ class Link:
 
 
 def split_ref(ref: str) -> tuple[str, str]:
+    """``"line_a.a.p"`` -> ``("line_a", "a.p")``: the instance, and the rest after its first dot."""
     instance, _, rest = ref.partition(".")
     return instance, rest
 
@@ -37,7 +46,25 @@ def connections(scenario: Scenario, types: dict[str, ComponentType], problems: l
     """The links of the connections. A connection with a problem is reported once: its instances
     go in ``broken`` (their values that depend on the connection are not reported again) and its
     ports count as connected (they are not reported as unconnected, but may be connected by
-    another connection)."""
+    another connection).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    types : dict[str, ComponentType]
+        Each instance's type, for the instances of a known type.
+    problems : list of Problem
+        Gets each connection's problem.
+    broken : set of str
+        Gets the instances of each connection with a problem.
+
+    Returns
+    -------
+    links : list of Link
+        Four per TLM connection, one per signal connection.
+    port_uses : dict[tuple[str, str], Location]
+        ``(instance, port)`` -> the connection that connects it.
+    """
     links: list[Link] = []
     port_uses: dict[tuple[str, str], Location] = {}
     input_uses: dict[tuple[str, str], Location] = {}
@@ -156,7 +183,22 @@ def _connect_signals(conn, ends, types, problems, links, input_uses) -> bool:
 def signal_units(scenario, types, links, problems) -> dict[str, Unit]:
     """For each generic instance, its signal unit M: for a source, the one unit of the inputs it
     drives; for a controller, the one unit of the outputs driving its templated inputs (its
-    measurement). A source driving a controller's reference takes the controller's M."""
+    measurement). A source driving a controller's reference takes the controller's M.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        For the instances' places in the messages.
+    types : dict[str, ComponentType]
+    links : list of Link
+    problems : list of Problem
+        Gets a problem for an instance connected to signals in more than one unit.
+
+    Returns
+    -------
+    dict[str, Unit]
+        Instance name -> M, for the generic instances whose M is known.
+    """
     found: dict[str, dict[str, Unit]] = {}
     sourced: list[tuple[str, str]] = []  # (source, generic instance it drives)
     for link in links:
@@ -201,6 +243,19 @@ def stages(links: list[Link], types: dict[str, ComponentType], problems: list[Pr
     feeds an input it depends on. Each output is then moved to the latest stage that still
     precedes every output depending on it, so that every instance is read and written as few
     times per step as possible (a line's ``Zc`` travels with its ``c``).
+
+    Parameters
+    ----------
+    links : list of Link
+    types : dict[str, ComponentType]
+        For each output's feed-through.
+    problems : list of Problem
+        Gets a problem for an algebraic loop (a cycle of direct feed-through).
+
+    Returns
+    -------
+    tuple of tuple of Link
+        The stages in order; empty if there is a loop.
     """
     feeding = {link.dst: link for link in links}
     earliest: dict[tuple[str, str], int] = {}
