@@ -38,7 +38,21 @@ FMI_INTEGER = (-2**31, 2**31 - 1)
 
 def resolved_unit(t: ComponentType, variable: str, signal_unit: Unit | None) -> Unit | None:
     """A variable's unit: its declared one, or for a "1" with a unit template (``[A/M]``) the
-    template with M the instance's signal unit, once that is known."""
+    template with M the instance's signal unit, once that is known.
+
+    Parameters
+    ----------
+    t : ComponentType
+    variable : str
+        One of ``t``'s variables.
+    signal_unit : Unit or None
+        The instance's signal unit M, ``None`` while unknown (or for a component that has none).
+
+    Returns
+    -------
+    Unit or None
+        ``None`` for a variable that declares no unit.
+    """
     template = t.unit_template(variable)
     if template and signal_unit is not None:
         return templated(template, signal_unit)
@@ -47,7 +61,19 @@ def resolved_unit(t: ComponentType, variable: str, signal_unit: Unit | None) -> 
 
 @dataclass(frozen=True)
 class Instance:
-    """One component instance with all its parameters resolved to SI."""
+    """One component instance with all its parameters resolved to SI.
+
+    Attributes
+    ----------
+    name : str
+    type : ComponentType
+    parameters : dict[str, Any]
+        Every parameter: the FMU's start value, or the scenario's converted to SI.
+    given : dict[str, Location]
+        Where each parameter the scenario gives was written.
+    where : Location
+        Of the instance in the scenario.
+    """
 
     name: str
     type: ComponentType
@@ -58,14 +84,31 @@ class Instance:
     """For a unit-generic source: the unit of the inputs it drives."""
 
     def location_of(self, parameter: str) -> Location:
+        """Where ``parameter`` was given, or where the instance was for one the scenario leaves out."""
         return self.given.get(parameter, self.where)
 
     def unit(self, variable: str) -> Unit | None:
-        """The unit of a variable, a templated one in the instance's signal unit."""
+        """The unit of a variable, a templated one in the instance's signal unit.
+
+        Parameters
+        ----------
+        variable : str
+
+        Returns
+        -------
+        Unit or None
+            ``None`` for a variable without a unit.
+        """
         return resolved_unit(self.type, variable, self.signal_unit)
 
     def unit_of(self, variable: str) -> str:
-        """The unit name of a variable, the driven unit for a unit-generic output."""
+        """The unit name of a variable, the driven unit for a unit-generic output.
+
+        Returns
+        -------
+        str
+            ``""`` for a variable without a unit; ``variable`` as :meth:`unit` takes it.
+        """
         unit = self.unit(variable)
         return unit.name if unit is not None else ""
 
@@ -77,6 +120,20 @@ class System:
     Make one with :func:`orchestrator.core.runner.load` (a file) or
     :func:`orchestrator.core.runner.from_mapping` (data), and a variant with
     :meth:`with_parameters`.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        As checked (its values as written, with their places).
+    instances : dict[str, Instance]
+    links : tuple of Link
+        Every connection's variable links.
+    stages : tuple of tuple of Link
+        The links in exchange stages, in the order the master runs them.
+    record : tuple of (str, str)
+        The recorded ``(instance, variable)`` pairs.
+    start_time, stop_time : float
+        The experiment's times [s].
     """
 
     scenario: Scenario
@@ -96,7 +153,18 @@ class System:
     """The component types the system was resolved against (for :meth:`with_parameters`)."""
 
     def recording(self, refs) -> "System":
-        """The same system recording ``refs`` (``(instance, variable)`` pairs) too."""
+        """The same system recording ``refs`` too.
+
+        Parameters
+        ----------
+        refs : iterable of (str, str)
+            ``(instance, variable)`` pairs; those recorded already are not recorded twice.
+
+        Returns
+        -------
+        System
+            ``self`` if nothing is added.
+        """
         extra = tuple(r for r in map(tuple, refs) if r not in self.record)
         return dataclasses.replace(self, record=self.record + extra) if extra else self
 
