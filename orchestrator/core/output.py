@@ -64,7 +64,7 @@ def _problem(option: str, path: Path, message: str) -> ScenarioError:
 
 
 def alive(pid: int) -> bool:
-    """Whether process ``pid`` runs (on this machine)."""
+    """Whether process ``pid`` runs (on this machine); a process of another user counts."""
     if pid == os.getpid():
         return True
     try:
@@ -99,8 +99,13 @@ def _files(folder: Path) -> dict[str, int]:
 
 def foreign_files(folder: Path) -> list[str]:
     """The files in ``folder`` that this tool did not write there (or that changed since): all of
-    them unless the folder is an earlier result of this tool. An empty list means the folder may
-    be replaced."""
+    them unless the folder is an earlier result of this tool.
+
+    Returns
+    -------
+    list of str
+        Relative paths, sorted (an empty folder as ``"a/b/"``); empty: the folder may be replaced.
+    """
     present = _files(folder)
     present.pop(MARKER, None)
     marker = _read_marker(folder)
@@ -144,7 +149,13 @@ def _exchange(a: Path, b: Path) -> bool:
 
 def remove_leftovers(target: Path) -> list[Path]:
     """Remove the hidden folders that killed runs into ``target`` left beside it; an earlier
-    result set aside by a run killed while it replaced it is put back. Return what was removed."""
+    result set aside by a run killed while it replaced it is put back.
+
+    Returns
+    -------
+    list of Path
+        What was removed (folders of processes that no longer run only; not what was put back).
+    """
     removed = []
     try:
         entries = list(target.parent.iterdir())
@@ -166,7 +177,19 @@ def remove_leftovers(target: Path) -> list[Path]:
 
 @dataclass
 class ResultFolder:
-    """A claimed ``--out`` folder: write into :attr:`path`, then :meth:`commit`."""
+    """A claimed ``--out`` folder: write into :attr:`path`, then :meth:`commit`.
+
+    As a context manager: committed when the block ends (unless it was already), discarded if it raises.
+
+    Attributes
+    ----------
+    target : Path
+        Where the result goes (absolute).
+    command : str
+        The command that writes it, for the marker.
+    committed : Path or None
+        Where the result went, once committed.
+    """
 
     target: Path
     command: str
@@ -177,7 +200,13 @@ class ResultFolder:
     committed: Path | None = None
 
     def commit(self) -> Path:
-        """Put the result in place (see the module docstring); return where it went."""
+        """Write the marker and put the result in place (see the module docstring).
+
+        Returns
+        -------
+        Path
+            :attr:`target`, or ``NAME.new`` (``NAME.new2``, ...) beside it if other files appeared there.
+        """
         self._write_marker()
         target = self.target
         if target.is_symlink() or target.exists():
@@ -236,7 +265,21 @@ def _free_name(path: Path) -> Path:
 
 
 def check_target(target: Path, option: str = "--out") -> Path:
-    """``target`` as an absolute path, if a result may be written there; else a located error."""
+    """``target`` as an absolute path, if a result may be written there.
+
+    Parameters
+    ----------
+    target : Path
+        The folder as given.
+    option : str, optional
+        The option that gave it, for the messages.
+
+    Raises
+    ------
+    ScenarioError
+        Located at ``option``: a symbolic link, a file, the current folder or one holding it, the
+        root, or a folder with files this tool did not write.
+    """
     shown = Path(target)
     target = Path(os.path.abspath(target))
     if target.is_symlink():
@@ -261,9 +304,26 @@ def check_target(target: Path, option: str = "--out") -> Path:
 
 
 def claim(target: Path, command: str, option: str = "--out") -> ResultFolder:
-    """Claim ``target`` for a result of ``command``: check it, clean up after killed runs and
-    create the hidden folder the result is written into; raise a located
-    :class:`~orchestrator.core.errors.ScenarioError` (exit 2) if that cannot be done."""
+    """Claim ``target`` for a result of ``command``: check it (:func:`check_target`), clean up
+    after killed runs and create the hidden folder the result is written into.
+
+    Parameters
+    ----------
+    target, option
+        As :func:`check_target` takes them.
+    command : str
+        The command writing the result (``"run"``), for the marker.
+
+    Returns
+    -------
+    ResultFolder
+        Its :attr:`~ResultFolder.path` is the hidden folder, with a marker saying it is incomplete.
+
+    Raises
+    ------
+    ~orchestrator.core.errors.ScenarioError
+        Located at ``option`` (exit 2), if that cannot be done; parent folders it made are removed.
+    """
     shown = Path(target)
     target = check_target(target, option)
     created = []
@@ -295,7 +355,13 @@ def claim(target: Path, command: str, option: str = "--out") -> ResultFolder:
 
 @contextlib.contextmanager
 def subfolder(path: Path) -> Iterator[Path]:
-    """A folder inside a claimed result (a sweep's point) that appears whole or not at all."""
+    """A folder inside a claimed result (a sweep's point) that appears whole or not at all.
+
+    Yields
+    ------
+    Path
+        ``.NAME.partial`` beside ``path``: renamed to ``path`` (replacing it) at the end, removed if it raises.
+    """
     path = Path(path)
     work = path.with_name(f".{path.name}.partial")
     shutil.rmtree(work, ignore_errors=True)
@@ -311,8 +377,8 @@ def subfolder(path: Path) -> Iterator[Path]:
 
 
 def temporary_folder(purpose: str) -> Path:
-    """A new folder in the system's temporary directory, named after this process so that
-    :func:`remove_stale_temporary` can tell when it is left over."""
+    """A new folder ``servo-line-PID-PURPOSE-...`` (``purpose``: ``"fmus"``) in the system's temporary
+    directory, named after this process so that :func:`remove_stale_temporary` can tell when it is left over."""
     return Path(tempfile.mkdtemp(prefix=f"{TEMPORARY_PREFIX}{os.getpid()}-{purpose}-"))
 
 
