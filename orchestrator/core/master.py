@@ -50,7 +50,19 @@ Speed): for the estimate in the message that refuses a run longer than ``max_ste
 
 @dataclass
 class LineSetup:
-    """How a line was set up: what the run metadata reports."""
+    """How a line was set up: what the run metadata reports.
+
+    Attributes
+    ----------
+    sections : int
+        ``N``, the sections it runs with.
+    wave_travel_time, communication_step : float
+        ``L/c0`` and the master's step ``h`` [s].
+    wave_speed_deviation : float
+        ``wave_travel_time/(N h) - 1``; NaN for a line with non-physical parameters.
+    sections_chosen : bool
+        ``N`` was chosen from the step (the scenario left sections at 0).
+    """
 
     sections: int
     wave_travel_time: float
@@ -61,7 +73,8 @@ class LineSetup:
 
 @dataclass
 class Prepared:
-    """A system with its instances initialised and the step chosen."""
+    """A system with its instances initialised and the step chosen: ``step`` ``h`` [s], ``n_steps``
+    steps, ``instances`` and ``lines`` (:class:`LineSetup`) by name."""
 
     system: System
     backend: Backend
@@ -82,6 +95,7 @@ class Prepared:
         return self.n_steps // self.output_every + 1 + (1 if self.n_steps % self.output_every else 0)
 
     def close(self) -> None:
+        """Close every instance, then the backend (signals held until it is done)."""
         with interrupt.shielded():
             for inst in self.instances.values():
                 inst.close()
@@ -90,7 +104,7 @@ class Prepared:
 
 @dataclass
 class Result:
-    """Recorded values: ``data[:, 0]`` is time [s], column ``j`` is ``columns[j]`` [SI]."""
+    """Recorded values: ``data[:, 0]`` is time [s], column ``j`` is ``columns[j]`` [SI], in ``units[j]``."""
 
     columns: list[str]
     units: list[str]
@@ -110,11 +124,23 @@ class Result:
 
     @property
     def time(self) -> np.ndarray:
+        """The time column [s]."""
         return self.data[:, 0]
 
 
 def prepare(system: System, backend: Backend) -> Prepared:
-    """Instantiate and initialise every component of ``system`` with ``backend``."""
+    """Instantiate and initialise every component of ``system`` with ``backend``.
+
+    Returns
+    -------
+    Prepared
+        At the chosen step; :meth:`Prepared.close` it after the run (on failure here, it is closed).
+
+    Raises
+    ------
+    ScenarioError
+        Rejected parameters, a step that cannot be chosen, a run longer than ``max_steps``.
+    """
     instances = {}
     with interrupt.shielded():
         try:
@@ -266,8 +292,9 @@ def _choose_step(system: System, instances: dict[str, ComponentInstance]) -> tup
 
 
 def initialisation_order(system: System) -> list[str]:
-    """C-type components first (their start waves depend on their own state only), then the
-    others, each after the components that feed its inputs where that order exists."""
+    """Every instance name, in the order they leave initialisation mode: C-type components first
+    (their start waves depend on their own state only), then the others, each after the components
+    that feed its inputs where that order exists."""
     order = [n for n, i in system.instances.items() if "C" in i.type.ports.values()]
     rest = [n for n in system.instances if n not in order]
     feeds = {n: {l.src[0] for l in system.links if l.dst[0] == n} for n in rest}
@@ -280,12 +307,28 @@ def initialisation_order(system: System) -> list[str]:
 
 def run(prepared: Prepared, progress: Callable[[float, float], None] | None = None,
         recorder=None) -> Result:
-    """Co-simulate ``prepared`` from its start to its stop time; raise :class:`SimulationError`.
+    """Co-simulate ``prepared`` from its start to its stop time.
 
-    ``progress(done, total)`` gets the simulated time done and the whole [s] every few hundred
-    steps; ``recorder`` (default: :class:`~orchestrator.core.recording.MemoryRecorder`) takes the
-    recorded rows. A SIGINT or SIGTERM ends the run between two steps
-    (:class:`~orchestrator.core.interrupt.Interrupted`, with the time reached).
+    Parameters
+    ----------
+    prepared : Prepared
+    progress : callable, optional
+        ``progress(done, total)`` gets the simulated time done and the whole [s] every few hundred steps.
+    recorder : optional
+        Takes the recorded rows (default: :class:`~orchestrator.core.recording.MemoryRecorder`).
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    ~orchestrator.core.errors.SimulationError
+        If an instance fails, or a recorded value is not finite.
+    ScenarioError
+        If the record would not fit in memory.
+    ~orchestrator.core.interrupt.Interrupted
+        A SIGINT or SIGTERM ends the run between two steps, with the time reached.
     """
     system = prepared.system
     plan, final_reads, columns, units = exchange_plan(system, prepared.instances)
