@@ -94,7 +94,17 @@ class ComponentType:
     """Variable name -> its unit in terms of the signal unit M (``"A/M"``), from the vendor annotation."""
 
     def names(self, causality: str) -> list[str]:
-        """The names of the variables of FMI causality ``causality`` (``"input"``), in order."""
+        """The names of the variables of one FMI causality, in the model description's order.
+
+        Parameters
+        ----------
+        causality : str
+            ``"parameter"``, ``"calculatedParameter"``, ``"input"``, ``"output"``, ...
+
+        Returns
+        -------
+        list of str
+        """
         return [v.name for v in self.variables.values() if v.causality == causality]
 
     @property

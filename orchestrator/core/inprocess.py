@@ -78,11 +78,25 @@ class InProcessInstance:
         self._start_time = 0.0
 
     def set_parameters(self, values: dict[str, Any]) -> None:
-        """Note parameter values (name -> SI value) for the model :meth:`initialize` builds."""
+        """Note parameter values for the model :meth:`initialize` builds (later values win).
+
+        Parameters
+        ----------
+        values : dict[str, Any]
+            Field of the component's ``Parameters`` -> its value, SI.
+        """
         self._values.update(values)
 
     def enter_initialization(self, start_time: float, stop_time: float) -> None:
-        """Note the start time [s] the model starts at; the stop time [s] is not needed."""
+        """Note the time the model starts at.
+
+        Parameters
+        ----------
+        start_time : float
+            The model's start time [s].
+        stop_time : float
+            Not needed by the models [s].
+        """
         self._start_time = start_time
 
     def calculated(self, name: str) -> float:
@@ -120,11 +134,33 @@ class InProcessInstance:
         self._model.start(self._start_time)
 
     def handles(self, names: list[str]) -> list[str]:
-        """The model attributes that hold the variables ``names`` (``A.p`` -> ``p_A``, say)."""
+        """The model attributes that hold some variables.
+
+        Parameters
+        ----------
+        names : list of str
+            Variable names as the FMU has them (``A.p``).
+
+        Returns
+        -------
+        list of str
+            The attributes (``p_A``), which :meth:`get` and :meth:`set` take.
+        """
         return [self._attrs[name] for name in names]
 
     def get(self, attrs: list[str]) -> list[float]:
-        """The model's values of the attributes ``attrs`` (from :meth:`handles`), as floats, SI."""
+        """The model's values of some attributes.
+
+        Parameters
+        ----------
+        attrs : list of str
+            From :meth:`handles`.
+
+        Returns
+        -------
+        list of float
+            In the order of ``attrs``, SI.
+        """
         model = self._model
         return [float(getattr(model, a)) for a in attrs]
 
@@ -133,6 +169,12 @@ class InProcessInstance:
 
         Before :meth:`initialize` there is no model yet: the values are held and set on the model
         when it is built.
+
+        Parameters
+        ----------
+        attrs : list of str
+        values : sequence of float
+            In the order of ``attrs``.
         """
         model = self._model
         if model is None:

@@ -52,7 +52,14 @@ class Interrupted(BaseException):
         return 128 + self.signum
 
     def where(self) -> str:
-        """``" at t = 1.2 s of 3 s"`` for the message, or ``""`` if no co-simulation was running."""
+        """Where the co-simulation was, for the message.
+
+        Returns
+        -------
+        str
+            ``" at t = 1.2 s of 3 s"`` (the ``of`` part if the stop time is known), or ``""`` if no
+            co-simulation was running.
+        """
         if self.time is None:
             return ""
         of = f" of {self.stop_time:.6g} s" if self.stop_time is not None else ""

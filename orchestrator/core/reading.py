@@ -97,7 +97,18 @@ def suggest(word: str, choices: list[str] | tuple[str, ...]) -> str:
 
 
 def choices_text(choices) -> str:
-    """The valid choices for a message: ``"A, B, T"``, or ``"none"`` if there are none."""
+    """The valid choices for a message.
+
+    Parameters
+    ----------
+    choices : iterable
+        Names, or a mapping whose keys are the names; each is shown with ``str``.
+
+    Returns
+    -------
+    str
+        ``"A, B, T"``, or ``"none"`` if there are none.
+    """
     return ", ".join(str(c) for c in choices) if choices else "none"
 
 

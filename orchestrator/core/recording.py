@@ -55,7 +55,18 @@ def non_finite(columns: list[str], data: np.ndarray) -> SimulationError | None:
 
 
 def csv_header(columns: list[str]) -> str:
-    """The first line of ``results.csv``: the column names, comma-separated, with the newline."""
+    """The first line of ``results.csv``.
+
+    Parameters
+    ----------
+    columns : list of str
+        The column names, ``time`` first.
+
+    Returns
+    -------
+    str
+        The names, comma-separated, with the newline.
+    """
     return ",".join(columns) + "\n"
 
 
@@ -113,7 +124,13 @@ class MemoryRecorder:
         self.rows = 0
 
     def add(self, row: list[float]) -> None:
-        """Keep one row (time [s] first, then the recorded values, SI); the list may be reused."""
+        """Keep one row.
+
+        Parameters
+        ----------
+        row : list of float
+            Time [s] first, then the recorded values, SI; copied, so the caller may reuse the list.
+        """
         self.data[self.rows] = row
         self.rows += 1
 

@@ -42,7 +42,13 @@ LEGEND_OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxe
 
 
 def versions() -> dict[str, str]:
-    """Python's version and each of :data:`PACKAGES`' (``"not installed"`` if missing), for ``run.json``."""
+    """The versions a result was made with, for ``run.json``.
+
+    Returns
+    -------
+    dict[str, str]
+        ``python`` and each of :data:`PACKAGES` -> its version (``"not installed"`` if missing).
+    """
     found = {"python": platform.python_version()}
     for name in PACKAGES:
         try:
@@ -101,12 +107,26 @@ def run_metadata(prepared: Prepared, result: Result, backend: str) -> dict:
 
 
 def write_csv(path: Path, result: Result) -> None:
-    """``results.csv`` of a result in memory (:func:`orchestrator.core.recording.write_csv`)."""
+    """``results.csv`` of a result in memory (:func:`orchestrator.core.recording.write_csv`).
+
+    Parameters
+    ----------
+    path : Path
+        The file to write.
+    result : Result
+        Its columns and data, SI.
+    """
     _write_csv(path, result.columns, result.data)
 
 
 def pyplot():
-    """matplotlib's pyplot on the file-only Agg backend (no screen needed)."""
+    """matplotlib's pyplot on the file-only Agg backend (no screen needed).
+
+    Returns
+    -------
+    module
+        ``matplotlib.pyplot``, imported on the first call, not with this module.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -134,7 +154,19 @@ def display(unit: str) -> tuple[str, float]:
 
 
 def short(text: str, limit: int = TITLE_CHARACTERS) -> str:
-    """``text`` on one line (white space folded), cut to ``limit`` characters, ``...`` included."""
+    """``text`` on one line, cut to ``limit`` characters.
+
+    Parameters
+    ----------
+    text : str
+        Any text (a description); its white space is folded to single spaces.
+    limit : int, optional
+        The most characters, ``...`` included (default :data:`TITLE_CHARACTERS`).
+
+    Returns
+    -------
+    str
+    """
     text = " ".join(str(text).split())
     return text if len(text) <= limit else text[:limit - 3] + "..."
 

@@ -24,7 +24,13 @@ FMU_DIR_VARIABLE = "SERVO_FMU_DIR"
 
 
 def default_fmu_dir() -> Path:
-    """The folder of FMUs: ``$SERVO_FMU_DIR`` if set, else ``build/fmus`` of this repository."""
+    """The folder of FMUs.
+
+    Returns
+    -------
+    Path
+        ``$SERVO_FMU_DIR`` (:data:`FMU_DIR_VARIABLE`) if set, else ``build/fmus`` of this repository.
+    """
     if os.environ.get(FMU_DIR_VARIABLE):
         return Path(os.environ[FMU_DIR_VARIABLE])
     import build_fmus

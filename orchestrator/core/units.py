@@ -72,7 +72,13 @@ class Unit:
         return all(base == "rad" or power == 0 for base, power in self.exponents)
 
     def pint_unit(self):
-        """The pint unit of the base-unit exponents (not the factor): the target of a conversion."""
+        """The target of a conversion to this unit.
+
+        Returns
+        -------
+        pint.Unit
+            The product of the base units to their powers (the factor is not in it), in :func:`registry`.
+        """
         ureg = registry()
         unit = ureg.dimensionless
         for base, power in self.exponents:
@@ -81,7 +87,17 @@ class Unit:
         return unit
 
     def same_dimension(self, other: "Unit") -> bool:
-        """Whether ``other`` has the same base-unit exponents (whatever the names and factors)."""
+        """Whether two units measure the same quantity.
+
+        Parameters
+        ----------
+        other : Unit
+
+        Returns
+        -------
+        bool
+            Whether ``other`` has the same base-unit exponents (whatever the names and factors).
+        """
         return {b: p for b, p in self.exponents if p} == {b: p for b, p in other.exponents if p}
 
 

@@ -37,7 +37,18 @@ class Link:
 
 
 def split_ref(ref: str) -> tuple[str, str]:
-    """``"line_a.a.p"`` -> ``("line_a", "a.p")``: the instance, and the rest after its first dot."""
+    """Split a reference into its instance and the rest.
+
+    Parameters
+    ----------
+    ref : str
+        ``"instance.port"`` or ``"instance.variable"`` as a scenario writes it.
+
+    Returns
+    -------
+    tuple of (str, str)
+        The part before the first dot and the rest: ``"line_a.a.p"`` -> ``("line_a", "a.p")``.
+    """
     instance, _, rest = ref.partition(".")
     return instance, rest
 
