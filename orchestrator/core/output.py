@@ -309,10 +309,9 @@ def claim(target: Path, command: str, option: str = "--out") -> ResultFolder:
 
     Parameters
     ----------
-    target, option
-        As :func:`check_target` takes them.
-    command : str
-        The command writing the result (``"run"``), for the marker.
+    target, command, option
+        ``target`` and ``option`` as :func:`check_target` takes them; ``command`` is the command
+        writing the result (``"run"``), for the marker.
 
     Returns
     -------
