@@ -46,6 +46,7 @@ class InProcessBackend:
 
     def close(self) -> None:
         """Nothing to release: each instance holds its own model."""
+        pass
 
 
 class InProcessInstance:
