@@ -2,7 +2,8 @@
 
     python build_fmus.py [--dest DIR] [--force]
 
-Each FMU packs its slave module, the shared slave base (``fmus/_component.py``) and the whole
+Each FMU packs its slave module, the shared slave base (``fmus/_component.py`` and
+``fmus/_model_description.py``, which completes its model description) and the whole
 ``models`` package into its resources, and a page, ``documentation/index.html``, generated from
 the declarations its model description comes from (``fmus/_documentation.py``).
 
@@ -165,7 +166,7 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
         ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
         shutil.copytree(ROOT / "models", stage / "models", ignore=ignore)
         (stage / "fmus").mkdir()
-        for name in ("__init__.py", "_component.py"):
+        for name in ("__init__.py", "_component.py", "_model_description.py"):
             shutil.copy2(ROOT / "fmus" / name, stage / "fmus" / name)
         if str(ROOT) not in sys.path:
             sys.path.insert(0, str(ROOT))

@@ -25,7 +25,7 @@ Data for hosts that read it (the orchestrator does), besides what people read:
 - a variable whose unit is a template in terms of the signal unit ``M`` (a controller's ``Kp``
   [A/M]; the model declares it by starting the description with ``[A/M]``) is listed in the
   model description's ``VendorAnnotations``, ``<Tool name="servo-line"><UnitTemplates>`` with a
-  ``<Template variable="Kp" unit="A/M"/>`` each (:data:`TOOL`).
+  ``<Template variable="Kp" unit="A/M"/>`` each (:mod:`fmus._model_description`).
 
 FMU state: the slave can get, set and serialise its state (``canGetAndSetFMUstate``,
 ``canSerializeFMUstate``), as rollback-capable masters need. The state is everything that
@@ -42,9 +42,8 @@ import json
 import math
 import operator
 import pickle
-import re
 from typing import Any
-from xml.etree.ElementTree import Element, SubElement
+from xml.etree.ElementTree import Element
 
 from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
@@ -53,38 +52,15 @@ from models.interface import Model, StepError
 from models.parameters import ParameterError
 from models.volume import DEFAULT_STEP
 
+from ._model_description import UNITS, completed
+
 DEFAULT_STEPS = 175
 REJECTION = "servoLineRejection"
 """The log category of a rejected parameter, whose message is JSON."""
-TOOL = "servo-line"
-"""The tool name of the model description's vendor annotation."""
-_TEMPLATE = re.compile(r"^\[([^\]]*\bM\b[^\]]*)\]")
 
 AUTHOR = "servo-line project"
 VERSION = "0.1.0"
 
-# Every unit a model declares, as SI base-unit exponents (FMI 2.0 BaseUnit attributes).
-UNITS: dict[str, dict[str, int]] = {
-    "1": {},
-    "A": {"A": 1},
-    "Hz": {"s": -1},
-    "N": {"kg": 1, "m": 1, "s": -2},
-    "N.s/m": {"kg": 1, "s": -1},
-    "Pa": {"kg": 1, "m": -1, "s": -2},
-    "Pa.s": {"kg": 1, "m": -1, "s": -1},
-    "Pa.s/m3": {"kg": 1, "m": -4, "s": -1},
-    "kg": {"kg": 1},
-    "kg/m3": {"kg": 1, "m": -3},
-    "m": {"m": 1},
-    "m/A": {"m": 1, "A": -1},
-    "m/s": {"m": 1, "s": -1},
-    "m/s2": {"m": 1, "s": -2},
-    "m3": {"m": 3},
-    "m3/(s.Pa)": {"kg": -1, "m": 4, "s": 1},
-    "m3/s": {"m": 3, "s": -1},
-    "rad": {"rad": 1},
-    "s": {"s": 1},
-}
 
 
 def keep_module_alive(namespace: dict) -> None:
@@ -375,53 +351,6 @@ class ComponentSlave(Fmi2Slave):
                    "canHandleVariableCommunicationStepSize": not fixed_step, **(model_options or {})}
         root = super().to_xml(options)
         variables = list(self.vars.values())
-        index = {v.name: i + 1 for i, v in enumerate(variables)}  # FMI indices are 1-based
-
         bounds = {f.name: f.metadata["rule"] for f in self._parameters_type.declarations()}
-        for element, variable in zip(root.find("ModelVariables"), variables):
-            unit = self._units.get(variable.name)
-            if unit is not None:
-                element.find("Real").set("unit", unit)
-            rule = bounds.get(variable.name)
-            typed = element.find("Real") if element.find("Real") is not None else element.find("Integer")
-            if rule is not None and typed is not None:  # the rule's inclusive bounds, for hosts
-                for attribute, limit in (("min", rule.minimum), ("max", rule.maximum)):
-                    if limit is not None:
-                        typed.set(attribute, f"{limit:.16g}" if typed.tag == "Real" else str(int(limit)))
-
-        definitions = Element("UnitDefinitions")
-        for name in sorted(set(self._units.values())):
-            unit = SubElement(definitions, "Unit", name=name)
-            SubElement(unit, "BaseUnit", {key: str(value) for key, value in UNITS[name].items()})
-        root.insert(list(root).index(root.find("CoSimulation")) + 1, definitions)
-
-        self._unit_templates(root, variables)
-        structure = root.find("ModelStructure")
-        for child in list(structure):
-            structure.remove(child)
-        outputs = [v for v in variables if v.causality == Fmi2Causality.output]
-        if outputs:
-            node = SubElement(structure, "Outputs")
-            for v in outputs:
-                depends = self.model_class.FEEDTHROUGH.get(v.name, ())
-                SubElement(node, "Unknown", index=str(index[v.name]),
-                           dependencies=" ".join(str(i) for i in sorted(index[d] for d in depends)))
-        initial = [v for v in variables if v.causality in (Fmi2Causality.output, Fmi2Causality.calculatedParameter)]
-        if initial:
-            node = SubElement(structure, "InitialUnknowns")
-            for v in initial:
-                SubElement(node, "Unknown", index=str(index[v.name]))
+        completed(root, variables, self._units, bounds, self.model_class.FEEDTHROUGH)
         return root
-
-    @staticmethod
-    def _unit_templates(root: Element, variables) -> None:
-        """The unit templates (see the module docstring) as a vendor annotation, before the
-        model variables (FMI 2.0's order)."""
-        found = [(v.name, m.group(1)) for v in variables if (m := _TEMPLATE.match(v.description or ""))]
-        if not found:
-            return
-        annotations = Element("VendorAnnotations")
-        templates = SubElement(SubElement(annotations, "Tool", name=TOOL), "UnitTemplates")
-        for name, unit in found:
-            SubElement(templates, "Template", variable=name, unit=unit)
-        root.insert(list(root).index(root.find("ModelVariables")), annotations)
