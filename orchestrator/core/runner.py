@@ -17,7 +17,7 @@ from typing import Callable
 from .backend import Backend
 from .catalog import Catalog
 from .master import Prepared, Result, prepare, run
-from .schema import load_scenario, scenario_from_mapping
+from .schema import load_scenario, scenario_from_mapping, scenario_from_text
 from .system import System, resolve
 
 FMU_DIR_VARIABLE = "SERVO_FMU_DIR"
@@ -112,6 +112,13 @@ def from_mapping(data, source: str = "<scenario>", fmu_dir: Path | None = None, 
         Listing every problem, each at its key path in ``source``.
     """
     return resolve(scenario_from_mapping(data, source), catalog(fmu_dir, build, say))
+
+
+def from_text(text: str, source: str = "<scenario>", fmu_dir: Path | None = None, build: bool = True,
+              say: Callable[[str], None] = print) -> System:
+    """A system from a scenario's YAML text, checked as a file is (with lines); ``source`` names it.
+    The rest as :func:`from_mapping`."""
+    return resolve(scenario_from_text(text, source), catalog(fmu_dir, build, say))
 
 
 def backend(name: str = "fmu") -> Backend:
