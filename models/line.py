@@ -31,8 +31,9 @@ deviation ``c/c0 - 1`` is published.
 ``friction: unsteady`` adds Zielke's frequency-dependent part of laminar wall friction (the
 thesis has only the steady "average" part): ``R Q`` becomes ``R Q + (R/2) int W dQ/dt``, the
 weighting function W a sum of exponentials evaluated recursively (:mod:`models.friction`). The
-nodes are then stored as ``P``, ``Q`` with the terms' states (see ``_step_unsteady``); ports,
-step and waves are as above, with ``Zc`` grown by the implicit part of the friction.
+nodes are then stored as ``P``, ``Q`` with the terms' states (see
+:class:`~models.line_friction.UnsteadyFriction`); ports, step and waves are as above, with ``Zc``
+grown by the implicit part of the friction.
 
 Where the thesis is wrong (DESIGN section 6): its programs set the wave speed from the grid,
 ``Co := dx/(dt/2)``, instead of from the fluid, so more sections make the wave slower and the
@@ -54,8 +55,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import constants as k
-from .friction import WEIGHTINGS, weighting
+from .friction import WEIGHTINGS
 from .interface import Model, Var, c_port, non_finite_inputs, non_finite_outputs, ports, require_step
+from .line_friction import LINE_FRICTIONS, UnsteadyFriction, line_friction
 from .parameters import NONNEGATIVE, POSITIVE, Parameters, Problem, between, one_of, param
 
 MAX_WAVE_SPEED_DEVIATION = 0.5
@@ -64,7 +66,8 @@ MAX_SECTIONS = 10_000
 """The most sections a line takes: its state is ``2 N`` numbers (``N (terms + 3)`` with unsteady
 friction) and its step a few microseconds per thousand sections; the thesis uses 2 to 32."""
 
-FRICTION_MODELS = ("steady", "none", "unsteady")
+FRICTION_MODELS = tuple(LINE_FRICTIONS)
+"""The values of ``friction``: ``"steady"``, ``"none"``, ``"unsteady"`` (models.line_friction)."""
 
 
 @dataclass(frozen=True)
@@ -171,12 +174,9 @@ class LineParameters(Parameters):
                                  f"with {self.sections} sections this makes the wave speed "
                                  f"{100 * dev:+.0f}{'' if abs(dev) < 1e4 else f' (= {100 * dev:+.3g})'} % off "
                                  f"c0 = {self.wave_speed:.6g} m/s; {remedy}"))
-        if self.friction == "unsteady":
-            if self.sections < 2:
-                found.append(Problem("sections", self.sections, "", "unsteady friction needs at least 2 sections"))
-            if self.viscosity <= 0:
-                found.append(Problem("viscosity", self.viscosity, "Pa.s", "unsteady friction needs a viscosity > 0 "
-                                                                         "(or friction: none)"))
+        own = LINE_FRICTIONS[self.friction].problems(self)
+        if own is not None:  # a friction with requirements of its own: those first
+            found.extend(own)
             if found:
                 return found
         half_friction = self.resistance * self.length / self.sections / 2
@@ -194,11 +194,12 @@ class LineParameters(Parameters):
 class Line(Model):
     """MOC line with C-type ports ``a`` and ``b`` (see the module docstring).
 
-    The interior nodes ``1..N-1`` are stored as the two characteristic values that arrived at
-    them, ``u = CP`` and ``w = CM``; then ``P = (u + w)/2``, ``Q = (u - w)/(2B)``, and the values
-    a node sends on are ``P + Bm Q = w + alpha (u - w)`` to the right and ``P - Bm Q =
-    u - alpha (u - w)`` to the left, with ``alpha = Zc / B``. One step is four array operations
-    whatever ``N``.
+    The interior nodes are kept by the line's wall friction strategy
+    (:mod:`models.line_friction`), which the step asks to move the waves on. Without unsteady
+    friction they are stored as the two characteristic values that arrived at them, ``u = CP``
+    and ``w = CM``; then ``P = (u + w)/2``, ``Q = (u - w)/(2B)``, and the values a node sends on
+    are ``P + Bm Q = w + alpha (u - w)`` to the right and ``P - Bm Q = u - alpha (u - w)`` to
+    the left, with ``alpha = Zc / B``. One step is four array operations whatever ``N``.
     """
 
     Parameters = LineParameters
@@ -216,6 +217,18 @@ class Line(Model):
     FEEDTHROUGH = {"a.c": ("b.p", "b.q"), "b.c": ("a.p", "a.q")}
 
     def __init__(self, params: LineParameters):
+        """Set the line at rest at its ``initial_pressure``.
+
+        Parameters
+        ----------
+        params : LineParameters
+            The line's parameters.
+
+        Raises
+        ------
+        ParameterError
+            If a parameter breaks its rule (:meth:`LineParameters.problems` lists them all).
+        """
         super().__init__(params)
         p = self.params
         n = p.sections
@@ -224,45 +237,39 @@ class Line(Model):
         self._why = (f"its time_step; {n} sections" if p.time_step > 0
                      else f"its thesis_grid_step" if p.thesis_grid_step > 0
                      else f"length/(sections*c0) = {p.length:.6g} m/({n}*{p.wave_speed:.6g} m/s)")
-        zc = p.impedance
-        half_friction = p.resistance * p.length / n / 2
-        self.B = zc + half_friction
-        self.Bm = zc - half_friction
-        self.alpha = zc / self.B
-        self.Zc_a = self.Zc_b = self.B
+        self.friction = line_friction(p)
+        """The wall friction strategy, which keeps the interior nodes (:mod:`models.line_friction`)."""
+        self.B, self.Bm = self.friction.B, self.friction.Bm
+        self.Zc_a = self.Zc_b = self.friction.Zc
         p0 = float(p.initial_pressure)
-        self.u = np.full(n - 1, p0)
-        self.w = np.full(n - 1, p0)
         self.p_a = self.p_b = p0
         self._c_a = self._c_b = self._p_ends = p0
-        self.unsteady = p.friction == "unsteady"
-        if self.unsteady:
-            self._setup_unsteady(p0)
+        # bound once: with one section the line is entirely in the waves and has no interior
+        self._advance = self._hold_ends if n == 1 else self.friction.advance
 
-    def _setup_unsteady(self, p0: float) -> None:
-        """Nodes 0..N as pressure ``P`` and flow ``Q`` (towards b), and per node the states of
-        the weighting function's terms (models.friction); ``B`` grows by the implicit part."""
-        p, n = self.params, self.sections
-        self.weights = weighting(p.weighting, p.dimensionless_step)
-        self.a_k, self.b_k = self.weights.recursion(p.dimensionless_step)
-        self.a2_k = self.a_k**2
-        dx = p.length / n
-        self.g = dx * p.resistance / 4  # (dx/2) (R/2): half a characteristic times Zielke's R/2
-        self.b_sum = float(self.b_k.sum())
-        self.Bu = self.B + self.g * self.b_sum
-        self.Zc_a = self.Zc_b = self.Bu
-        self.P = np.full(n + 1, p0)
-        self.Q = np.zeros(n + 1)
-        self.y = np.zeros((n + 1, len(self.a_k)))
-        self.D = np.zeros(n + 1)  # (dx/2) * unsteady friction gradient at each node, now
+    @property
+    def unsteady(self) -> bool:
+        """Whether the line has unsteady friction (its nodes are then ``P``, ``Q``, ``y``)."""
+        return isinstance(self.friction, UnsteadyFriction)
+
+    # The friction's state under the names studies and tests read: the arrays themselves, so
+    # that setting an element sets the state. u, w without unsteady friction; P, Q, y with it.
+    u = property(lambda self: self.friction.u, doc="CP arrived at nodes 1..N-1 [Pa] (steady friction or none).")
+    w = property(lambda self: self.friction.w, doc="CM arrived at nodes 1..N-1 [Pa] (steady friction or none).")
+    P = property(lambda self: self.friction.P, doc="pressure at nodes 0..N [Pa] (unsteady friction).")
+    Q = property(lambda self: self.friction.Q, doc="flow towards b at nodes 0..N [m^3/s] (unsteady friction).")
+    y = property(lambda self: self.friction.y, doc="states of the weighting's terms per node (unsteady friction).")
+    weights = property(lambda self: self.friction.weights, doc="the weighting function (unsteady friction).")
 
     # Outputs are read at communication points: the waves leaving the nodes next to the ends.
     @property
     def c_a(self) -> float:
+        """[Pa] the wave published at end ``a`` (output ``a.c``)."""
         return self.p_b - self.Bm * self.q_b if self.sections == 1 else self._c_a
 
     @property
     def c_b(self) -> float:
+        """[Pa] the wave published at end ``b`` (output ``b.c``)."""
         return self.p_a - self.Bm * self.q_a if self.sections == 1 else self._c_b
 
     @property
@@ -273,69 +280,37 @@ class Line(Model):
         n = self.sections
         if n == 1:
             return self._p_ends
-        return 0.5 * (self._node_pressure(n // 2) + self._node_pressure(n - n // 2))
-
-    def _node_pressure(self, i: int) -> float:
-        if self.unsteady:
-            return float(self.P[i])
-        return 0.5 * float(self.u[i - 1] + self.w[i - 1])
+        node_pressure = self.friction.node_pressure
+        return 0.5 * (node_pressure(n // 2) + node_pressure(n - n // 2))
 
     def step(self, t: float, h: float) -> None:
+        """Advance the waves one section, from ``t`` to ``t + h``, with the end inputs held.
+
+        Parameters
+        ----------
+        t : float
+            [s] time at the start of the step.
+        h : float
+            [s] the step; it must be the line's ``communication_step`` (a rounding leftover of
+            at most 1 ns is a no-op).
+
+        Raises
+        ------
+        StepError
+            If ``h`` is not the line's step, an input is not finite, or the waves overflow.
+        """
         if not require_step(h, self.h, self._why, "set the line's time_step to the master's step (and sections "
                             "to about wave_travel_time/step)"):
             return
         pa, qa, pb, qb = self.p_a, self.q_a, self.p_b, self.q_b
         if not math.isfinite(pa + qa + pb + qb):
             raise non_finite_inputs(self, t)
-        if self.unsteady:
-            self._step_unsteady(pa, -qa, pb, qb)
-            if not math.isfinite(self._c_a + self._c_b):
-                raise non_finite_outputs(self, t, h)
-            return
-        if self.sections == 1:
-            self._p_ends = 0.5 * (pa + pb)
-            return  # the line is entirely in the waves: c_a, c_b follow from the inputs
-        u, w, alpha, bm = self.u, self.w, self.alpha, self.Bm
-        d = alpha * (u - w)
-        right = w + d                  # P + Bm Q, sent to the next node towards b
-        left = u - d                   # P - Bm Q, sent to the next node towards a
-        u[1:] = right[:-1]
-        u[0] = pa - bm * qa            # end a: P0 + Bm Qx0 with Qx0 = -a.q
-        w[:-1] = left[1:]
-        w[-1] = pb - bm * qb           # end b: PN - Bm QxN with QxN = b.q
-        u0, w0, un, wn = float(u[0]), float(w[0]), float(u[-1]), float(w[-1])
-        self._c_a = u0 - alpha * (u0 - w0)
-        self._c_b = wn + alpha * (un - wn)
-        if not math.isfinite(self._c_a + self._c_b):
+        self._c_a, self._c_b = c_a, c_b = self._advance(pa, qa, pb, qb)
+        if not math.isfinite(c_a + c_b):
             raise non_finite_outputs(self, t, h)
 
-    def _step_unsteady(self, pa: float, qa: float, pb: float, qb: float) -> None:
-        """One step with unsteady friction; ``qa``, ``qb`` are the end flows towards b.
-
-        Along each characteristic the friction ``R Q + F`` is split in halves (the trapezoidal
-        rule, as the steady case): the departure half from the node the wave leaves, ``D =
-        (dx/2) F`` now, and the arrival half at the new node, whose unsteady part ``(dx/2)
-        (R/2) sum(a_k y_k + b_k (Q_new - Q_old))`` is implicit in ``Q_new`` (``Bu = B + g
-        sum(b_k)``) and known otherwise (``G``). At an end node the arrival half of the wave
-        published now lands one step later, after the neighbour's flow of the coming step,
-        which is not known yet: there it is taken with the flow held (``y_k -> a_k y_k``).
-        """
-        P, Q, y, D = self.P, self.Q, self.y, self.D
-        a, b, g, bm = self.a_k, self.b_k, self.g, self.Bm
-        for i, p_end, q_end in ((0, pa, qa), (-1, pb, qb)):  # the end nodes now, from the inputs
-            y[i] = a * y[i] + b * (q_end - Q[i])
-            P[i], Q[i] = p_end, q_end
-            D[i] = g * y[i].sum()
-        known = g * (y[1:-1] @ a - self.b_sum * Q[1:-1])
-        cp = P[:-2] + bm * Q[:-2] - D[:-2] - known
-        cm = P[2:] - bm * Q[2:] + D[2:] + known
-        q_new = (cp - cm) / (2 * self.Bu)
-        y[1:-1] = y[1:-1] * a + np.outer(q_new - Q[1:-1], b)
-        P[1:-1] = 0.5 * (cp + cm)
-        Q[1:-1] = q_new
-        D[1:-1] = g * y[1:-1].sum(axis=1)
-        g_a = g * (y[0] @ self.a2_k - self.b_sum * Q[0])
-        g_b = g * (y[-1] @ self.a2_k - self.b_sum * Q[-1])
-        self._c_a = P[1] - bm * Q[1] + D[1] + g_a
-        self._c_b = P[-2] + bm * Q[-2] - D[-2] - g_b
-
+    def _hold_ends(self, pa: float, qa: float, pb: float, qb: float) -> tuple[float, float]:
+        """One section: no interior, the waves follow from the inputs (``c_a``, ``c_b``); keep
+        the mean end pressure for ``p_mid``."""
+        self._p_ends = 0.5 * (pa + pb)
+        return self._c_a, self._c_b

@@ -1,0 +1,321 @@
+"""Wall friction of a line, one strategy per model: none, steady (laminar) or unsteady (Zielke).
+
+A :class:`~models.line.Line` holds one strategy, made by :func:`line_friction` from its
+parameters' ``friction`` (and ``weighting``), and asks it once per step for the interior of the
+method of characteristics: :meth:`LineFriction.advance` takes the end nodes' pressures and
+flows, moves every wave one section on with the strategy's friction terms, and returns the waves
+``c_a``, ``c_b`` the line publishes. The strategy keeps the interior nodes' state, in the form
+its terms need; the line does not branch on it.
+
+Every strategy has the steady part of thesis eq 27-28 (the trapezoidal rule along each
+characteristic) in ``B = Zc + R dx/2`` and ``Bm = Zc - R dx/2``:
+
+- :class:`SteadyFriction`: ``R = 128 mu/(pi D^4)`` (eq 9), the thesis's "average friction".
+  The interior nodes are stored as the two characteristic values that arrived at them, ``u = CP``
+  and ``w = CM``; then ``P = (u + w)/2``, ``Q = (u - w)/(2B)``, and a node sends on ``P + Bm Q = w
+  + alpha (u - w)`` to the right and ``P - Bm Q = u - alpha (u - w)`` to the left, ``alpha =
+  Zc/B``: four array operations a step whatever ``N``.
+- :class:`NoFriction`: the same with ``R = 0`` (``B = Bm = Zc``, a lossless line).
+- :class:`UnsteadyFriction`: the steady part plus Zielke's frequency-dependent part, ``R Q +
+  (R/2) int W dQ/dt``, with the weighting function ``W`` a sum of exponentials
+  (:mod:`models.friction`). The nodes are stored as ``P``, ``Q`` with the terms' states; the
+  published impedance grows by the implicit part of the friction (see
+  :meth:`UnsteadyFriction.advance`).
+
+A new friction law is one more class with ``advance``, ``node_pressure`` and the impedance
+``Zc`` it publishes, and one entry in :data:`LINE_FRICTIONS`.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .friction import Weighting, weighting
+from .parameters import Problem
+
+if TYPE_CHECKING:  # pragma: no cover - types only
+    from .line import LineParameters
+
+
+class LineFriction:
+    """Base of the line friction strategies: the steady (trapezoidal) part common to all.
+
+    Parameters
+    ----------
+    params : LineParameters
+        The line's checked parameters.
+
+    Attributes
+    ----------
+    B : float
+        [Pa*s/m^3] ``Zc + R dx/2``, the impedance along a characteristic with the arrival half
+        of the steady friction.
+    Bm : float
+        [Pa*s/m^3] ``Zc - R dx/2``, the same with the departure half.
+    Zc : float
+        [Pa*s/m^3] the characteristic impedance both ends publish.
+    """
+
+    def __init__(self, params: LineParameters):
+        zc = params.impedance
+        half_friction = self.half_friction(params)
+        self.B = zc + half_friction
+        self.Bm = zc - half_friction
+        self.Zc = self.B
+
+    @classmethod
+    def from_parameters(cls, params: LineParameters) -> LineFriction:
+        """The strategy for a line with ``params`` (the factory :func:`line_friction` calls it).
+
+        Parameters
+        ----------
+        params : LineParameters
+            The line's checked parameters: its sections, impedance, resistance and initial pressure.
+
+        Returns
+        -------
+        LineFriction
+            A new strategy with the line's initial state.
+        """
+        return cls(params)
+
+    @staticmethod
+    def half_friction(params: LineParameters) -> float:
+        """The steady friction of half a section, ``R dx/2``.
+
+        Parameters
+        ----------
+        params : LineParameters
+            The line's parameters.
+
+        Returns
+        -------
+        float
+            [Pa*s/m^3] ``R L/(2 N)``, with the parameters' resistance ``R``.
+        """
+        return params.resistance * params.length / params.sections / 2
+
+    @classmethod
+    def problems(cls, params: LineParameters) -> list[Problem] | None:
+        """What the strategy needs of the parameters beyond the line's own rules.
+
+        Parameters
+        ----------
+        params : LineParameters
+            The line's parameters, each field valid on its own.
+
+        Returns
+        -------
+        list of Problem or None
+            ``None`` if the strategy needs nothing more. A list (possibly empty) says that it
+            has requirements of its own: the line's check that one section's friction stays
+            below the impedance then runs only if no problem at all was found before it.
+        """
+        return None
+
+    def advance(self, pa: float, qa: float, pb: float, qb: float) -> tuple[float, float]:  # pragma: no cover
+        """Move every wave one section on, the end nodes taking the inputs of this step.
+
+        Parameters
+        ----------
+        pa, pb : float
+            [Pa] pressures at ends ``a`` and ``b`` (the line's inputs ``a.p``, ``b.p``).
+        qa, qb : float
+            [m^3/s] flows out of the line at ends ``a`` and ``b`` (the inputs ``a.q``, ``b.q``).
+
+        Returns
+        -------
+        c_a, c_b : float
+            [Pa] the waves leaving the nodes next to the ends, which the line publishes.
+        """
+        raise NotImplementedError
+
+    def node_pressure(self, i: int) -> float:  # pragma: no cover - abstract
+        """The pressure at interior node ``i``.
+
+        Parameters
+        ----------
+        i : int
+            Node index, ``1 <= i <= N - 1``.
+
+        Returns
+        -------
+        float
+            [Pa] the node's pressure after the last step.
+        """
+        raise NotImplementedError
+
+
+class SteadyFriction(LineFriction):
+    """Steady laminar friction, ``R = 128 mu/(pi D^4)`` per unit length (thesis eq 9, 27-28).
+
+    The interior nodes ``1..N-1`` are stored as the characteristic values ``u = CP`` and
+    ``w = CM`` that arrived at them (module docstring).
+
+    Parameters
+    ----------
+    params : LineParameters
+        The line's checked parameters; every node starts at ``initial_pressure`` at rest.
+    """
+
+    def __init__(self, params: LineParameters):
+        super().__init__(params)
+        self.alpha = params.impedance / self.B
+        p0 = float(params.initial_pressure)
+        self.u = np.full(params.sections - 1, p0)
+        self.w = np.full(params.sections - 1, p0)
+
+    def advance(self, pa: float, qa: float, pb: float, qb: float) -> tuple[float, float]:
+        """One step of the interior nodes (see :meth:`LineFriction.advance`)."""
+        u, w, alpha, bm = self.u, self.w, self.alpha, self.Bm
+        d = alpha * (u - w)
+        right = w + d                  # P + Bm Q, sent to the next node towards b
+        left = u - d                   # P - Bm Q, sent to the next node towards a
+        u[1:] = right[:-1]
+        u[0] = pa - bm * qa            # end a: P0 + Bm Qx0 with Qx0 = -a.q
+        w[:-1] = left[1:]
+        w[-1] = pb - bm * qb           # end b: PN - Bm QxN with QxN = b.q
+        u0, w0, un, wn = float(u[0]), float(w[0]), float(u[-1]), float(w[-1])
+        return u0 - alpha * (u0 - w0), wn + alpha * (un - wn)
+
+    def node_pressure(self, i: int) -> float:
+        """``P_i = (u + w)/2`` at interior node ``i`` (see :meth:`LineFriction.node_pressure`)."""
+        return 0.5 * float(self.u[i - 1] + self.w[i - 1])
+
+
+class NoFriction(SteadyFriction):
+    """No wall friction: the steady scheme with ``R = 0``, so ``B = Bm = Zc`` and ``alpha = 1``.
+
+    Parameters
+    ----------
+    params : LineParameters
+        The line's checked parameters.
+    """
+
+    @staticmethod
+    def half_friction(params: LineParameters) -> float:
+        """``0``: no friction (see :meth:`LineFriction.half_friction`)."""
+        return 0.0
+
+
+class UnsteadyFriction(LineFriction):
+    """Steady plus Zielke's unsteady laminar friction, with the weighting ``weights``.
+
+    Nodes ``0..N`` are stored as pressure ``P`` and flow ``Q`` (towards b), and per node the
+    states ``y`` of the weighting function's terms (:mod:`models.friction`); the impedance the
+    ends publish grows by the implicit part, ``Bu = B + g sum(b_k)``.
+
+    Parameters
+    ----------
+    params : LineParameters
+        The line's checked parameters (at least 2 sections, a viscosity > 0); every node starts
+        at ``initial_pressure`` at rest.
+    weights : Weighting
+        The sum of exponentials that approximates Zielke's weighting function, for the line's
+        ``dimensionless_step``.
+    """
+
+    def __init__(self, params: LineParameters, weights: Weighting):
+        super().__init__(params)
+        n = params.sections
+        p0 = float(params.initial_pressure)
+        self.weights = weights
+        self.a_k, self.b_k = weights.recursion(params.dimensionless_step)
+        self.a2_k = self.a_k**2
+        dx = params.length / n
+        self.g = dx * params.resistance / 4  # (dx/2) (R/2): half a characteristic times Zielke's R/2
+        self.b_sum = float(self.b_k.sum())
+        self.Bu = self.B + self.g * self.b_sum
+        self.Zc = self.Bu
+        self.P = np.full(n + 1, p0)
+        self.Q = np.zeros(n + 1)
+        self.y = np.zeros((n + 1, len(self.a_k)))
+        self.D = np.zeros(n + 1)  # (dx/2) * unsteady friction gradient at each node, now
+
+    @classmethod
+    def from_parameters(cls, params: LineParameters) -> UnsteadyFriction:
+        """As :meth:`LineFriction.from_parameters`, with the weighting set ``params.weighting``
+        computed for the line's ``dimensionless_step``.
+
+        Raises
+        ------
+        ValueError
+            If ``params.weighting`` is not one of :data:`models.friction.WEIGHTINGS`.
+        """
+        return cls(params, weighting(params.weighting, params.dimensionless_step))
+
+    @classmethod
+    def problems(cls, params: LineParameters) -> list[Problem]:
+        """At least 2 sections and a viscosity > 0 (see :meth:`LineFriction.problems`)."""
+        found = []
+        if params.sections < 2:
+            found.append(Problem("sections", params.sections, "", "unsteady friction needs at least 2 sections"))
+        if params.viscosity <= 0:
+            found.append(Problem("viscosity", params.viscosity, "Pa.s", "unsteady friction needs a viscosity > 0 "
+                                                                       "(or friction: none)"))
+        return found
+
+    def advance(self, pa: float, qa: float, pb: float, qb: float) -> tuple[float, float]:
+        """One step with unsteady friction (see :meth:`LineFriction.advance`).
+
+        Along each characteristic the friction ``R Q + F`` is split in halves (the trapezoidal
+        rule, as the steady case): the departure half from the node the wave leaves, ``D =
+        (dx/2) F`` now, and the arrival half at the new node, whose unsteady part ``(dx/2)
+        (R/2) sum(a_k y_k + b_k (Q_new - Q_old))`` is implicit in ``Q_new`` (``Bu = B + g
+        sum(b_k)``) and known otherwise (``G``). At an end node the arrival half of the wave
+        published now lands one step later, after the neighbour's flow of the coming step,
+        which is not known yet: there it is taken with the flow held (``y_k -> a_k y_k``).
+        """
+        qa = -qa  # the flow at end a towards b
+        P, Q, y, D = self.P, self.Q, self.y, self.D
+        a, b, g, bm = self.a_k, self.b_k, self.g, self.Bm
+        for i, p_end, q_end in ((0, pa, qa), (-1, pb, qb)):  # the end nodes now, from the inputs
+            y[i] = a * y[i] + b * (q_end - Q[i])
+            P[i], Q[i] = p_end, q_end
+            D[i] = g * y[i].sum()
+        known = g * (y[1:-1] @ a - self.b_sum * Q[1:-1])
+        cp = P[:-2] + bm * Q[:-2] - D[:-2] - known
+        cm = P[2:] - bm * Q[2:] + D[2:] + known
+        q_new = (cp - cm) / (2 * self.Bu)
+        y[1:-1] = y[1:-1] * a + np.outer(q_new - Q[1:-1], b)
+        P[1:-1] = 0.5 * (cp + cm)
+        Q[1:-1] = q_new
+        D[1:-1] = g * y[1:-1].sum(axis=1)
+        g_a = g * (y[0] @ self.a2_k - self.b_sum * Q[0])
+        g_b = g * (y[-1] @ self.a2_k - self.b_sum * Q[-1])
+        return P[1] - bm * Q[1] + D[1] + g_a, P[-2] + bm * Q[-2] - D[-2] - g_b
+
+    def node_pressure(self, i: int) -> float:
+        """``P_i`` at node ``i`` (see :meth:`LineFriction.node_pressure`)."""
+        return float(self.P[i])
+
+
+LINE_FRICTIONS: dict[str, type[LineFriction]] = {
+    "steady": SteadyFriction,
+    "none": NoFriction,
+    "unsteady": UnsteadyFriction,
+}
+"""The strategy of each value of ``LineParameters.friction`` (the first is the default)."""
+
+
+def line_friction(params: LineParameters) -> LineFriction:
+    """The friction strategy that ``params.friction`` (and ``params.weighting``) choose.
+
+    Parameters
+    ----------
+    params : LineParameters
+        The line's checked parameters.
+
+    Returns
+    -------
+    LineFriction
+        A new strategy holding the line's interior at its initial state.
+
+    Raises
+    ------
+    KeyError
+        If ``params.friction`` is not a key of :data:`LINE_FRICTIONS` (checked parameters have one).
+    """
+    return LINE_FRICTIONS[params.friction].from_parameters(params)
