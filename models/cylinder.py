@@ -36,8 +36,8 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import (VACUUM, Model, StepError, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports,
-                        q_port, require_connected)
+from .interface import (VACUUM, ArrivingWave, Model, StepError, Var, non_finite_inputs, non_finite_outputs,
+                        note_vacuum, ports, q_port, require_connected)
 from .numerics import locate_crossing, rk4_step, substeps
 from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, param
 
@@ -134,13 +134,12 @@ class Cylinder(Model):
         self.direction = 0.0
         self.x_max = p.stroke / 2
         self.x_min = -self.x_max
-        self._c0_A = self._c0_B = 0.0  # the waves received at the previous communication point
+        self._wave_A, self._wave_B = ArrivingWave(), ArrivingWave()
 
     def start(self, t0: float) -> None:
         """Port flows from the waves at ``t0`` and the initial chamber pressures."""
-        self.q_A = (self.c_A - self.p_A) / self.Zc_A
-        self.q_B = (self.c_B - self.p_B) / self.Zc_B
-        self._c0_A, self._c0_B = self.c_A, self.c_B
+        self.q_A = self._wave_A.start(self.c_A, self.Zc_A, self.p_A)
+        self.q_B = self._wave_B.start(self.c_B, self.Zc_B, self.p_B)
 
     def step(self, t: float, h: float) -> None:
         p = self.params
@@ -152,13 +151,11 @@ class Cylinder(Model):
         fc, fs, b = p.coulomb_force, p.breakaway_force, p.viscous_friction
         ci, ce = p.internal_leakage, p.external_leakage
         va0, vb0 = p.chamber_volume_A, p.chamber_volume_B
-        inv_za, inv_zb = 1.0 / zA, 1.0 / zB
+        ca0, dca, inv_za = self._wave_A.over_step(cA, zA, h)
+        cb0, dcb, inv_zb = self._wave_B.over_step(cB, zB, h)
         x_min, x_max = self.x_min, self.x_max
 
         inv_m = 1.0 / m
-        ca0, cb0 = self._c0_A, self._c0_B
-        dca, dcb = (cA - ca0) / h, (cB - cb0) / h
-        self._c0_A, self._c0_B = cA, cB
 
         def rhs_for(moving, friction):
             """The state derivative while sliding against ``friction`` [N], or stuck (v = 0)."""

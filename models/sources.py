@@ -17,8 +17,8 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import (VACUUM, Model, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
-                        require_connected)
+from .interface import (VACUUM, Model, non_finite_inputs, non_finite_outputs, note_vacuum, port_flow, port_pressure,
+                        ports, q_port, require_connected)
 from .parameters import FINITE, Parameters, param
 
 
@@ -61,12 +61,12 @@ class PressureSource(Model):
 
     def start(self, t0: float) -> None:
         self.p_port = self.params.value(t0)
-        self.q_port = (self.c_port - self.p_port) / self.Zc_port
+        self.q_port = port_flow(self.c_port, self.p_port, self.Zc_port)
 
     def step(self, t: float, h: float) -> None:
         c, z = _check_port(self, t)
         self.p_port = self.params.value(t + h)
-        self.q_port = (c - self.p_port) / z
+        self.q_port = port_flow(c, self.p_port, z)
         _check_result(self, t, h)
 
 
@@ -94,10 +94,10 @@ class FlowSource(Model):
 
     def start(self, t0: float) -> None:
         self.q_port = -self.params.value(t0)
-        self.p_port = self.c_port - self.Zc_port * self.q_port
+        self.p_port = port_pressure(self.c_port, self.Zc_port, self.q_port)
 
     def step(self, t: float, h: float) -> None:
         c, z = _check_port(self, t)
         self.q_port = -self.params.value(t + h)
-        self.p_port = c - z * self.q_port
+        self.p_port = port_pressure(c, z, self.q_port)
         _check_result(self, t, h)

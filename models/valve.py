@@ -36,8 +36,8 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import (VACUUM, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
-                        require_connected)
+from .interface import (VACUUM, ArrivingWave, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports,
+                        q_port, require_connected)
 from .numerics import integrate, orifice_conductance, orifice_flow
 from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, param
 
@@ -98,7 +98,7 @@ class Servovalve(Model):
         self.x_v = 0.0
         self._gain_A = p.bulk_modulus / p.port_volume_A if p.port_volume_A > 0 else 0.0
         self._gain_B = p.bulk_modulus / p.port_volume_B if p.port_volume_B > 0 else 0.0
-        self._c0_A = self._c0_B = 0.0  # the waves received at the previous communication point
+        self._wave_A, self._wave_B = ArrivingWave(), ArrivingWave()
 
     def start(self, t0: float) -> None:
         """Port flows (and pressures of ports without volume) from the waves at ``t0``."""
@@ -109,9 +109,8 @@ class Servovalve(Model):
             self.p_A = _solve_port(self.c_A, self.Zc_A, kv, sa, p.transition_pressure, self.p_A)
         if not self._gain_B:
             self.p_B = _solve_port(self.c_B, self.Zc_B, kv, sb, p.transition_pressure, self.p_B)
-        self.q_A = (self.c_A - self.p_A) / self.Zc_A
-        self.q_B = (self.c_B - self.p_B) / self.Zc_B
-        self._c0_A, self._c0_B = self.c_A, self.c_B
+        self.q_A = self._wave_A.start(self.c_A, self.Zc_A, self.p_A)
+        self.q_B = self._wave_B.start(self.c_B, self.Zc_B, self.p_B)
 
     def step(self, t: float, h: float) -> None:
         p = self.params
@@ -126,10 +125,8 @@ class Servovalve(Model):
         sa, sb = (p.supply_pressure, p.tank_pressure) if i >= 0 else (p.tank_pressure, p.supply_pressure)
         dp_t = p.transition_pressure
         ga, gb = self._gain_A, self._gain_B
-        iza, izb = 1.0 / zA, 1.0 / zB
-        ca0, cb0 = self._c0_A, self._c0_B
-        dca, dcb = (cA - ca0) / h, (cB - cb0) / h
-        self._c0_A, self._c0_B = cA, cB
+        wave_a = ca0, dca, iza = self._wave_A.over_step(cA, zA, h)
+        wave_b = cb0, dcb, izb = self._wave_B.over_step(cB, zB, h)
         if ga and gb:
             def rhs(s, y):
                 pa, pb = y
@@ -142,24 +139,24 @@ class Servovalve(Model):
 
             self.p_A, self.p_B = integrate(rhs, rate, [self.p_A, self.p_B], h)
         else:
-            self.p_A = self._port_pressure(self.p_A, ca0, cA, zA, sa, kv, ga, h)
-            self.p_B = self._port_pressure(self.p_B, cb0, cB, zB, sb, kv, gb, h)
+            self.p_A = self._port_pressure(self.p_A, wave_a, cA, zA, sa, kv, ga, h)
+            self.p_B = self._port_pressure(self.p_B, wave_b, cB, zB, sb, kv, gb, h)
         pa, pb = self.p_A, self.p_B
-        self.q_A = qa = (cA - pa) * iza
+        self.q_A = qa = (cA - pa) * iza  # q = (c - p)/Zc with the new wave
         self.q_B = qb = (cB - pb) * izb
         if not math.isfinite(pa + pb + qa + qb):
             raise non_finite_outputs(self, t, h)
         if pa < VACUUM or pb < VACUUM:
             note_vacuum(self, t + h)
 
-    def _port_pressure(self, p0: float, c0: float, c: float, z: float, source: float, kv: float, gain: float,
-                       h: float) -> float:
-        """One port's pressure at the end of the step, from ``p0``, the wave going from ``c0`` to ``c``."""
+    def _port_pressure(self, p0: float, wave: tuple[float, float, float], c: float, z: float, source: float,
+                       kv: float, gain: float, h: float) -> float:
+        """One port's pressure at the end of the step, from ``p0``, the wave ``c0 + dc s`` going to
+        ``c`` (``wave`` is ``(c0, dc, 1/z)`` of :meth:`ArrivingWave.over_step`)."""
         dp_t = self.params.transition_pressure
-        inv_z = 1.0 / z
         if gain == 0.0:
             return _solve_port(c, z, kv, source, dp_t, p0)
-        dc = (c - c0) / h
+        c0, dc, inv_z = wave
 
         def rhs(s, y):
             return [gain * (orifice_flow(kv, source - y[0], dp_t) + (c0 + dc * s - y[0]) * inv_z)]
