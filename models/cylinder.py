@@ -14,6 +14,8 @@ connected lines (DESIGN section 2) and the chamber volumes ``V_A = V_A0 + A_p x`
 sticks while the driving force ``|A_p (p_A - p_B) + F_ext| <= F_s = stiction_ratio * F_c``
 and breaks away when it exceeds it. At an end stop (``|x| = stroke/2``) the piston stops
 dead (an inelastic stop) and stays until the driving force pulls it away by more than ``F_s``.
+The friction law is an object the cylinder holds (:mod:`models.cylinder_friction`); the modes,
+the stops and the event location are the cylinder's, whatever the law.
 
 Within a step the arriving waves are interpolated linearly between the values received at the
 previous and at this communication point (see :mod:`models.interface`).
@@ -38,6 +40,7 @@ from dataclasses import dataclass
 from . import constants as k
 from .interface import (VACUUM, ArrivingWave, Model, StepError, Var, non_finite_inputs, non_finite_outputs,
                         note_vacuum, ports, q_port, require_connected)
+from .cylinder_friction import piston_friction
 from .numerics import locate_crossing, rk4_step, substeps
 from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, param
 
@@ -122,6 +125,18 @@ class Cylinder(Model):
     )
 
     def __init__(self, params: CylinderParameters):
+        """Set the piston at rest (stuck) at its initial position and pressures.
+
+        Parameters
+        ----------
+        params : CylinderParameters
+            The cylinder's and load's parameters.
+
+        Raises
+        ------
+        ParameterError
+            If a parameter breaks its rule, e.g. a chamber that would empty within the stroke.
+        """
         super().__init__(params)
         p = self.params
         self.x = float(p.initial_position)
@@ -135,6 +150,8 @@ class Cylinder(Model):
         self.x_max = p.stroke / 2
         self.x_min = -self.x_max
         self._wave_A, self._wave_B = ArrivingWave(), ArrivingWave()
+        self.friction = piston_friction(p)
+        """The friction law of the piston (:mod:`models.cylinder_friction`)."""
 
     def start(self, t0: float) -> None:
         """Port flows from the waves at ``t0`` and the initial chamber pressures."""
@@ -142,29 +159,64 @@ class Cylinder(Model):
         self.q_B = self._wave_B.start(self.c_B, self.Zc_B, self.p_B)
 
     def step(self, t: float, h: float) -> None:
-        p = self.params
+        """Integrate piston and chambers from ``t`` to ``t + h``, locating every mode change.
+
+        Parameters
+        ----------
+        t : float
+            [s] time at the start of the step.
+        h : float
+            [s] the step, any length > 0 (the RK4 substeps follow the stiffness).
+
+        Raises
+        ------
+        StepError
+            If an input is not finite, a port has no C-type component connected (``Zc <= 0``),
+            the dynamics are too fast for the step, or the state overflows.
+        """
         cA, zA, cB, zB, F_ext = self.c_A, self.Zc_A, self.c_B, self.Zc_B, self.F_ext
         if not math.isfinite(cA + zA + cB + zB + F_ext):
             raise non_finite_inputs(self, t)
         require_connected(t, A=zA, B=zB)
+        wave_a = self._wave_A.over_step(cA, zA, h)
+        wave_b = self._wave_B.over_step(cB, zB, h)
+        rhs_for, margin, rate, drive = self._dynamics(wave_a, wave_b, F_ext)
+        y, stuck, d = self._integrate(rhs_for, margin, rate, drive, h)
+        if not all(math.isfinite(value) for value in y):
+            raise StepError(f"the cylinder state became non-finite at t = {t + h:.9g} s: x = {y[0]}, v = {y[1]}, "
+                            f"A.p = {y[2]}, B.p = {y[3]}")
+        self.x, self.v, self.p_A, self.p_B = y
+        self.stuck, self.direction = stuck, d
+        self.F_friction = self.friction.force(stuck, drive(y), y[1], d)
+        self.q_A = qa = (cA - y[2]) * wave_a[2]  # q = (c - p)/Zc with the new wave
+        self.q_B = qb = (cB - y[3]) * wave_b[2]
+        if not math.isfinite(qa + qb + self.F_friction):
+            raise non_finite_outputs(self, t, h)
+        if y[2] < VACUUM or y[3] < VACUUM:
+            note_vacuum(self, t + h)
+
+    def _dynamics(self, wave_a: tuple[float, float, float], wave_b: tuple[float, float, float], F_ext: float):
+        """The equations of the step: ``(rhs_for, margin, rate, drive)`` as closures over plain
+        numbers, with the waves ``(c0, dc, 1/Zc)`` of each port and the external force held."""
+        p = self.params
         ap, m, beta = p.area, p.mass, p.bulk_modulus
-        fc, fs, b = p.coulomb_force, p.breakaway_force, p.viscous_friction
+        fs, b, sliding = self.friction.breakaway_force, self.friction.damping, self.friction.sliding
         ci, ce = p.internal_leakage, p.external_leakage
         va0, vb0 = p.chamber_volume_A, p.chamber_volume_B
-        ca0, dca, inv_za = self._wave_A.over_step(cA, zA, h)
-        cb0, dcb, inv_zb = self._wave_B.over_step(cB, zB, h)
+        (ca0, dca, inv_za), (cb0, dcb, inv_zb) = wave_a, wave_b
         x_min, x_max = self.x_min, self.x_max
-
         inv_m = 1.0 / m
 
-        def rhs_for(moving, friction):
-            """The state derivative while sliding against ``friction`` [N], or stuck (v = 0)."""
+        def rhs_for(moving, d):
+            """The state derivative while sliding in direction ``d``, or stuck (v = 0)."""
+            net = sliding(d) if moving else None
+
             def rhs(s, y):
                 x, v, pa, pb = y
                 leak = ci * (pa - pb)
                 dpa = beta / (va0 + ap * x) * ((ca0 + dca * s - pa) * inv_za - ap * v - leak - ce * pa)
                 dpb = beta / (vb0 - ap * x) * ((cb0 + dcb * s - pb) * inv_zb + ap * v + leak - ce * pb)
-                acc = (ap * (pa - pb) + F_ext - friction - b * v) * inv_m if moving else 0.0
+                acc = net(ap * (pa - pb) + F_ext, v) * inv_m if moving else 0.0
                 return [v, acc, dpa, dpb]
             return rhs
 
@@ -183,14 +235,21 @@ class Cylinder(Model):
             mechanical = math.sqrt(beta * ap * ap * (1 / va + 1 / vb) / m) + b / m
             return max(hydraulic, mechanical)
 
+        def drive(y):
+            return ap * (y[2] - y[3]) + F_ext
+        return rhs_for, margin, rate, drive
+
+    def _integrate(self, rhs_for, margin, rate, drive, h: float):
+        """``(y, stuck, direction)`` at the end of the step: RK4 substeps from the state now,
+        restarted at each mode change (:meth:`_event`), at most ``MAX_EVENTS_PER_STEP`` of them."""
         y = [self.x, self.v, self.p_A, self.p_B]
         stuck, d = self.stuck, self.direction
         elapsed, remaining = 0.0, h
         events = 0
         while remaining > 0.0:
             if stuck and events < MAX_EVENTS_PER_STEP and margin(y) > 0.0:
-                stuck, d = False, math.copysign(1.0, ap * (y[2] - y[3]) + F_ext)
-            f = rhs_for(not stuck, d * fc)
+                stuck, d = False, math.copysign(1.0, drive(y))
+            f = rhs_for(not stuck, d)
             n = substeps(remaining, rate(y))
             tau = remaining if n == 1 else remaining / n
             y1 = rk4_step(f, elapsed, y, tau)
@@ -199,7 +258,7 @@ class Cylinder(Model):
                 if event is not None:
                     s, y, stuck = event
                     if not stuck:  # break-away: in the direction of the driving force
-                        d = math.copysign(1.0, ap * (y[2] - y[3]) + F_ext)
+                        d = math.copysign(1.0, drive(y))
                     elapsed += s
                     remaining = h - elapsed
                     events += 1
@@ -207,19 +266,7 @@ class Cylinder(Model):
             y = y1
             elapsed += tau
             remaining = h - elapsed if n > 1 else 0.0
-        if not all(math.isfinite(value) for value in y):
-            raise StepError(f"the cylinder state became non-finite at t = {t + h:.9g} s: x = {y[0]}, v = {y[1]}, "
-                            f"A.p = {y[2]}, B.p = {y[3]}")
-        self.x, self.v, self.p_A, self.p_B = y
-        self.stuck, self.direction = stuck, d
-        drive = ap * (y[2] - y[3]) + F_ext
-        self.F_friction = -max(-fs, min(fs, drive)) if stuck else -d * fc - b * y[1]
-        self.q_A = qa = (cA - y[2]) * inv_za
-        self.q_B = qb = (cB - y[3]) * inv_zb
-        if not math.isfinite(qa + qb + self.F_friction):
-            raise non_finite_outputs(self, t, h)
-        if y[2] < VACUUM or y[3] < VACUUM:
-            note_vacuum(self, t + h)
+        return y, stuck, d
 
     def _event(self, f, s0, y, y1, tau, stuck, d, margin):
         """``(s, state after the event, stuck)`` for the first mode change within the substep
