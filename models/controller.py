@@ -111,6 +111,13 @@ class SampledController(Model):
     )
 
     def start(self, t0: float) -> None:
+        """Put the first sample at ``t0``, the output at the offset, and clear the law's memory.
+
+        Parameters
+        ----------
+        t0 : float
+            [s] the start time, the first sample instant.
+        """
         p = self.params
         self._t0 = t0
         self._next = 0  # index of the next sample instant t0 + k T
@@ -125,6 +132,20 @@ class SampledController(Model):
         """Clear the law's memory (called by ``start``)."""
 
     def step(self, t: float, h: float) -> None:
+        """Take every sample due within ``[t, t + h)`` from the inputs held at ``t``.
+
+        Parameters
+        ----------
+        t : float
+            [s] the step's start, when the inputs were measured.
+        h : float
+            [s] the step, any length; a step may hold no sample or several.
+
+        Raises
+        ------
+        StepError
+            If an input of a sample is not finite, or the output is not.
+        """
         p = self.params
         T = p.sample_time
         end = t + h
@@ -150,12 +171,39 @@ class SampledController(Model):
         self._first = False
 
     def clamp(self, u: float) -> float:
+        """Saturate a control.
+
+        Parameters
+        ----------
+        u : float
+            [A] the control the law computed, before it is saturated.
+
+        Returns
+        -------
+        float
+            [A] ``u`` clipped to ``+-saturation``.
+        """
         s = self.params.saturation
         return s if u > s else -s if u < -s else u
 
     def law(self, r: float, c: float, dt: float) -> float:  # pragma: no cover - abstract
-        """The clamped control for a sample with reference ``r`` and measurement ``c``, taken
-        ``dt`` after the previous sample's (0 if both came from one communication point)."""
+        """The control law of one sample.
+
+        Parameters
+        ----------
+        r : float
+            [M] the reference.
+        c : float
+            [M] the measurement, noise included.
+        dt : float
+            [s] the time since the previous sample's measurement (0 if both came from one
+            communication point).
+
+        Returns
+        -------
+        float
+            [A] the clamped control, without the offset.
+        """
         raise NotImplementedError
 
 
@@ -181,10 +229,12 @@ class PIDController(SampledController):
     DESCRIPTION = "Discrete PID controller (thesis eq 79-85), incremental or positional, sampled, saturated"
 
     def reset(self) -> None:
+        """Clear the past measurements, derivative and integral."""
         self._s1 = self._s0 = self._d1 = 0.0
         self._integral = 0.0
 
     def law(self, r: float, c: float, dt: float) -> float:
+        """Eq 85 (incremental) or its sum (positional), see :meth:`SampledController.law`."""
         p = self.params
         e = r - c
         s = -c if p.proportional_on == "measurement" else e  # what P and D act on
@@ -241,11 +291,13 @@ class VSSController(SampledController):
     )
 
     def reset(self) -> None:
+        """Clear the error states and their derivatives."""
         self._x1 = self._x2 = 0.0
         self._dt = self.params.sample_time
         self.x2 = self.x3 = self.sigma = 0.0
 
     def law(self, r: float, c: float, dt: float) -> float:
+        """Eq 86-88 with the optional boundary layer, see :meth:`SampledController.law`."""
         p = self.params
         x1 = r - c
         if self._first:  # no past yet: derivatives start at 0 (Appendix R: X2 := 0; X3 := 0)

@@ -154,7 +154,13 @@ class Cylinder(Model):
         """The friction law of the piston (:mod:`models.cylinder_friction`)."""
 
     def start(self, t0: float) -> None:
-        """Port flows from the waves at ``t0`` and the initial chamber pressures."""
+        """Port flows from the waves at ``t0`` and the initial chamber pressures.
+
+        Parameters
+        ----------
+        t0 : float
+            [s] the start time, whose waves ``c_A``, ``c_B`` the master has set.
+        """
         self.q_A = self._wave_A.start(self.c_A, self.Zc_A, self.p_A)
         self.q_B = self._wave_B.start(self.c_B, self.Zc_B, self.p_B)
 

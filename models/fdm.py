@@ -23,9 +23,33 @@ from .line import LineParameters
 
 def fdm_line(line: LineParameters, inlet_flow: float, outlet_pressure: float, dt: float, t_end: float,
              order: str = "qp") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Time, pressures and flows (``(steps + 1, n)`` arrays, nodes at ``x = k L / sections``)
-    of the line from rest, with ``inlet_flow`` at node 1 and ``outlet_pressure`` at node n
-    from ``t = 0`` on."""
+    """The thesis's finite-difference line (eq 18-25) from rest, driven from ``t = 0`` on.
+
+    Parameters
+    ----------
+    line : LineParameters
+        The line; its ``sections`` give ``n = sections + 1`` nodes at ``x = k L / sections``.
+    inlet_flow : float
+        [m^3/s] the flow imposed at node 1.
+    outlet_pressure : float
+        [Pa] the pressure imposed at node n.
+    dt : float
+        [s] the time step.
+    t_end : float
+        [s] the end time (``round(t_end/dt)`` steps).
+    order : str, optional
+        ``"qp"`` (Appendix B: flows first, the default) or ``"pq"`` (pressures first).
+
+    Returns
+    -------
+    t, p, q : numpy.ndarray
+        Times [s], and pressures [Pa] and flows [m^3/s] as ``(steps + 1, n)`` arrays.
+
+    Raises
+    ------
+    ValueError
+        If ``order`` is neither ``"qp"`` nor ``"pq"``.
+    """
     if order not in ("qp", "pq"):
         raise ValueError(f"order must be 'qp' or 'pq', not {order!r}")
     n = line.sections + 1

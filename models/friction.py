@@ -49,7 +49,15 @@ ZIELKE_MAX_TERMS = 400
 
 @dataclass(frozen=True)
 class Weighting:
-    """W(tau) ~ sum m_k exp(-n_k tau) (+ an instantaneous term of weight ``tail``)."""
+    """W(tau) ~ sum m_k exp(-n_k tau) (+ an instantaneous term of weight ``tail``).
+
+    Parameters
+    ----------
+    m, n : tuple of float
+        The terms' weights ``m_k`` and decay rates ``n_k`` (in Zielke's dimensionless time).
+    tail : float, optional
+        Sum of ``m_k/n_k`` of the terms left out, taken as instantaneous (default 0).
+    """
 
     m: tuple[float, ...]
     n: tuple[float, ...]
@@ -57,12 +65,36 @@ class Weighting:
     """Sum of m_k/n_k of the terms left out, taken as instantaneous (weight of dQ/dtau)."""
 
     def transform(self, s) -> np.ndarray:
-        """W_hat at dimensionless Laplace variable(s) ``s`` (s r^2/nu)."""
+        """The Laplace transform of the approximated W.
+
+        Parameters
+        ----------
+        s : complex or array_like
+            Where to evaluate it: dimensionless Laplace variable(s), ``s r^2/nu``, as
+            :func:`exact_transform` takes them.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``W_hat(s) = sum m_k/(s + n_k) + tail``.
+        """
         s = np.asarray(s, dtype=complex)
         return sum(m / (s + n) for m, n in zip(self.m, self.n)) + self.tail
 
     def recursion(self, dtau: float) -> tuple[np.ndarray, np.ndarray]:
-        """``a_k``, ``b_k`` of the step ``dtau`` (the tail as a term with a = 0, b = tail/dtau)."""
+        """The coefficients of Trikha's recursion ``y_k <- a_k y_k + b_k (Q_new - Q_old)``.
+
+        Parameters
+        ----------
+        dtau : float
+            The step in Zielke's dimensionless time, ``nu h / r^2``.
+
+        Returns
+        -------
+        a, b : numpy.ndarray
+            ``a_k = exp(-n_k dtau)`` and ``b_k = m_k (1 - a_k)/(n_k dtau)``; the tail, if any,
+            as one more term with ``a = 0``, ``b = tail/dtau``.
+        """
         n, m = np.array(self.n), np.array(self.m)
         a = np.exp(-n * dtau)
         b = m * -np.expm1(-n * dtau) / (n * dtau)
@@ -72,7 +104,26 @@ class Weighting:
 
 
 def weighting(name: str, dtau: float) -> Weighting:
-    """The coefficient set ``name`` for steps of ``dtau`` (see the module docstring)."""
+    """A coefficient set of the weighting function (see the module docstring).
+
+    Parameters
+    ----------
+    name : str
+        ``"zielke"`` (the exact series, its term count from the step) or ``"trikha"`` (Trikha
+        1975, three terms).
+    dtau : float
+        The step in Zielke's dimensionless time, ``nu h / r^2``.
+
+    Returns
+    -------
+    Weighting
+        The terms, with the tail of the terms left out for ``"zielke"``.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is not one of :data:`WEIGHTINGS`.
+    """
     if name == "trikha":
         return Weighting(*TRIKHA)
     if name != "zielke":
@@ -94,7 +145,18 @@ def weighting(name: str, dtau: float) -> Weighting:
 
 
 def exact_transform(s) -> np.ndarray:
-    """Zielke's W_hat(s) = (s (N - 1) - 8)/(4 s), N = -J0(x)/J2(x), x = j sqrt(s) (s dimensionless)."""
+    """Zielke's exact transform of the weighting function.
+
+    Parameters
+    ----------
+    s : complex or array_like
+        Dimensionless Laplace variable(s), ``s r^2/nu``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``W_hat(s) = (s (N - 1) - 8)/(4 s)``, ``N = -J0(x)/J2(x)``, ``x = j sqrt(s)``.
+    """
     from scipy.special import jve
 
     s = np.asarray(s, dtype=complex)

@@ -35,7 +35,19 @@ IMPEDANCE = "Pa.s/m3"
 
 @dataclass(frozen=True)
 class Var:
-    """One input or output of a component model."""
+    """One input or output of a component model.
+
+    Parameters
+    ----------
+    name : str
+        Structured name, e.g. ``"A.p"`` or ``"x"``.
+    unit : str
+        SI unit in FMI/Modelica spelling.
+    description : str
+        What the variable is, for the model description and the documentation page.
+    start : float, optional
+        Value of an input before anything is connected to it (default 0).
+    """
 
     name: str
     """Structured name, e.g. ``"A.p"`` or ``"x"``."""
@@ -53,7 +65,20 @@ class Var:
 
 
 def c_port(port: str, where: str) -> tuple[tuple[Var, ...], tuple[Var, ...]]:
-    """Inputs and outputs of a C-type port ``port`` (``where`` says where it is)."""
+    """Inputs and outputs of a C-type port, which publishes ``c`` and ``Zc`` and takes ``p``, ``q`` in.
+
+    Parameters
+    ----------
+    port : str
+        The port's name, e.g. ``"a"``.
+    where : str
+        Where the port is, for the descriptions (``"end a"``).
+
+    Returns
+    -------
+    inputs, outputs : tuple of Var
+        ``<port>.p``, ``<port>.q`` and ``<port>.c``, ``<port>.Zc``.
+    """
     inputs = (
         Var(f"{port}.p", PA, f"pressure at {where}, from the connected Q-type component"),
         Var(f"{port}.q", FLOW, f"flow out of {where} into the connected Q-type component"),
@@ -66,7 +91,21 @@ def c_port(port: str, where: str) -> tuple[tuple[Var, ...], tuple[Var, ...]]:
 
 
 def q_port(port: str, where: str) -> tuple[tuple[Var, ...], tuple[Var, ...]]:
-    """Inputs and outputs of a Q-type port ``port`` (``where`` says where it is)."""
+    """Inputs and outputs of a Q-type port, which takes ``c`` and ``Zc`` in and publishes ``p``, ``q``.
+
+    Parameters
+    ----------
+    port : str
+        The port's name, e.g. ``"A"``.
+    where : str
+        What the port belongs to, for the descriptions (``"chamber A"``).
+
+    Returns
+    -------
+    inputs, outputs : tuple of Var
+        ``<port>.c``, ``<port>.Zc`` (unconnected: the thesis's line impedance) and ``<port>.p``,
+        ``<port>.q``.
+    """
     inputs = (
         Var(f"{port}.c", PA, f"characteristic wave arriving at {where}, from the connected C-type component"),
         Var(f"{port}.Zc", IMPEDANCE, f"characteristic impedance of the C-type component connected at {where} "
@@ -84,10 +123,8 @@ def port_flow(c: float, p: float, z: float) -> float:
 
     Parameters
     ----------
-    c : float
-        [Pa] the wave arriving at the port.
-    p : float
-        [Pa] the port's pressure.
+    c, p : float
+        [Pa] the wave arriving at the port, and the port's pressure.
     z : float
         [Pa*s/m^3] the impedance ``Zc`` of the connected C-type component (> 0).
 
@@ -128,6 +165,7 @@ class ArrivingWave:
     """
 
     def __init__(self) -> None:
+        """No wave received yet (``previous`` is 0 until :meth:`start`)."""
         self.previous = 0.0
         """[Pa] the wave received at the previous communication point."""
 
@@ -178,7 +216,18 @@ class ArrivingWave:
 
 
 def ports(*declared: tuple[tuple[Var, ...], tuple[Var, ...]]) -> tuple[tuple[Var, ...], tuple[Var, ...]]:
-    """Concatenate the inputs and outputs of several port declarations."""
+    """Concatenate the inputs and outputs of several port declarations.
+
+    Parameters
+    ----------
+    *declared : tuple of (inputs, outputs)
+        What :func:`c_port` or :func:`q_port` return, one per port.
+
+    Returns
+    -------
+    inputs, outputs : tuple of Var
+        All the ports' inputs in order, and all their outputs.
+    """
     inputs: list[Var] = []
     outputs: list[Var] = []
     for i, o in declared:
@@ -188,7 +237,18 @@ def ports(*declared: tuple[tuple[Var, ...], tuple[Var, ...]]) -> tuple[tuple[Var
 
 
 def port_kinds(inputs: Iterable[Var], outputs: Iterable[Var]) -> dict[str, str]:
-    """``{port: "C" | "Q"}`` from the variables: a port whose ``c`` is an output is C-type."""
+    """The TLM type of each port, from the variables: a port whose ``c`` is an output is C-type.
+
+    Parameters
+    ----------
+    inputs, outputs : iterable of Var
+        A model's declared inputs and outputs.
+
+    Returns
+    -------
+    dict of str to str
+        ``{port: "C" | "Q"}``; variables without a port (``"x"``) are left out.
+    """
     kinds = {}
     for v in outputs:
         port, _, var = v.name.rpartition(".")
@@ -220,6 +280,18 @@ class Model:
     DESCRIPTION: str = ""
 
     def __init__(self, params):
+        """Check the parameters and set every input to its declared start value.
+
+        Parameters
+        ----------
+        params : Parameters
+            The component's parameters (an instance of the subclass's ``Parameters``).
+
+        Raises
+        ------
+        ParameterError
+            If a parameter breaks its rule; it lists every problem found.
+        """
         self.params = params.check()
         for v in self.INPUTS:
             setattr(self, v.attr, v.start)
@@ -228,17 +300,43 @@ class Model:
         self._below_vacuum: set[str] = set()
 
     def start(self, t0: float) -> None:
-        """Set the outputs for the start time ``t0`` [s], from the inputs held then: a master
-        sets a Q-type port's ``c`` and ``Zc`` before the component's initialisation ends, so its
-        initial ``q = (c - p)/Zc`` is consistent with the connected component."""
+        """Set the outputs for the start time from the inputs held then.
+
+        A master sets a Q-type port's ``c`` and ``Zc`` before the component's initialisation
+        ends, so its initial ``q = (c - p)/Zc`` is consistent with the connected component.
+
+        Parameters
+        ----------
+        t0 : float
+            [s] the start time.
+        """
 
     def step(self, t: float, h: float) -> None:  # pragma: no cover - abstract
-        """Advance from ``t`` to ``t + h`` with the inputs held; write the outputs for ``t + h``."""
+        """Advance from ``t`` to ``t + h`` with the inputs held; write the outputs for ``t + h``.
+
+        Parameters
+        ----------
+        t : float
+            [s] the communication point the step starts from.
+        h : float
+            [s] the communication step.
+
+        Raises
+        ------
+        StepError
+            If the step cannot be taken (the subclasses say when).
+        """
         raise NotImplementedError
 
     @classmethod
     def ports(cls) -> dict[str, str]:
-        """``{port: "C" | "Q"}`` for the model's TLM ports."""
+        """The model's TLM ports and their types.
+
+        Returns
+        -------
+        dict of str to str
+            ``{port: "C" | "Q"}`` (:func:`port_kinds` of the declared variables).
+        """
         return port_kinds(cls.INPUTS, cls.OUTPUTS)
 
 
@@ -247,9 +345,18 @@ VACUUM = -ATMOSPHERIC_PRESSURE
 
 
 def note_vacuum(model: "Model", t: float) -> None:
-    """Note in ``model.warnings``, once per port, each Q-type port whose pressure is below
-    :data:`VACUUM` at ``t`` [s]; a model calls it when one of its port pressures is (there is no
-    cavitation model, so the results from then on are not physical)."""
+    """Note in ``model.warnings``, once per port, each Q-type port whose pressure is below vacuum.
+
+    A model calls it when one of its port pressures is below :data:`VACUUM` (there is no
+    cavitation model, so the results from then on are not physical).
+
+    Parameters
+    ----------
+    model : Model
+        The component whose outputs are looked at.
+    t : float
+        [s] the time of the pressures, quoted in the warning.
+    """
     for v in model.OUTPUTS:
         port, _, var = v.name.rpartition(".")
         if var != "p" or model.ports().get(port) != "Q" or v.name in model._below_vacuum:
@@ -263,7 +370,20 @@ def note_vacuum(model: "Model", t: float) -> None:
 
 
 def non_finite_outputs(model: "Model", t: float, h: float) -> "StepError":
-    """The error for a step that produced a non-finite output: which, and from what inputs."""
+    """The error for a step that produced a non-finite output: which, and from what inputs.
+
+    Parameters
+    ----------
+    model : Model
+        The component after its step.
+    t, h : float
+        [s] the step's start and length.
+
+    Returns
+    -------
+    StepError
+        To raise; its message names each bad output and lists the inputs.
+    """
     bad = [f"{v.name} = {getattr(model, v.attr)!r}" for v in model.OUTPUTS
            if not math.isfinite(getattr(model, v.attr))]
     if not bad:  # finite each, but so large that their sum overflows
@@ -296,10 +416,30 @@ whole number of steps, 4.3e-17 s in OMSimulator): a fixed-step component takes i
 
 
 def require_step(h: float, required: float, why: str, remedy: str) -> bool:
-    """Whether to take a step ``h`` [s] of a component that needs ``required`` [s]: ``True`` if
-    they agree within the tolerances, ``False`` for a rounding leftover of at most
-    :data:`ROUNDING_STEP` (a no-op); else :class:`StepError`, ``why`` saying where ``required``
-    comes from and ``remedy`` how to make them agree."""
+    """Whether to take a step ``h`` of a component with the fixed step ``required``.
+
+    Parameters
+    ----------
+    h : float
+        [s] the step the master asks for.
+    required : float
+        [s] the component's step.
+    why : str
+        Where ``required`` comes from, for the message.
+    remedy : str
+        How else to make them agree, for the message.
+
+    Returns
+    -------
+    bool
+        ``True`` if they agree within the tolerances, ``False`` for a rounding leftover of at
+        most :data:`ROUNDING_STEP` (a no-op).
+
+    Raises
+    ------
+    StepError
+        For any other ``h``.
+    """
     if abs(h - required) <= max(STEP_RELATIVE_TOLERANCE * required, STEP_ABSOLUTE_TOLERANCE):
         return True
     if 0.0 <= h <= ROUNDING_STEP:
@@ -309,8 +449,20 @@ def require_step(h: float, required: float, why: str, remedy: str) -> bool:
 
 
 def require_connected(t: float, **impedances: float) -> None:
-    """Raise :class:`StepError` unless every Q-type port's ``Zc`` (given by port name) is positive,
-    i.e. a C-type component (a line or a volume) is connected to it."""
+    """Check that a C-type component (a line or a volume) is connected to each Q-type port.
+
+    Parameters
+    ----------
+    t : float
+        [s] the time, for the message.
+    **impedances : float
+        [Pa*s/m^3] each port's ``Zc`` input by port name, e.g. ``A=zA``.
+
+    Raises
+    ------
+    StepError
+        For the first port whose ``Zc`` is not positive.
+    """
     for port, z in impedances.items():
         if not z > 0:
             raise StepError(f"{port}.Zc = {z:g} Pa.s/m3 at t = {t:.9g} s: port {port} needs a C-type component "
@@ -318,7 +470,20 @@ def require_connected(t: float, **impedances: float) -> None:
 
 
 def non_finite_inputs(model: "Model", t: float) -> StepError:
-    """The error for a step whose inputs are not all finite, naming each bad one."""
+    """The error for a step whose inputs are not all finite.
+
+    Parameters
+    ----------
+    model : Model
+        The component about to step.
+    t : float
+        [s] the step's start.
+
+    Returns
+    -------
+    StepError
+        To raise; its message names each non-finite input and its value.
+    """
     bad = [f"{v.name} = {getattr(model, v.attr)!r}" for v in model.INPUTS
            if not math.isfinite(getattr(model, v.attr))]
     return StepError(f"non-finite input at t = {t:.9g} s: " + ", ".join(bad))

@@ -55,7 +55,16 @@ LINE_MODELS = ("lossless", "laminar", "lumped")
 
 @dataclass(frozen=True)
 class OperatingPoint:
-    """Linearisation coefficients of valve and cylinder at a current (SI)."""
+    """Linearisation coefficients of valve and cylinder at a current (SI; eq 92).
+
+    Parameters
+    ----------
+    current : float
+        [A] the operating current, clipped to the rated current.
+    load_pressure, flow_gain, flow_pressure, total_flow_pressure : float
+        ``F_c/A_p`` [Pa], ``K_i`` [m^3/(s A)], ``K_c`` and ``K_ce`` [m^3/(s Pa)] (the fields'
+        docstrings).
+    """
 
     current: float
     load_pressure: float
@@ -69,7 +78,27 @@ class OperatingPoint:
 
 
 def operating_point(valve: ServovalveParameters, cylinder: CylinderParameters, current: float) -> OperatingPoint:
-    """The operating point at ``current`` [A] (clipped to the rated current)."""
+    """The operating point at a current (module docstring, eq 92).
+
+    Parameters
+    ----------
+    valve : ServovalveParameters
+        The servovalve.
+    cylinder : CylinderParameters
+        The cylinder, whose Coulomb friction sets the load pressure.
+    current : float
+        [A] the operating current (its magnitude, clipped to the rated current).
+
+    Returns
+    -------
+    OperatingPoint
+        ``K_i``, ``K_c`` and ``K_ce`` there.
+
+    Raises
+    ------
+    ValueError
+        If the friction's load pressure takes all of the supply pressure drop.
+    """
     i0 = min(abs(current), valve.rated_current)
     load = cylinder.coulomb_force / cylinder.area
     drop = valve.supply_pressure - valve.tank_pressure - load
@@ -85,7 +114,19 @@ def operating_point(valve: ServovalveParameters, cylinder: CylinderParameters, c
 
 @dataclass(frozen=True)
 class LumpedMassModel:
-    """The rational model of eq 98 with its characteristic figures (SI)."""
+    """The rational model of eq 98 with its characteristic figures (SI).
+
+    Parameters
+    ----------
+    steady_gain : float
+        [m/(s A)] ``K_i / A_p``.
+    natural_frequency : float
+        [rad/s] ``w_h`` (eq 93).
+    damping_ratio : float
+        [-] ``zeta``.
+    total_volume : float
+        [m^3] ``V_t``.
+    """
 
     steady_gain: float
     """[m/(s A)] ``K_i / A_p``: steady piston speed per current."""
@@ -98,29 +139,75 @@ class LumpedMassModel:
 
     @property
     def natural_frequency_hz(self) -> float:
+        """[Hz] ``w_h / (2 pi)``."""
         return self.natural_frequency / (2 * math.pi)
 
     def velocity(self) -> signal.TransferFunction:
-        """``v(s)/i(s)`` [m/(s A)]."""
+        """The piston velocity over the valve current.
+
+        Returns
+        -------
+        scipy.signal.TransferFunction
+            ``v(s)/i(s)`` [m/(s A)], eq 98.
+        """
         w, z = self.natural_frequency, self.damping_ratio
         return signal.TransferFunction([self.steady_gain * w * w], [1.0, 2 * z * w, w * w])
 
     def position(self) -> signal.TransferFunction:
-        """``x(s)/i(s)`` [m/A] = velocity / s."""
+        """The piston position over the valve current.
+
+        Returns
+        -------
+        scipy.signal.TransferFunction
+            ``x(s)/i(s)`` [m/A], the velocity's over ``s``.
+        """
         w, z = self.natural_frequency, self.damping_ratio
         return signal.TransferFunction([self.steady_gain * w * w], [1.0, 2 * z * w, w * w, 0.0])
 
 
 def side_volumes(valve: ServovalveParameters, line_a: LineParameters, line_b: LineParameters,
                  cylinder: CylinderParameters) -> tuple[float, float]:
-    """[m^3] oil on side A (valve port A, line A, chamber A at mid-stroke) and on side B."""
+    """The oil on each side of the piston.
+
+    Parameters
+    ----------
+    valve : ServovalveParameters
+        Its port volumes count.
+    line_a, line_b : LineParameters
+        The lines from valve port A to chamber A and from chamber B to valve port B.
+    cylinder : CylinderParameters
+        Its chamber volumes at mid-stroke count.
+
+    Returns
+    -------
+    side_a, side_b : float
+        [m^3] valve port, line and chamber volume of side A, and of side B.
+    """
     return (valve.port_volume_A + line_a.volume + cylinder.chamber_volume_A,
             valve.port_volume_B + line_b.volume + cylinder.chamber_volume_B)
 
 
 def lumped_mass_model(valve: ServovalveParameters, line_a: LineParameters, line_b: LineParameters,
                       cylinder: CylinderParameters, current: float) -> LumpedMassModel:
-    """Eq 91, 93, 98 at ``current`` [A]; ``V_t`` is all the oil of both sides."""
+    """The lumped-mass model (eq 91, 93, 98) at a current.
+
+    Parameters
+    ----------
+    valve, line_a, line_b, cylinder
+        The components, as for :func:`side_volumes`; ``V_t`` is all the oil of both sides.
+    current : float
+        [A] the operating current.
+
+    Returns
+    -------
+    LumpedMassModel
+        Gain, natural frequency, damping ratio and volume.
+
+    Raises
+    ------
+    ValueError
+        If the piston cannot move at that current (:func:`operating_point`).
+    """
     op = operating_point(valve, cylinder, current)
     vt = sum(side_volumes(valve, line_a, line_b, cylinder))
     beta, ap, m = cylinder.bulk_modulus, cylinder.area, cylinder.mass
@@ -130,7 +217,27 @@ def lumped_mass_model(valve: ServovalveParameters, line_a: LineParameters, line_
 
 
 def line_constants(line: LineParameters, s: np.ndarray, model: str) -> tuple[np.ndarray, np.ndarray]:
-    """Propagation operator ``G(s)`` [1/m] and characteristic impedance ``Zc(s)`` [Pa s/m^3]."""
+    """The line's propagation operator and characteristic impedance.
+
+    Parameters
+    ----------
+    line : LineParameters
+        The line.
+    s : array_like
+        [1/s] Laplace variable(s).
+    model : str
+        ``"lossless"`` or ``"laminar"`` (module docstring).
+
+    Returns
+    -------
+    G, Zc : numpy.ndarray
+        ``G(s)`` [1/m] and ``Zc(s)`` [Pa s/m^3].
+
+    Raises
+    ------
+    ValueError
+        For another model (``"lumped"`` has no propagation constant).
+    """
     s = np.asarray(s, dtype=complex)
     z0 = line.density * line.wave_speed / line.area
     if model == "lossless":
@@ -143,9 +250,25 @@ def line_constants(line: LineParameters, s: np.ndarray, model: str) -> tuple[np.
 
 
 def laminar_n(s: np.ndarray, radius: float, nu: float) -> np.ndarray:
-    """``N(s) = -J0(x)/J2(x)``, ``x = j r sqrt(s/nu)``: the laminar line's frequency-dependent
-    factor (``N -> 1`` at high frequency, ``8 nu/(r^2 s)`` at low). Exponentially scaled Bessel
-    functions keep the ratio finite at high frequency."""
+    """The laminar line's frequency-dependent factor ``N(s) = -J0(x)/J2(x)``, ``x = j r sqrt(s/nu)``.
+
+    ``N -> 1`` at high frequency, ``8 nu/(r^2 s)`` at low. Exponentially scaled Bessel functions
+    keep the ratio finite at high frequency.
+
+    Parameters
+    ----------
+    s : array_like
+        [1/s] Laplace variable(s).
+    radius : float
+        [m] the tube's inner radius ``r``.
+    nu : float
+        [m^2/s] kinematic viscosity (0: ``N = 1``, lossless).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``N(s)``, complex.
+    """
     s = np.asarray(s, dtype=complex)
     if nu == 0:
         return np.ones_like(s)
@@ -154,8 +277,22 @@ def laminar_n(s: np.ndarray, radius: float, nu: float) -> np.ndarray:
 
 
 def four_pole(line: LineParameters, s: np.ndarray, model: str) -> np.ndarray:
-    """The line's transfer matrix (eq 17), shape ``s.shape + (2, 2)``, from end a to end b, flow
-    positive from a towards b."""
+    """The line's transfer matrix (eq 17) from end a to end b, flow positive from a towards b.
+
+    Parameters
+    ----------
+    line : LineParameters
+        The line, of length ``L``.
+    s : array_like
+        [1/s] Laplace variable(s), e.g. ``j w``.
+    model : str
+        One of :data:`LINE_MODELS`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``s.shape + (2, 2)``: ``[p_b; Q_b] = T [p_a; Q_a]``.
+    """
     s = np.asarray(s, dtype=complex)
     t = np.empty(s.shape + (2, 2), dtype=complex)
     if model == "lumped":
@@ -177,11 +314,32 @@ def four_pole(line: LineParameters, s: np.ndarray, model: str) -> np.ndarray:
 def network_response(valve: ServovalveParameters, line_a: LineParameters, line_b: LineParameters,
                      cylinder: CylinderParameters, current: float, frequency_hz: np.ndarray,
                      model: str = "laminar") -> np.ndarray:
-    """``v(jw)/i(jw)`` [m/(s A)] of the whole linearised network with four-pole lines.
+    """The frequency response of the whole linearised network with four-pole lines.
 
     Unknowns per frequency: valve-port pressures and line flows on both sides, chamber
     pressures, piston velocity; nine linear equations (valve ports, two lines, two chambers,
     the piston), solved for a unit current.
+
+    Parameters
+    ----------
+    valve, line_a, line_b, cylinder
+        The components, as for :func:`side_volumes`.
+    current : float
+        [A] the operating current.
+    frequency_hz : array_like
+        [Hz] the frequencies.
+    model : str, optional
+        The lines' model, one of :data:`LINE_MODELS` (default ``"laminar"``).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``v(jw)/i(jw)`` [m/(s A)] at each frequency.
+
+    Raises
+    ------
+    ValueError
+        For an unknown model, or a current at which the piston cannot move.
     """
     if model not in LINE_MODELS:
         raise ValueError(f"unknown line model {model!r} (models: {', '.join(LINE_MODELS)})")
@@ -189,6 +347,15 @@ def network_response(valve: ServovalveParameters, line_a: LineParameters, line_b
     f = np.asarray(frequency_hz, dtype=float)
     s = 2j * math.pi * f
     ta, tb = four_pole(line_a, s, model), four_pole(line_b, s, model)
+    a, rhs = _network_equations(valve, cylinder, op, s, ta, tb)
+    x = np.linalg.solve(a, rhs[..., None])[..., 0]
+    return x[..., 4]
+
+
+def _network_equations(valve: ServovalveParameters, cylinder: CylinderParameters, op: OperatingPoint,
+                       s: np.ndarray, ta: np.ndarray, tb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The nine equations of :func:`network_response` at each ``s``, lines A and B as the
+    four-poles ``ta`` and ``tb``: matrix and right-hand side for a unit current."""
     beta = cylinder.bulk_modulus
     cpa, cpb = valve.port_volume_A / valve.bulk_modulus, valve.port_volume_B / valve.bulk_modulus
     cca, ccb = cylinder.chamber_volume_A / beta, cylinder.chamber_volume_B / beta
@@ -228,13 +395,26 @@ def network_response(valve: ServovalveParameters, line_a: LineParameters, line_b
     a[..., 8, 8] = 1.0                            # QB2 = s CpB pvB + Ki i + 2Kc pvB
     a[..., 8, 7] = -(s * cpb + kc_port)
     rhs[..., 8] = ki
-    x = np.linalg.solve(a, rhs[..., None])[..., 0]
-    return x[..., 4]
+    return a, rhs
 
 
 def blocked_line_response(line: LineParameters, frequency_hz: np.ndarray, model: str = "laminar") -> np.ndarray:
-    """``p_b/p_a`` of a line driven in pressure at end a with end b blocked: ``1/T11``; its
-    resonances sit at ``(2k - 1) c0 / (4 L)``."""
+    """The response of a line driven in pressure at end a with end b blocked.
+
+    Parameters
+    ----------
+    line : LineParameters
+        The line.
+    frequency_hz : array_like
+        [Hz] the frequencies.
+    model : str, optional
+        One of :data:`LINE_MODELS` (default ``"laminar"``).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``p_b/p_a = 1/T11``; its resonances sit at ``(2k - 1) c0 / (4 L)``.
+    """
     s = 2j * math.pi * np.asarray(frequency_hz, dtype=float)
     return 1.0 / four_pole(line, s, model)[..., 0, 0]
 
@@ -245,7 +425,24 @@ def inverse_laplace(transform, t_end: float, samples: int = 2**16, decay: float 
     + j w) e^(j w t) dw`` on a grid of ``samples`` points over ``T = 4 t_end``, with ``sigma =
     decay / T`` so that the wrap-around of later times is damped by ``e^-decay`` (4.5e-5) and
     Lanczos sigma factors against Gibbs' overshoot at jumps. Only ``t <= t_end`` is accurate
-    (``e^(sigma t)`` amplifies the wrap-around towards the end of the grid)."""
+    (``e^(sigma t)`` amplifies the wrap-around towards the end of the grid).
+
+    Parameters
+    ----------
+    transform : callable
+        ``F(s)``, vectorised over complex ``s``.
+    t_end : float
+        The last time wanted (in the unit of ``1/s``).
+    samples : int, optional
+        Grid points over ``4 t_end`` (default ``2**16``).
+    decay : float, optional
+        ``sigma T`` (default 10).
+
+    Returns
+    -------
+    t, f : numpy.ndarray
+        The grid over ``[0, 4 t_end)`` and ``f(t)`` on it.
+    """
     period = 4.0 * t_end
     sigma = decay / period
     k = np.arange(samples // 2 + 1)
@@ -257,8 +454,24 @@ def inverse_laplace(transform, t_end: float, samples: int = 2**16, decay: float 
 
 def blocked_line_step(line: LineParameters, t_end: float, model: str = "laminar",
                       samples: int = 2**18) -> tuple[np.ndarray, np.ndarray]:
-    """Far-end pressure of a line blocked at end b after a unit pressure step at end a at
-    ``t = 0``: the inverse transform of ``1/(s T11(s))``, for ``t <= t_end``."""
+    """Far-end pressure of a line blocked at end b after a unit pressure step at end a at ``t = 0``.
+
+    Parameters
+    ----------
+    line : LineParameters
+        The line.
+    t_end : float
+        [s] the last time wanted.
+    model : str, optional
+        One of :data:`LINE_MODELS` (default ``"laminar"``).
+    samples : int, optional
+        Grid points of :func:`inverse_laplace` (default ``2**18``).
+
+    Returns
+    -------
+    t, p : numpy.ndarray
+        [s] and [-]: the inverse transform of ``1/(s T11(s))``, for ``t <= t_end``.
+    """
     t, p = inverse_laplace(lambda s: 1.0 / (s * four_pole(line, s, model)[..., 0, 0]), t_end, samples)
     keep = t <= t_end
     return t[keep], p[keep]

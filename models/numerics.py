@@ -24,13 +24,38 @@ Vector = list
 
 
 def orifice_flow(k: float, dp: float, dp_t: float) -> float:
-    """Regularised orifice flow [m^3/s] for coefficient ``k`` [m^3/(s*Pa^0.5)], pressure drop
-    ``dp`` [Pa] and transition pressure ``dp_t`` [Pa] (see the module docstring)."""
+    """Regularised orifice flow (thesis eq 51-52; the regularisation in the module docstring).
+
+    Parameters
+    ----------
+    k : float
+        [m^3/(s*Pa^0.5)] the flow coefficient ``Cd w x sqrt(2/rho)``.
+    dp : float
+        [Pa] the pressure drop across the orifice.
+    dp_t : float
+        [Pa] the transition pressure, below which the flow turns linear.
+
+    Returns
+    -------
+    float
+        [m^3/s] ``k dp / (dp^2 + dp_t^2)^(1/4)``, with the sign of ``dp``.
+    """
     return k * dp / math.sqrt(math.sqrt(dp * dp + dp_t * dp_t))
 
 
 def orifice_conductance(k: float, dp: float, dp_t: float) -> float:
-    """``d(orifice_flow)/d(dp)`` [m^3/(s*Pa)], always > 0 for ``k > 0``."""
+    """The derivative of :func:`orifice_flow` over the pressure drop.
+
+    Parameters
+    ----------
+    k, dp, dp_t : float
+        As for :func:`orifice_flow`.
+
+    Returns
+    -------
+    float
+        [m^3/(s*Pa)] ``d(orifice_flow)/d(dp)``, always > 0 for ``k > 0``.
+    """
     s = dp * dp + dp_t * dp_t
     return k * (0.5 * dp * dp + dp_t * dp_t) / (s * math.sqrt(math.sqrt(s)))
 
@@ -41,6 +66,22 @@ def rk4_step(f: Callable[[float, Sequence[float]], Sequence[float]], s: float, y
 
     (The thesis's RK4 routines use a stage before computing it (DESIGN section 6); this one
     evaluates k1..k4 in order.)
+
+    Parameters
+    ----------
+    f : callable
+        ``f(s, y)``, the derivative, a sequence as long as ``y``.
+    s : float
+        The independent variable at the start (a time within the step, s).
+    y : sequence of float
+        The state at ``s``.
+    tau : float
+        The step length.
+
+    Returns
+    -------
+    list of float
+        The state at ``s + tau``.
     """
     k1 = f(s, y)
     half = 0.5 * tau
@@ -64,9 +105,27 @@ millimetre): RK4 with fewer would be unstable, so the step is refused instead.""
 
 
 def substeps(h: float, rate: float, limit: int = MAX_SUBSTEPS) -> int:
-    """Number of RK4 substeps for a step ``h`` [s] of an ODE whose fastest rate is ``rate``
-    [1/s] (the largest eigenvalue magnitude): ``ceil(h*rate/RK4_STIFFNESS_TARGET)``, at least
-    one; more than ``limit`` raises :class:`~models.interface.StepError`, which says why."""
+    """Number of RK4 substeps for a step of an ODE, from its fastest rate.
+
+    Parameters
+    ----------
+    h : float
+        [s] the step.
+    rate : float
+        [1/s] the fastest rate of the ODE (the largest eigenvalue magnitude).
+    limit : int, optional
+        The most substeps allowed (default :data:`MAX_SUBSTEPS`).
+
+    Returns
+    -------
+    int
+        ``ceil(h*rate/RK4_STIFFNESS_TARGET)``, at least one.
+
+    Raises
+    ------
+    StepError
+        If that is more than ``limit``; the message says why.
+    """
     if not rate > 0:
         return 1
     need = h * rate / RK4_STIFFNESS_TARGET
@@ -79,13 +138,34 @@ def substeps(h: float, rate: float, limit: int = MAX_SUBSTEPS) -> int:
 
 def integrate(f: Callable[[float, Sequence[float]], Sequence[float]], rate: Callable[[Sequence[float]], float],
               y: Sequence[float], h: float) -> Vector:
-    """Integrate ``dy/ds = f(s, y)`` over ``s`` from 0 to ``h`` [s] with RK4 substeps sized from
+    """Integrate ``dy/ds = f(s, y)`` over ``s`` from 0 to ``h`` with RK4 substeps sized from
     the stiffness.
 
     Before each substep the count for the rest of the step is ``substeps(remaining,
     rate(y))``, so the substeps follow the stiffness as it changes within the step (an orifice
     near zero pressure drop is far stiffer than one at its working point). The last substep
     ends exactly at ``h``.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(s, y)``, the derivative.
+    rate : callable
+        ``rate(y)`` [1/s], the fastest rate at the state ``y``.
+    y : sequence of float
+        The state at ``s = 0``.
+    h : float
+        [s] the step.
+
+    Returns
+    -------
+    list of float
+        The state at ``s = h``.
+
+    Raises
+    ------
+    StepError
+        If the stiffness needs more than :data:`MAX_SUBSTEPS` substeps (:func:`substeps`).
     """
     s, remaining = 0.0, h
     while True:
@@ -105,8 +185,23 @@ def locate_crossing(g: Callable[[float], float], lo: float, hi: float, g_lo: flo
     ``g_lo = g(lo)`` is on the "before" side (it may be zero: an event that starts exactly at
     ``lo`` is not taken as having happened there); ``g_hi = g(hi)`` is on the "after" side or zero.
     Uses the Illinois variant of regula falsi, which converges superlinearly and never leaves the
-    bracket, to a bracket no wider than ``tol`` [unit of s]. Returns the bracket's far end, where
-    the event has happened.
+    bracket, to a bracket no wider than ``tol``.
+
+    Parameters
+    ----------
+    g : callable
+        ``g(s)``, the event function.
+    lo, hi : float
+        The bracket.
+    g_lo, g_hi : float
+        ``g(lo)`` and ``g(hi)``.
+    tol : float
+        The widest bracket to stop at (in the unit of ``s``).
+
+    Returns
+    -------
+    float
+        The bracket's far end, where the event has happened.
     """
     if g_hi == 0.0:
         return hi

@@ -18,8 +18,17 @@ from typing import Any, Callable, ClassVar, Sequence
 
 @dataclass(frozen=True)
 class Rule:
-    """A condition a parameter value must meet, with the text that explains it, and the bounds
-    it implies where they are inclusive (an FMU declares them as ``min``/``max``)."""
+    """A condition a parameter value must meet, with the text that explains it.
+
+    Parameters
+    ----------
+    test : callable
+        ``test(value) -> bool``: whether ``value`` meets the rule.
+    text : str
+        What the rule asks, e.g. ``"must be > 0"``.
+    minimum, maximum : float or None, optional
+        The inclusive bounds the rule implies, if any (an FMU declares them as ``min``/``max``).
+    """
 
     test: Callable[[Any], bool]
     text: str
@@ -30,7 +39,18 @@ class Rule:
         return bool(self.test(value))
 
     def explain(self, value: Any) -> str:
-        """What ``value`` breaks: the bound it is beyond, where the rule has two."""
+        """What ``value`` breaks.
+
+        Parameters
+        ----------
+        value : object
+            A value the rule rejects.
+
+        Returns
+        -------
+        str
+            The bound it is beyond where the rule has two, else the rule's text.
+        """
         if self.minimum is not None and self.maximum is not None and _finite(value):
             return f"must be >= {self.minimum:g}" if value < self.minimum else f"must be <= {self.maximum:g}"
         return self.text
@@ -46,29 +66,90 @@ FINITE = Rule(_finite, "must be a finite number")
 
 
 def at_least(limit: float) -> Rule:
-    """Rule: the value is a finite number >= ``limit``."""
+    """Rule: the value is a finite number >= ``limit``.
+
+    Parameters
+    ----------
+    limit : float
+        The smallest value allowed.
+
+    Returns
+    -------
+    Rule
+        With ``minimum = limit``.
+    """
     return Rule(lambda v: _finite(v) and v >= limit, f"must be >= {limit:g}", minimum=limit)
 
 
 def between(low: float, high: float) -> Rule:
-    """Rule: the value is a finite number from ``low`` to ``high``."""
+    """Rule: the value is a finite number from ``low`` to ``high``.
+
+    Parameters
+    ----------
+    low, high : float
+        The inclusive bounds.
+
+    Returns
+    -------
+    Rule
+        Whose explanation names the bound a value is beyond.
+    """
     return Rule(lambda v: _finite(v) and low <= v <= high, f"must be from {low:g} to {high:g}", low, high)
 
 
 def one_of(*choices: str) -> Rule:
-    """Rule: the value is one of the given strings."""
+    """Rule: the value is one of the given strings.
+
+    Parameters
+    ----------
+    *choices : str
+        The values allowed, in the order the message lists them.
+
+    Returns
+    -------
+    Rule
+        ``"must be one of 'a', 'b'"``.
+    """
     return Rule(lambda v: v in choices, "must be one of " + ", ".join(repr(c) for c in choices))
 
 
 def param(default: Any, unit: str, description: str, rule: Rule = FINITE) -> Any:
-    """Declare a parameter field: SI ``unit`` (``"1"`` if dimensionless, ``""`` for integers and
-    strings), a one-line ``description`` and the ``rule`` a physical value obeys."""
+    """Declare a parameter field of a :class:`Parameters` dataclass.
+
+    Parameters
+    ----------
+    default : object
+        The default value (SI).
+    unit : str
+        SI unit, ``"1"`` if dimensionless, ``""`` for integers and strings.
+    description : str
+        One line, for the model description and the documentation page.
+    rule : Rule, optional
+        What a physical value obeys (default: a finite number).
+
+    Returns
+    -------
+    dataclasses.Field
+        The field, with ``unit``, ``description`` and ``rule`` in its metadata.
+    """
     return field(default=default, metadata={"unit": unit, "description": description, "rule": rule})
 
 
 @dataclass(frozen=True)
 class Problem:
-    """One broken rule: which parameter, its value and unit, and what is wrong."""
+    """One broken rule: which parameter, its value and unit, and what is wrong.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name.
+    value : object
+        Its value.
+    unit : str
+        Its unit (left out of the message if ``""`` or ``"1"``).
+    text : str
+        What is wrong, e.g. ``"must be > 0"``.
+    """
 
     name: str
     value: Any
@@ -82,7 +163,15 @@ class Problem:
 
 
 class ParameterError(ValueError):
-    """Raised for non-physical parameters; ``problems`` lists every one found."""
+    """Raised for non-physical parameters; ``problems`` lists every one found.
+
+    Parameters
+    ----------
+    component : str
+        The component's name, which opens the message.
+    problems : sequence of Problem
+        Every broken rule.
+    """
 
     def __init__(self, component: str, problems: Sequence[Problem]):
         self.component = component
@@ -92,17 +181,35 @@ class ParameterError(ValueError):
 
 @dataclass(frozen=True)
 class Parameters:
-    """Base of the parameter dataclasses: checking and introspection."""
+    """Base of the parameter dataclasses: checking and introspection.
+
+    A subclass's fields are its parameters, each declared with :func:`param`: that declaration
+    (unit, description, rule) is the parameter's documentation, which :meth:`declarations`
+    gives to the FMU's model description and documentation page.
+    """
 
     component: ClassVar[str] = "component"
 
     @classmethod
     def declarations(cls) -> list[dataclasses.Field]:
-        """The parameter fields in declaration order."""
+        """The parameter fields.
+
+        Returns
+        -------
+        list of dataclasses.Field
+            In declaration order, each with the metadata of :func:`param`.
+        """
         return list(fields(cls))
 
     def problems(self) -> list[Problem]:
-        """Every broken rule, first per field, then the component's cross-field checks."""
+        """Every broken rule, first per field, then the component's cross-field checks.
+
+        Returns
+        -------
+        list of Problem
+            Empty if the parameters are physical. The cross-field checks run only when every
+            field passes its own rule.
+        """
         found = []
         for f in fields(self):
             value = getattr(self, f.name)
@@ -121,12 +228,34 @@ class Parameters:
         return []
 
     def check(self) -> "Parameters":
-        """Return ``self`` if every rule holds, else raise :class:`ParameterError`."""
+        """Check every rule.
+
+        Returns
+        -------
+        Parameters
+            ``self``, if every rule holds.
+
+        Raises
+        ------
+        ParameterError
+            Listing every problem of :meth:`problems`.
+        """
         found = self.problems()
         if found:
             raise ParameterError(self.component, found)
         return self
 
     def replace(self, **changes: Any) -> "Parameters":
-        """A copy with some fields changed (not checked)."""
+        """A copy with some fields changed (not checked).
+
+        Parameters
+        ----------
+        **changes
+            New values by field name.
+
+        Returns
+        -------
+        Parameters
+            A new object of the same class.
+        """
         return dataclasses.replace(self, **changes)

@@ -44,7 +44,18 @@ class SignalSourceParameters(Parameters):
     phase: float = param(0.0, "rad", "phase of the sine at start_time", FINITE)
 
     def value(self, t: float) -> float:
-        """The signal at time ``t`` [s]."""
+        """The signal's value (the formulas of the module docstring).
+
+        Parameters
+        ----------
+        t : float
+            [s] the time, compared with ``start_time``.
+
+        Returns
+        -------
+        float
+            ``y(t)``, in the SI unit of the input it drives.
+        """
         tau = t - self.start_time
         a, y0, kind = self.amplitude, self.offset, self.kind
         if kind == "constant":
@@ -82,9 +93,24 @@ class SignalSource(Model):
     OUTPUTS = (Var("y", "1", "[M] the signal, in the SI unit of the input it drives"),)
 
     def start(self, t0: float) -> None:
+        """Output the signal at ``t0`` [s]."""
         self.y = self.params.value(t0)
 
     def step(self, t: float, h: float) -> None:
+        """Output the signal at the end of the step.
+
+        Parameters
+        ----------
+        t : float
+            [s] the step's start.
+        h : float
+            [s] the step (any length: the signal is evaluated, not integrated).
+
+        Raises
+        ------
+        StepError
+            If the value is not finite.
+        """
         self.y = self.params.value(t + h)
         if not math.isfinite(self.y):
             raise non_finite_outputs(self, t, h)

@@ -23,6 +23,7 @@ from .parameters import FINITE, Parameters, param
 
 
 def _check_port(model: Model, t: float) -> tuple[float, float]:
+    """The port's ``c``, ``Zc``, checked finite and connected (StepError otherwise)."""
     c, z = model.c_port, model.Zc_port
     if not math.isfinite(c + z):
         raise non_finite_inputs(model, t)
@@ -31,6 +32,7 @@ def _check_port(model: Model, t: float) -> tuple[float, float]:
 
 
 def _check_result(model: Model, t: float, h: float) -> None:
+    """StepError for a non-finite output; a warning for a pressure below vacuum."""
     if not math.isfinite(model.p_port + model.q_port):
         raise non_finite_outputs(model, t, h)
     if model.p_port < VACUUM:
@@ -48,7 +50,18 @@ class PressureSourceParameters(Parameters):
     start_time: float = param(0.0, "s", "time at which the pressure steps to `pressure`", FINITE)
 
     def value(self, t: float) -> float:
-        """[Pa] the imposed pressure at time ``t`` [s]."""
+        """The imposed pressure.
+
+        Parameters
+        ----------
+        t : float
+            [s] time.
+
+        Returns
+        -------
+        float
+            [Pa] ``pressure`` from ``start_time`` on, ``initial_pressure`` before.
+        """
         return self.pressure if t >= self.start_time else self.initial_pressure
 
 
@@ -60,10 +73,26 @@ class PressureSource(Model):
     INPUTS, OUTPUTS = ports(q_port("port", "the source"))
 
     def start(self, t0: float) -> None:
+        """Impose the pressure of ``t0`` [s]; the flow follows from the wave then."""
         self.p_port = self.params.value(t0)
         self.q_port = port_flow(self.c_port, self.p_port, self.Zc_port)
 
     def step(self, t: float, h: float) -> None:
+        """Impose the pressure of ``t + h``; the flow follows from the new wave.
+
+        Parameters
+        ----------
+        t : float
+            [s] the step's start.
+        h : float
+            [s] the step, any length.
+
+        Raises
+        ------
+        StepError
+            If the wave or impedance is not finite, no C-type component is connected, or the
+            flow overflows.
+        """
         c, z = _check_port(self, t)
         self.p_port = self.params.value(t + h)
         self.q_port = port_flow(c, self.p_port, z)
@@ -81,7 +110,18 @@ class FlowSourceParameters(Parameters):
     start_time: float = param(0.0, "s", "time at which the flow steps to `flow`", FINITE)
 
     def value(self, t: float) -> float:
-        """[m^3/s] the delivered flow at time ``t`` [s]."""
+        """The delivered flow.
+
+        Parameters
+        ----------
+        t : float
+            [s] the time asked about.
+
+        Returns
+        -------
+        float
+            [m^3/s] ``flow`` from ``start_time`` on, ``initial_flow`` before.
+        """
         return self.flow if t >= self.start_time else self.initial_flow
 
 
@@ -93,10 +133,25 @@ class FlowSource(Model):
     INPUTS, OUTPUTS = ports(q_port("port", "the source"))
 
     def start(self, t0: float) -> None:
+        """Deliver the flow of ``t0`` [s]; the pressure follows from the wave then."""
         self.q_port = -self.params.value(t0)
         self.p_port = port_pressure(self.c_port, self.Zc_port, self.q_port)
 
     def step(self, t: float, h: float) -> None:
+        """Deliver the flow of ``t + h``: the port pressure is ``p = c - Zc q`` with ``q = -Q``.
+
+        Parameters
+        ----------
+        t : float
+            [s] when the step starts.
+        h : float
+            [s] its length, any.
+
+        Raises
+        ------
+        StepError
+            If an input is not finite, nothing is connected, or the pressure overflows.
+        """
         c, z = _check_port(self, t)
         self.q_port = -self.params.value(t + h)
         self.p_port = port_pressure(c, z, self.q_port)

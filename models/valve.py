@@ -69,7 +69,18 @@ class ServovalveParameters(Parameters):
     initial_pressure_B: float = param(0.0, "Pa", "pressure at port B at the start")
 
     def flow_coefficient(self, current: float) -> float:
-        """``K = Cd w |x_v| sqrt(2/rho)`` [m^3/(s*Pa^0.5)] at ``current`` [A] (clipped)."""
+        """The orifices' flow coefficient at a current (thesis eq 51-52).
+
+        Parameters
+        ----------
+        current : float
+            [A] the valve current; its magnitude is clipped at ``rated_current``.
+
+        Returns
+        -------
+        float
+            [m^3/(s*Pa^0.5)] ``K = Cd w |x_v| sqrt(2/rho)``, ``x_v = Ki i``.
+        """
         i = min(abs(current), self.rated_current)
         return self.discharge_coefficient * self.orifice_width * self.spool_gain * i * math.sqrt(2 / self.density)
 
@@ -90,6 +101,18 @@ class Servovalve(Model):
     OUTPUTS = OUTPUTS + (Var("x_v", "m", "spool displacement"),)
 
     def __init__(self, params: ServovalveParameters):
+        """Set the ports at their initial pressures, the spool centred.
+
+        Parameters
+        ----------
+        params : ServovalveParameters
+            The valve's parameters.
+
+        Raises
+        ------
+        ParameterError
+            If a parameter breaks its rule, e.g. a supply pressure not above the tank's.
+        """
         super().__init__(params)
         p = self.params
         self.p_A = float(p.initial_pressure_A)
@@ -101,7 +124,13 @@ class Servovalve(Model):
         self._wave_A, self._wave_B = ArrivingWave(), ArrivingWave()
 
     def start(self, t0: float) -> None:
-        """Port flows (and pressures of ports without volume) from the waves at ``t0``."""
+        """Port flows (and pressures of ports without volume) from the waves at ``t0``.
+
+        Parameters
+        ----------
+        t0 : float
+            [s] the start time; the current and waves are those held then.
+        """
         p = self.params
         kv = p.flow_coefficient(self.i)
         sa, sb = (p.supply_pressure, p.tank_pressure) if self.i >= 0 else (p.tank_pressure, p.supply_pressure)
@@ -113,6 +142,21 @@ class Servovalve(Model):
         self.q_B = self._wave_B.start(self.c_B, self.Zc_B, self.p_B)
 
     def step(self, t: float, h: float) -> None:
+        """Integrate the port pressures (or solve them, without port volumes) over the step.
+
+        Parameters
+        ----------
+        t : float
+            [s] the step's start.
+        h : float
+            [s] the step, any length > 0; the current is held over it.
+
+        Raises
+        ------
+        StepError
+            If an input is not finite, a port has no C-type component connected, the orifices
+            are too stiff for the step, or a pressure overflows.
+        """
         p = self.params
         i, cA, zA, cB, zB = self.i, self.c_A, self.Zc_A, self.c_B, self.Zc_B
         if not math.isfinite(i + cA + zA + cB + zB):

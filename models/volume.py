@@ -62,19 +62,47 @@ class Volume(Model):
     FEEDTHROUGH = {"a.c": ("b.p", "b.q"), "b.c": ("a.p", "a.q")}
 
     def __init__(self, params: VolumeParameters):
+        """Set the impedance ``Zc = beta h / V`` both ports publish.
+
+        Parameters
+        ----------
+        params : VolumeParameters
+            The volume's parameters, its ``time_step`` the master's step.
+
+        Raises
+        ------
+        ParameterError
+            If a parameter is not positive.
+        """
         super().__init__(params)
         self.h = self.params.time_step
         self.Zc_a = self.Zc_b = self.params.impedance
 
     @property
     def c_a(self) -> float:
+        """[Pa] the wave published at port ``a``: ``p_b - Zc q_b``."""
         return self.p_b - self.Zc_b * self.q_b
 
     @property
     def c_b(self) -> float:
+        """[Pa] the wave published at port ``b``: ``p_a - Zc q_a``."""
         return self.p_a - self.Zc_a * self.q_a
 
     def step(self, t: float, h: float) -> None:
+        """Check the step and the inputs: the waves follow from the inputs (``c_a``, ``c_b``).
+
+        Parameters
+        ----------
+        t : float
+            [s] the step's start.
+        h : float
+            [s] the step; it must be the volume's ``time_step``.
+
+        Raises
+        ------
+        StepError
+            If ``h`` is not the volume's step or an input is not finite.
+        """
         if not require_step(h, self.h, "its time_step; Zc = beta*h/V depends on it",
                             "set time_step to the master's step"):
             return
