@@ -38,11 +38,12 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import (VACUUM, ArrivingWave, Model, StepError, Var, non_finite_inputs, non_finite_outputs,
-                        note_vacuum, ports, q_port, require_connected)
 from .cylinder_friction import piston_friction
+from .interface import (VACUUM, Model, StepError, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports,
+                        q_port, require_connected)
 from .numerics import locate_crossing, rk4_step, substeps
 from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, param
+from .waves import ArrivingWave
 
 EVENT_TOLERANCE = 1e-9
 """Events are located to this fraction of the substep."""

@@ -17,9 +17,10 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import (VACUUM, Model, non_finite_inputs, non_finite_outputs, note_vacuum, port_flow, port_pressure,
-                        ports, q_port, require_connected)
+from .interface import (VACUUM, Model, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
+                        require_connected)
 from .parameters import FINITE, Parameters, param
+from .waves import port_flow, port_pressure
 
 
 def _check_port(model: Model, t: float) -> tuple[float, float]:

@@ -36,10 +36,11 @@ import math
 from dataclasses import dataclass
 
 from . import constants as k
-from .interface import (VACUUM, ArrivingWave, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports,
-                        q_port, require_connected)
+from .interface import (VACUUM, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
+                        require_connected)
 from .numerics import integrate, orifice_conductance, orifice_flow
 from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, param
+from .waves import ArrivingWave
 
 NEWTON_TOLERANCE = 1e-12
 """Relative tolerance of the algebraic port pressure."""
