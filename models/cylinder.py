@@ -153,6 +153,8 @@ class Cylinder(Model):
         self._wave_A, self._wave_B = ArrivingWave(), ArrivingWave()
         self.friction = piston_friction(p)
         """The friction law of the piston (:mod:`models.cylinder_friction`)."""
+        self._mechanics = (p.area, p.mass, p.bulk_modulus, p.internal_leakage, p.external_leakage,
+                           p.chamber_volume_A, p.chamber_volume_B)
 
     def start(self, t0: float) -> None:
         """Port flows from the waves at ``t0`` and the initial chamber pressures.
@@ -184,7 +186,8 @@ class Cylinder(Model):
         cA, zA, cB, zB, F_ext = self.c_A, self.Zc_A, self.c_B, self.Zc_B, self.F_ext
         if not math.isfinite(cA + zA + cB + zB + F_ext):
             raise non_finite_inputs(self, t)
-        require_connected(t, A=zA, B=zB)
+        if not (zA > 0 and zB > 0):  # the call only where a port is unconnected (hot path)
+            require_connected(t, A=zA, B=zB)
         wave_a = self._wave_A.over_step(cA, zA, h)
         wave_b = self._wave_B.over_step(cB, zB, h)
         rhs_for, margin, rate, drive = self._dynamics(wave_a, wave_b, F_ext)
@@ -205,11 +208,8 @@ class Cylinder(Model):
     def _dynamics(self, wave_a: tuple[float, float, float], wave_b: tuple[float, float, float], F_ext: float):
         """The equations of the step: ``(rhs_for, margin, rate, drive)`` as closures over plain
         numbers, with the waves ``(c0, dc, 1/Zc)`` of each port and the external force held."""
-        p = self.params
-        ap, m, beta = p.area, p.mass, p.bulk_modulus
+        ap, m, beta, ci, ce, va0, vb0 = self._mechanics
         fs, b, sliding = self.friction.breakaway_force, self.friction.damping, self.friction.sliding
-        ci, ce = p.internal_leakage, p.external_leakage
-        va0, vb0 = p.chamber_volume_A, p.chamber_volume_B
         (ca0, dca, inv_za), (cb0, dcb, inv_zb) = wave_a, wave_b
         x_min, x_max = self.x_min, self.x_max
         inv_m = 1.0 / m

@@ -299,8 +299,9 @@ class Line(Model):
         StepError
             If ``h`` is not the line's step, an input is not finite, or the waves overflow.
         """
-        if not require_step(h, self.h, self._why, "set the line's time_step to the master's step (and sections "
-                            "to about wave_travel_time/step)"):
+        # h == self.h, the usual case, needs no check (a call saved on the hot path)
+        if h != self.h and not require_step(h, self.h, self._why, "set the line's time_step to the master's step "
+                                            "(and sections to about wave_travel_time/step)"):
             return
         pa, qa, pb, qb = self.p_a, self.q_a, self.p_b, self.q_b
         if not math.isfinite(pa + qa + pb + qb):

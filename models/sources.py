@@ -28,7 +28,8 @@ def _check_port(model: Model, t: float) -> tuple[float, float]:
     c, z = model.c_port, model.Zc_port
     if not math.isfinite(c + z):
         raise non_finite_inputs(model, t)
-    require_connected(t, port=z)
+    if not z > 0:
+        require_connected(t, port=z)
     return c, z
 
 

@@ -162,7 +162,8 @@ class Servovalve(Model):
         i, cA, zA, cB, zB = self.i, self.c_A, self.Zc_A, self.c_B, self.Zc_B
         if not math.isfinite(i + cA + zA + cB + zB):
             raise non_finite_inputs(self, t)
-        require_connected(t, A=zA, B=zB)
+        if not (zA > 0 and zB > 0):  # the call only where a port is unconnected (hot path)
+            require_connected(t, A=zA, B=zB)
         i = max(-p.rated_current, min(p.rated_current, i))
         self.x_v = p.spool_gain * i
         kv = p.flow_coefficient(i)
