@@ -174,12 +174,13 @@ class LineParameters(Parameters):
                                  f"with {self.sections} sections this makes the wave speed "
                                  f"{100 * dev:+.0f}{'' if abs(dev) < 1e4 else f' (= {100 * dev:+.3g})'} % off "
                                  f"c0 = {self.wave_speed:.6g} m/s; {remedy}"))
-        own = LINE_FRICTIONS[self.friction].problems(self)
+        friction = LINE_FRICTIONS[self.friction]
+        own = friction.problems(self)
         if own is not None:  # a friction with requirements of its own: those first
             found.extend(own)
             if found:
                 return found
-        half_friction = self.resistance * self.length / self.sections / 2
+        half_friction = friction.half_friction(self)
         if half_friction >= self.impedance:
             need = self.resistance * self.length / (2 * self.impedance) + 1
             remedy = (f"use at least {math.ceil(need)} sections" if need <= MAX_SECTIONS else
