@@ -11,7 +11,8 @@ The master hands each recorded row to a recorder: ``start(columns, units, rows)`
   :data:`PLOT_ROWS`, and beyond that each column's minimum and maximum per bucket of rows, in the
   order they occurred (the envelope a plot of every row would show).
 
-``results.csv`` is byte for byte what ``numpy.savetxt(..., fmt="%.15g")`` of the whole record writes.
+``results.csv`` is byte for byte what ``numpy.savetxt(..., fmt="%.15g")`` of the whole record writes
+(:func:`csv_rows`).
 """
 
 from __future__ import annotations
@@ -84,7 +85,28 @@ def write_csv(path: Path, columns: list[str], data: np.ndarray) -> None:
     """
     with open(path, "w") as f:
         f.write(csv_header(columns))
-        np.savetxt(f, data, delimiter=",", fmt=CSV_FORMAT)
+        for start in range(0, len(data), CHUNK_ROWS):
+            f.write(csv_rows(data[start:start + CHUNK_ROWS]))
+
+
+def csv_rows(block: np.ndarray) -> str:
+    """Rows of ``results.csv``: each value as :data:`CSV_FORMAT`, comma-separated, the bytes
+    ``numpy.savetxt(..., delimiter=",", fmt=CSV_FORMAT)`` writes (which itself leaves reference
+    cycles behind at every call, garbage that a long streamed run would pile up until the
+    collector runs).
+
+    Parameters
+    ----------
+    block : numpy.ndarray
+        Rows by columns, finite, SI.
+
+    Returns
+    -------
+    str
+        One line per row, each ending in a newline.
+    """
+    line = ",".join([CSV_FORMAT] * block.shape[1]) + "\n"
+    return "".join(line % tuple(row) for row in block.tolist())
 
 
 class MemoryRecorder:
@@ -209,7 +231,7 @@ class CsvRecorder:
         if error is not None:
             self._file.close()
             raise error
-        np.savetxt(self._file, block, delimiter=",", fmt=CSV_FORMAT)
+        self._file.write(csv_rows(block))
         self._plot.append(envelope(block, self._bucket))
         self.rows += self._filled
         self._filled = 0
