@@ -98,6 +98,14 @@ def load_system(args):
     return runner.load(args.scenario, args.overrides, args.fmu_dir, say=say)
 
 
+def export(args, exporter) -> int:
+    """Write the command line's system with ``exporter`` (``export_ssp``, ``export_fmu``) to
+    ``--output``, and say what was written."""
+    done = exporter(load_system(args), args.output, say=say)
+    print(f"{args.scenario}: {done.summary()}")
+    return 0
+
+
 def add_fmu_dir(p: argparse.ArgumentParser, built: bool = True) -> None:
     """``--fmu-dir``."""
     p.add_argument("--fmu-dir", type=Path, default=None,

@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from . import add_output_file, add_scenario_arguments, load_system, say
+from . import add_output_file, add_scenario_arguments, export
 
 NAME = "export-fmu"
 HELP = "write a scenario's system as one FMU (FMPy's container FMU) for tools that cannot wire TLM ports"
@@ -18,8 +18,4 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from ..exports.system_fmu import export_fmu
 
-    system = load_system(args)
-    done = export_fmu(system, args.output, say=say)
-    print(f"{args.scenario}: {len(system.instances)} components in one FMU, fixed step {done.step:.9g} s (step "
-          f"it at a multiple), outputs {', '.join(done.outputs)}, {done.parameters} parameters -> {done.path}")
-    return 0
+    return export(args, export_fmu)

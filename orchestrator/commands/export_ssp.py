@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from . import add_output_file, add_scenario_arguments, load_system, say
+from . import add_output_file, add_scenario_arguments, export
 
 NAME = "export-ssp"
 HELP = ("write a scenario's system as an SSP 1.0 package (SystemStructure.ssd and the FMUs) for other "
@@ -19,9 +19,4 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from ..exports.ssp import export_ssp
 
-    system = load_system(args)
-    done = export_ssp(system, args.output, say=say)
-    print(f"{args.scenario}: {len(done.components)} components, {done.connections} connections, step "
-          f"{done.step:.9g} s (libcosim, which truncates to whole ns: {int(done.step * 1e9)} ns), stop time "
-          f"{done.stop_time:g} s -> {done.path}")
-    return 0
+    return export(args, export_ssp)

@@ -68,6 +68,12 @@ class Exported:
     connections: int
     warnings: tuple[str, ...]
 
+    def summary(self) -> str:
+        """What was written, on one line, for people."""
+        return (f"{len(self.components)} components, {self.connections} connections, step {self.step:.9g} s "
+                f"(libcosim, which truncates to whole ns: {int(self.step * 1e9)} ns), stop time "
+                f"{self.stop_time:g} s -> {self.path}")
+
 
 def _tag(prefix: str, name: str) -> str:
     return f"{{{NAMESPACES[prefix]}}}{name}"

@@ -53,6 +53,12 @@ class ExportedFmu:
     outputs: tuple[str, ...]
     parameters: int
     warnings: tuple[str, ...]
+    components: int = 0
+
+    def summary(self) -> str:
+        """What was written, on one line, for people."""
+        return (f"{self.components} components in one FMU, fixed step {self.step:.9g} s (step it at a multiple), "
+                f"outputs {', '.join(self.outputs)}, {self.parameters} parameters -> {self.path}")
 
 
 def _model_description(system: System, step: float):
@@ -157,4 +163,5 @@ def export_fmu(system: System, path: Path, say: Callable[[str], None] = print) -
         say(f"warning: {warning}")
     outputs = tuple(f"{i}.{v}" for i, v in system.record)
     return ExportedFmu(path, step, system.stop_time, outputs,
-                       sum(len(inst.type.parameters) for inst in system.instances.values()), tuple(warnings))
+                       sum(len(inst.type.parameters) for inst in system.instances.values()), tuple(warnings),
+                       len(system.instances))
