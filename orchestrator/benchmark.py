@@ -83,7 +83,7 @@ def tune_ratio(workers: int) -> int:
                                  seed_grid=True)
         else:
             with dask_client(n) as client:
-                task = control.EvaluationTask.of(system, loop.controller)
+                task = control.EvaluationTask(system, loop.controller)
 
                 def batch(gain_sets):
                     return client.gather(client.map(task, gain_sets, pure=False))

@@ -246,10 +246,6 @@ class EvaluationTask:
     controller: str
     backend: str = "fmu"
 
-    @classmethod
-    def of(cls, system, controller: str, backend: str = "fmu") -> "EvaluationTask":
-        return cls(system, controller, backend)
-
     def __call__(self, gains: dict[str, float]) -> Evaluation:
         try:
             loop = find_loop(self.system, self.controller)

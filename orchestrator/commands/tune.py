@@ -95,7 +95,7 @@ def dask_batch(args, stack, system, loop):
     from ..core.parallel import dask_client
 
     client = stack.enter_context(dask_client(args.workers, args.scheduler))
-    task = control.EvaluationTask.of(system, loop.controller, args.backend)
+    task = control.EvaluationTask(system, loop.controller, args.backend)
 
     def batch(gain_sets):
         return client.gather(client.map(task, gain_sets, pure=False))
@@ -115,9 +115,8 @@ def run(args) -> int:
     found: list = []
 
     def show(ev):
-        GAINS = control.GAINS
         ise = ev.figures["ise"]
-        say(f"  {len(found) + 1:4d}  " + "  ".join(f"{g} {ev.gains[g]:.6g}" for g in GAINS)
+        say(f"  {len(found) + 1:4d}  " + "  ".join(f"{g} {ev.gains[g]:.6g}" for g in control.GAINS)
             + f"  ISE {ise:.6g}" + ("" if ev.status == "ok" else f"  ({ev.status}: {ev.error})"))
         found.append(ev)
         Claimed.done = f"{len(found)} evaluations done"
