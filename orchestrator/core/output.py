@@ -59,6 +59,46 @@ TEMPORARY_PREFIX = "servo-line-"
 _TEMPORARY = re.compile(rf"^{re.escape(TEMPORARY_PREFIX)}(?P<pid>\d+)-")
 
 
+NAME_BYTES = 200
+"""The longest name (in UTF-8 bytes) a case, point or instance may give a file or folder: the file
+system takes 255, and the hidden work folders add their prefix and suffix to it."""
+
+
+def name_problem(name) -> str | None:
+    """Why ``name`` cannot become a file or folder name inside a result, or ``None`` if it can.
+
+    A name is refused if it is empty, ``.`` or ``..``, holds a path separator (``/``, ``\\``), a
+    control character or a NUL, starts with a dot (the tool's hidden work folders do), or is longer
+    than :data:`NAME_BYTES` bytes in UTF-8.
+
+    Parameters
+    ----------
+    name : object
+        The name as written (a case's label, a sweep point's, an instance's).
+
+    Returns
+    -------
+    str or None
+        The reason, phrased to follow the name in a message (``"holds a '/'"``).
+    """
+    if not isinstance(name, str) or not name.strip():
+        return "is empty; a name becomes a folder name and needs a visible character"
+    if name in (".", ".."):
+        return f"is {name!r}, which names a folder outside the result; choose another name"
+    for bad in ("/", "\\"):
+        if bad in name:
+            return f"holds a {bad!r}, which would make it a path outside its folder; choose a name without it"
+    control = next((c for c in name if ord(c) < 32 or ord(c) == 127), None)
+    if control is not None:
+        return f"holds the control character {control!r}; names become file names and must be printable"
+    if name.startswith("."):
+        return "starts with a '.', as the tool's hidden work folders do; choose a name that does not"
+    size = len(name.encode("utf-8", "surrogatepass"))
+    if size > NAME_BYTES:
+        return f"is {size} bytes long; a name becomes a folder name and may be at most {NAME_BYTES} bytes"
+    return None
+
+
 def _problem(option: str, path: Path, message: str) -> ScenarioError:
     return ScenarioError([Problem(Location(option, None, str(path)), message)])
 
