@@ -19,6 +19,31 @@ INCH = 0.0254
 PSI = 6894.757293168361
 SESSIONS = ROOT / "build" / "pytest"
 """Each test session's folders: ``<pid>`` (pytest's base folder) and ``<pid>-tmp`` (TMPDIR)."""
+SHARED_VARIABLE = "SERVO_LINE_SHARED"
+"""The environment variable that names the shared folder when it is not ``../shared``."""
+
+
+def shared_folder() -> Path:
+    """The folder of what the project uses but does not hold (``hosts/``: foreign FMI hosts,
+    ``bench/``: the benchmark's measuring stick, ``seed/``: the thesis): the folder
+    :data:`SHARED_VARIABLE` names, else ``shared`` beside the repository (absolute either way)."""
+    given = os.environ.get(SHARED_VARIABLE)
+    return Path(given).expanduser().resolve() if given else ROOT.parent / "shared"
+
+
+SHARED = shared_folder()
+
+
+def not_shared(path: Path) -> str | None:
+    """Why a test that needs ``path`` of the shared folder skips: where it looked and what to do;
+    None when ``path`` is there."""
+    if path.exists():
+        return None
+    how = (f"{SHARED_VARIABLE}={os.environ[SHARED_VARIABLE]}" if os.environ.get(SHARED_VARIABLE)
+           else f"the folder beside the repository; {SHARED_VARIABLE} is not set")
+    return (f"{path} does not exist: the shared folder was looked for at {SHARED} ({how}). Clone the repository "
+            f"beside the shared folder (so that ../shared holds hosts/, bench/ and seed/), or set "
+            f"{SHARED_VARIABLE} to that folder")
 
 
 def pytest_configure(config):

@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from conftest import ROOT, SCENARIOS
+from conftest import ROOT, SCENARIOS, SHARED, not_shared
 from fmus import SLAVES
 
-HOSTS = ROOT.parent / "shared" / "hosts"
+HOSTS = SHARED / "hosts"
 FMUCHECK = HOSTS / "fmuCheck.linux64"
 FMUSIM = HOSTS / "fmusim"
 EMPTY = {"PATH": "/usr/bin:/bin"}
@@ -35,8 +35,8 @@ def _runs(host: Path) -> bool:
 
 
 def needs(host: Path):
-    return pytest.mark.skipif(not _runs(host), reason=f"{host} is not here or misses a library (ldd; see "
-                                                      f"../shared/hosts/README.md)")
+    return pytest.mark.skipif(not _runs(host), reason=not_shared(host) or f"{host} misses a library (ldd {host}; "
+                                                                           f"see {HOSTS / 'README.md'})")
 
 
 def default_experiment(fmu: Path) -> tuple[float, float]:
