@@ -16,6 +16,11 @@ a Python host, and the build says so. The Windows binary is pythonfmu's.
 
 ``build/fmus/manifest.json`` records a hash of the sources the FMUs were built from; the
 orchestrator rebuilds when the sources no longer match (``ensure_built``).
+
+A build replaces files only in a folder that is the build's own (:func:`refusal`): the project's
+``build/fmus``, a new or empty folder, or a folder an earlier build made (its manifest, with the
+folder's identity, and nothing but the FMUs, the manifest and the lock). Any other folder, a
+user's folder of FMUs among them, is refused; the orchestrator uses such a folder as it is.
 """
 
 from __future__ import annotations
@@ -30,7 +35,6 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 import zipfile
 from pathlib import Path
 from typing import Callable, Iterator
@@ -38,6 +42,11 @@ from typing import Callable, Iterator
 ROOT = Path(__file__).resolve().parent
 DEFAULT_DEST = ROOT / "build" / "fmus"
 MANIFEST = "manifest.json"
+LOCK = ".lock"
+TOOL = "servo-line build_fmus"
+FORMAT = 2
+STAGE_PREFIX = ".build-"
+"""The build's working folder inside its destination, ``.build-PID``."""
 
 
 NATIVE_SOURCE = ROOT / "fmus" / "native" / "servo_fmi2.c"
@@ -126,25 +135,94 @@ def install_binary(fmu: Path, binary: Path, identifier: str, config: str) -> Non
     rebuilt.replace(fmu)
 
 
+def _identity(folder: Path) -> dict[str, int]:
+    st = os.lstat(folder)
+    return {"device": st.st_dev, "inode": st.st_ino}
+
+
+def _manifest(dest: Path) -> dict | None:
+    try:
+        manifest = json.loads((Path(dest) / MANIFEST).read_text())
+    except (OSError, ValueError):
+        return None
+    return manifest if isinstance(manifest, dict) else None
+
+
 def up_to_date(dest: Path = DEFAULT_DEST) -> bool:
     """Whether ``dest`` holds every FMU, built from the current sources."""
+    manifest = _manifest(dest)
+    return (manifest is not None and manifest.get("sources") == sources_hash()
+            and all(p.is_file() for p in expected_fmus(dest)))
+
+
+def built_here(dest: Path) -> bool:
+    """Whether ``dest`` is a folder a build made: its manifest is this tool's, names the folder
+    by its identity, and nothing but the FMUs, the manifest, the lock and stages is there."""
+    manifest = _manifest(dest)
     try:
-        manifest = json.loads((dest / MANIFEST).read_text())
-    except (OSError, ValueError):
+        if (manifest is None or manifest.get("tool") != TOOL or manifest.get("format") != FORMAT
+                or manifest.get("folder") != _identity(dest)):
+            return False
+        ours = {p.name for p in expected_fmus(dest)} | {MANIFEST, LOCK}
+        return all(name in ours or name.startswith(STAGE_PREFIX) for name in os.listdir(dest))
+    except OSError:
         return False
-    return manifest.get("sources") == sources_hash() and all(p.is_file() for p in expected_fmus(dest))
+
+
+def refusal(dest: Path) -> str | None:
+    """Why a build may not write into ``dest``, or ``None`` if it may: the project's own
+    ``build/fmus``, a folder that does not exist yet, an empty folder, or :func:`built_here`."""
+    dest = Path(dest)
+    try:
+        if dest.resolve() == DEFAULT_DEST.resolve() or not os.path.lexists(dest):
+            return None
+        if dest.is_symlink() or not dest.is_dir():
+            return "exists and is not a folder"
+        if not os.listdir(dest) or built_here(dest):
+            return None
+    except OSError as e:
+        return f"cannot be read: {e.strerror or e}"
+    return ("holds files a build of this tool did not make there (a folder of your own FMUs?); a build writes only "
+            "into build/fmus, a new or empty folder, or a folder it built before: give another folder")
 
 
 @contextlib.contextmanager
 def _locked(dest: Path) -> Iterator[None]:
     """Serialise builds into ``dest`` across processes (parallel sweeps start at once)."""
     dest.mkdir(parents=True, exist_ok=True)
-    with open(dest / ".lock", "w") as lock:
+    with open(dest / LOCK, "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         try:
             yield
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+@contextlib.contextmanager
+def _stage(dest: Path) -> Iterator[Path]:
+    """The build's working folder ``dest/.build-PID``, removed afterwards; the stages of builds
+    whose process no longer runs (killed) are removed first (``dest`` is the build's own)."""
+    for entry in dest.glob(f"{STAGE_PREFIX}*"):
+        pid = entry.name[len(STAGE_PREFIX):]
+        if pid.isdigit() and not _alive(int(pid)) and entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+    stage = dest / f"{STAGE_PREFIX}{os.getpid()}"
+    shutil.rmtree(stage, ignore_errors=True)
+    stage.mkdir()
+    try:
+        yield stage
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True
+    return True
 
 
 def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
@@ -157,12 +235,9 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
     from fmus._documentation import index_html
 
     dest = Path(dest)
-    # Named as orchestrator.core.output.temporary_folder names its folders, so that the folder of a
-    # build that was killed is recognised and removed by the next command.
-    with _locked(dest), tempfile.TemporaryDirectory(prefix=f"servo-line-{os.getpid()}-build-") as tmp:
+    with _locked(dest), _stage(dest) as stage:
         # Hashed before anything is read: sources edited during the build leave the manifest stale.
         sources = sources_hash()
-        stage = Path(tmp)
         ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
         shutil.copytree(ROOT / "models", stage / "models", ignore=ignore)
         (stage / "fmus").mkdir()
@@ -187,7 +262,8 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
             shutil.move(str(fmu), target)
             built.append(target)
             say(f"built {target.relative_to(ROOT) if target.is_relative_to(ROOT) else target}")
-        (dest / MANIFEST).write_text(json.dumps({"sources": sources, "fmus": sorted(p.name for p in built)},
+        (dest / MANIFEST).write_text(json.dumps({"tool": TOOL, "format": FORMAT, "folder": _identity(dest),
+                                                 "sources": sources, "fmus": sorted(p.name for p in built)},
                                                 indent=2) + "\n")
     return built
 
@@ -206,6 +282,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dest", type=Path, default=DEFAULT_DEST, help="output folder (default: build/fmus)")
     parser.add_argument("--force", action="store_true", help="rebuild even if the FMUs are up to date")
     args = parser.parse_args(argv)
+    why = refusal(args.dest)
+    if why:
+        print(f"error: --dest {args.dest}: {why}", file=sys.stderr)
+        return 2
     if not args.force and up_to_date(args.dest):
         print(f"FMUs in {args.dest} are up to date")
         return 0

@@ -49,7 +49,7 @@ from .interface import (VACUUM, Model, StepError, Var, non_finite_inputs, non_fi
                         q_port, require_connected)
 from .numerics import locate_crossing, rk4_step, substeps
 from .oil import air_fraction_param, air_law, polytropic_exponent_param
-from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, between, param
+from .parameters import FINITE, GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, between, param
 from .waves import ArrivingWave
 
 EVENT_TOLERANCE = 1e-9
@@ -93,8 +93,8 @@ class CylinderParameters(Parameters):
     polytropic_exponent: float = polytropic_exponent_param()
     atmospheric_pressure: float = atmospheric_pressure_param()
     initial_position: float = param(0.0, "m", "piston position at the start (0: mid-stroke)", FINITE)
-    initial_pressure_A: float = param(0.0, "Pa", "chamber A pressure at the start", FINITE)
-    initial_pressure_B: float = param(0.0, "Pa", "chamber B pressure at the start", FINITE)
+    initial_pressure_A: float = param(0.0, "Pa", "chamber A pressure at the start", GAUGE_PRESSURE)
+    initial_pressure_B: float = param(0.0, "Pa", "chamber B pressure at the start", GAUGE_PRESSURE)
     cavitation: str = cavitation_param("in each chamber")
     vapour_pressure: float = vapour_pressure_param()
 

@@ -67,7 +67,7 @@ from .friction import WEIGHTINGS
 from .interface import Model, Var, c_port, non_finite_inputs, non_finite_outputs, ports, require_step
 from .line_cavitation import cavitation_problems, line_cavities
 from .line_friction import LINE_FRICTIONS, UnsteadyFriction, line_friction
-from .parameters import NONNEGATIVE, POSITIVE, Parameters, Problem, between, one_of, param
+from .parameters import GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, between, one_of, param
 
 MAX_WAVE_SPEED_DEVIATION = 0.5
 """Largest |c/c0 - 1| a ``time_step`` may impose before the line refuses it."""
@@ -101,7 +101,7 @@ class LineParameters(Parameters):
                                     "the grid as the thesis's programs do (one section per step of this size, "
                                     "impedance rho*(2*dx/step)/A); 0 takes it from the oil", NONNEGATIVE)
     initial_pressure: float = param(0.0, "Pa", "pressure in the whole line at the start (at end a, with an "
-                                    "initial_flow)")
+                                    "initial_flow)", GAUGE_PRESSURE)
     cavitation: str = cavitation_param("at every interior MOC node (the end nodes' cavities are the connected "
                                        "Q-type components')")
     vapour_pressure: float = vapour_pressure_param()

@@ -15,6 +15,8 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Any, Callable, ClassVar, Sequence
 
+from . import constants as k
+
 
 @dataclass(frozen=True)
 class Rule:
@@ -95,6 +97,15 @@ def between(low: float, high: float) -> Rule:
         Whose explanation names the bound a value is beyond.
     """
     return Rule(lambda v: _finite(v) and low <= v <= high, f"must be from {low:g} to {high:g}", low, high)
+
+
+MAX_PRESSURE = 1e9
+"""The highest pressure a parameter may give [Pa] (10 000 bar): ten times any hydraulic system's, near
+the oil's own bulk modulus, beyond which the oil models here mean nothing."""
+GAUGE_PRESSURE = Rule(lambda v: _finite(v) and -k.ATMOSPHERIC_PRESSURE <= v <= MAX_PRESSURE,
+                      f"must be a gauge pressure from {-k.ATMOSPHERIC_PRESSURE:g} Pa (vacuum at the standard "
+                      f"atmosphere) to {MAX_PRESSURE:g} Pa", -k.ATMOSPHERIC_PRESSURE, MAX_PRESSURE)
+"""A gauge pressure a component starts at or imposes: not below vacuum, not beyond :data:`MAX_PRESSURE`."""
 
 
 def one_of(*choices: str) -> Rule:

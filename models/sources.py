@@ -30,7 +30,7 @@ from .cavitation import (PortCavity, atmospheric_pressure_param, cavitation_para
                          vapour_pressure_param)
 from .interface import (VACUUM, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
                         require_connected)
-from .parameters import FINITE, Parameters, param
+from .parameters import FINITE, GAUGE_PRESSURE, Parameters, param
 from .waves import port_flow, port_pressure
 
 
@@ -58,8 +58,8 @@ class PressureSourceParameters(Parameters):
 
     component = "PressureSource"
 
-    pressure: float = param(k.SUPPLY_PRESSURE, "Pa", "pressure imposed from start_time on", FINITE)
-    initial_pressure: float = param(0.0, "Pa", "pressure imposed before start_time", FINITE)
+    pressure: float = param(k.SUPPLY_PRESSURE, "Pa", "pressure imposed from start_time on", GAUGE_PRESSURE)
+    initial_pressure: float = param(0.0, "Pa", "pressure imposed before start_time", GAUGE_PRESSURE)
     start_time: float = param(0.0, "s", "time at which the pressure steps to `pressure`", FINITE)
 
     def value(self, t: float) -> float:

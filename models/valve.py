@@ -60,7 +60,7 @@ from .interface import (VACUUM, Model, Var, non_finite_inputs, non_finite_output
 from .metering import P, T, Edges, MeteredPorts, solve_port
 from .numerics import integrate, orifice_conductance, orifice_flow
 from .oil import air_fraction_param, air_law, polytropic_exponent_param
-from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, one_of, param
+from .parameters import FINITE, GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, one_of, param
 from .spool import SPOOL_DYNAMICS, valve_spool
 from .waves import ArrivingWave
 
@@ -72,9 +72,9 @@ class ServovalveParameters(Parameters):
     component = "Servovalve"
 
     supply_pressure: float = param(k.SUPPLY_PRESSURE, "Pa", "supply pressure Ps at port P (with a line connected "
-                                   "there: its pressure at the start)", FINITE)
+                                   "there: its pressure at the start)", GAUGE_PRESSURE)
     tank_pressure: float = param(0.0, "Pa", "tank (return) pressure Pt at port T (with a line connected there: "
-                                 "its pressure at the start)", FINITE)
+                                 "its pressure at the start)", GAUGE_PRESSURE)
     spool_gain: float = param(k.SPOOL_GAIN, "m/A", "spool displacement per unit current, Ki", POSITIVE)
     rated_current: float = param(20 * k.MILLIAMPERE, "A", "current at which the spool stops (saturates)", POSITIVE)
     spool_dynamics: str = param("static", "", "current to spool position: 'static' (at once, the thesis), "
@@ -104,8 +104,8 @@ class ServovalveParameters(Parameters):
                                  NONNEGATIVE)
     transition_pressure: float = param(1e4, "Pa", "pressure drop below which orifice flow turns linear "
                                        "(regularisation of sqrt(dp))", POSITIVE)
-    initial_pressure_A: float = param(0.0, "Pa", "pressure at port A at the start")
-    initial_pressure_B: float = param(0.0, "Pa", "pressure at port B at the start")
+    initial_pressure_A: float = param(0.0, "Pa", "pressure at port A at the start", GAUGE_PRESSURE)
+    initial_pressure_B: float = param(0.0, "Pa", "pressure at port B at the start", GAUGE_PRESSURE)
     underlap: float = param(0.0, "m", "signed lap u of the four metering edges: > 0 underlapped (each edge open by "
                             "u at null), < 0 overlapped (no flow while |x_v| < -u), 0 critical centre", FINITE)
     null_leakage: float = param(0.0, "m3/s", "leakage from P to T at null with A and B blocked, at supply_pressure "

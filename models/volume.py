@@ -32,7 +32,7 @@ from .cavitation import atmospheric_pressure_param
 from .interface import Model, Var, c_port, non_finite_inputs, ports, require_step
 from .line import LineParameters
 from .oil import air_fraction_param, air_law, polytropic_exponent_param
-from .parameters import FINITE, POSITIVE, Parameters, param
+from .parameters import GAUGE_PRESSURE, POSITIVE, Parameters, param
 
 DEFAULT_STEP = LineParameters().natural_step
 """[s] the natural step of the default line (10 in, 4 sections): 57.0 us."""
@@ -52,7 +52,7 @@ class VolumeParameters(Parameters):
     polytropic_exponent: float = polytropic_exponent_param()
     atmospheric_pressure: float = atmospheric_pressure_param()
     initial_pressure: float = param(0.0, "Pa", "with entrained air: the pressure whose stiffness the first step "
-                                    "takes (then the ports' mean pressure)", FINITE)
+                                    "takes (then the ports' mean pressure)", GAUGE_PRESSURE)
 
     @property
     def impedance(self) -> float:

@@ -14,7 +14,8 @@
 
 Exit codes: 0 success, 1 the simulation failed, 2 the scenario or the command line is wrong
 (every problem is listed, with file, line and key; no traceback), 130 / 143 interrupted by
-SIGINT / SIGTERM (no results written; an earlier result in the same place is kept).
+SIGINT / SIGTERM (SIGHUP and SIGQUIT alike: 129, 131; no results written; an earlier result in the same
+place is kept).
 
 Every command that writes a result folder claims it first (:mod:`orchestrator.core.output`): a
 new or empty folder, or an earlier result of this tool; never a file, never a folder holding

@@ -1,5 +1,5 @@
-"""SIGINT and SIGTERM end a command with exit 130 / 143 and say what it left, never blaming an
-FMU; a run killed at any moment (SIGKILL too) leaves the earlier result or a complete new one,
+"""SIGINT, SIGTERM, SIGHUP and SIGQUIT end a command with exit 130 / 143 / 129 / 131 and say what it
+left, never blaming an FMU; a run killed at any moment (SIGKILL too) leaves the earlier result or a complete new one,
 and the next run removes what the killed one left, in the result's folder and in /tmp.
 
 ``SERVO_INTERRUPT_TRIES`` (default 2) sets the number of random moments per signal; the closing
@@ -66,7 +66,8 @@ def scratch(tmp_path):
     return tmp
 
 
-@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143), (signal.SIGHUP, 129),
+                                          (signal.SIGQUIT, 131)])
 def test_a_signal_ends_a_run_cleanly_and_keeps_the_earlier_result(signum, code, tmp_path, scratch, fmu_dir):
     out = tmp_path / "out"
     assert orchestrate("run", SCENARIOS / "step_response.yaml", "--set", "stop_time=20 ms", "--out", out,

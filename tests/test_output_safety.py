@@ -13,6 +13,7 @@ import pytest
 from conftest import SCENARIOS
 from orchestrator import cli
 from orchestrator.core import output
+from orchestrator.core.ownership import write_marker
 
 STEP = SCENARIOS / "step_response.yaml"
 SHORT = ["--set", "stop_time=5 ms"]
@@ -87,23 +88,21 @@ def test_a_result_replaces_only_an_earlier_result_of_this_tool(tmp_path, capsys,
     (out / "notes.txt").unlink()
     (out / "results.csv").write_text("edited by the user")  # a file of ours, changed: the user's now
     assert main("run", STEP, *SHORT, "--out", out) == 2
-    assert "holds files this tool did not write (results.csv)" in capsys.readouterr().err
+    assert "holds files changed since this tool wrote them (results.csv)" in capsys.readouterr().err
     assert (out / "results.csv").read_text() == "edited by the user"
 
 
-def test_a_result_of_an_earlier_version_is_recognised_by_its_run_json(tmp_path, fmu_dir):
+def test_a_look_alike_of_an_earlier_result_is_not_a_result(tmp_path, capsys, fmu_dir):
+    """Before the marker had checksums, a folder was taken for an earlier result by its run.json;
+    now nothing but a trusted marker proves a result, and a look-alike is the user's."""
     out = tmp_path / "results" / "pulse_test"
     out.mkdir(parents=True)
     (out / "run.json").write_text(json.dumps({"scenario": "x.yaml", "steps": 10, "versions": {}}))
     (out / "results.csv").write_text("time\n0\n")
     (out / "plot.png").write_bytes(b"\x89PNG")
-    assert main("run", STEP, *SHORT, "--out", out) == 0
-    assert json.loads((out / "run.json").read_text())["steps"] > 10
-    # ... but a folder that only holds someone's run.json among other things is not a result
-    (tmp_path / "other").mkdir()
-    (tmp_path / "other" / "run.json").write_text(json.dumps({"scenario": "x", "steps": 1, "versions": {}}))
-    (tmp_path / "other" / "data.h5").write_bytes(b"\0")
-    assert main("run", STEP, *SHORT, "--out", tmp_path / "other") == 2
+    assert main("run", STEP, *SHORT, "--out", out) == 2
+    assert "holds files this tool did not write (plot.png, results.csv, run.json)" in capsys.readouterr().err
+    assert json.loads((out / "run.json").read_text())["steps"] == 10
 
 
 def test_out_of_a_parent_of_results_is_refused_and_loses_nothing(tmp_path, fmu_dir):
@@ -130,12 +129,15 @@ def test_leftovers_of_killed_runs_are_removed_by_the_next_run_into_the_same_plac
     assert not output.alive(dead)
     killed = tmp_path / f".out.incomplete-{dead}"
     killed.mkdir()
-    (killed / output.MARKER).write_text(json.dumps({"tool": output.TOOL, "incomplete": True}))
+    write_marker(killed, "run", incomplete=True)  # what a claim writes
     (killed / "results.csv").write_text("looks complete")
     foreign = tmp_path / f".out.incomplete-{dead + 1}"  # the name, but not ours: left alone
     foreign.mkdir()
+    copied = tmp_path / f".out.incomplete-{dead + 2}"  # the name and a copy of our marker: not proof
+    copied.mkdir()
+    (copied / output.MARKER).write_text((killed / output.MARKER).read_text())
     assert main("run", STEP, *SHORT, "--out", out) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == [foreign.name, "out"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([foreign.name, copied.name, "out"])
 
 
 def test_an_earlier_result_set_aside_by_a_killed_run_is_put_back(tmp_path, fmu_dir):
@@ -170,12 +172,8 @@ def test_a_failed_claim_removes_the_parent_folders_it_made(tmp_path):
 
 
 def test_a_sweep_replaces_an_earlier_sweep_whole(tmp_path, fmu_dir):
-    """Into a sweep of an earlier version (recognised by its sweep.json), then a 3-point sweep
-    into it, then a 2-point one: no stale point stays."""
+    """A 3-point sweep, then a 2-point one into the same folder: no stale point stays."""
     out = tmp_path / "sweep"
-    (out / "point-000").mkdir(parents=True)
-    (out / "sweep.json").write_text(json.dumps({"scenario": "x.yaml", "axes": [], "points": []}))
-    (out / "point-000" / "results.csv").write_text("time\n0\n")
     args = ["sweep", STEP, "--workers", "1", "--set", "stop_time=3 ms", "--out", out]
     assert main(*args[:2], "--grid", "signal.amplitude=4 mA,5 mA,6 mA", *args[2:]) == 0
     assert sorted(p.name for p in out.glob("point-*")) == ["point-000", "point-001", "point-002"]

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import Location, Problem, ScenarioError
+from ..core.output import name_problem
 from ..core.reading import line_of, read_yaml, unknown_keys
 from ..core.results import LEGEND_OUTSIDE, display, pyplot, write_run
 from ..core.schema import Value, value_text
@@ -88,6 +89,11 @@ def load(path: Path) -> Comparison:
         raw = {}
     for label, spec in raw.items():
         where = at(raw, str(label), "cases.")
+        bad_name = name_problem(label if isinstance(label, str) else str(label))
+        if bad_name:
+            problems.append(Problem(where, f"the case name {str(label)[:80]!r} {bad_name} (it names the case's "
+                                           f"folder in the result)"))
+            continue
         if not isinstance(spec, dict) or not isinstance(spec.get("scenario"), str):
             problems.append(Problem(where, "each case is {scenario: FILE} with an optional "
                                            "set: {INSTANCE.PARAM: VALUE}"))
@@ -227,7 +233,10 @@ def _clean(v):
 
 
 def _folder(label: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "-", label).strip("-") or "case"
+    """The folder name of a case: its label with what is not a letter, digit, ``_``, ``.`` or ``-``
+    as ``-``; never hidden, ``.`` or ``..`` (the label was checked by ``name_problem`` already)."""
+    name = re.sub(r"[^A-Za-z0-9_.-]+", "-", label).strip("-")
+    return name if name and not name.startswith(".") else f"case-{name}".rstrip("-")
 
 
 def _plot(path: Path, comparison: Comparison, curves, rows: list[dict], unit: str) -> None:

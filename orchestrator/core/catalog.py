@@ -243,23 +243,54 @@ class Catalog:
     types: dict[str, ComponentType] = field(default_factory=dict)
 
     @classmethod
-    def from_folder(cls, folder: Path) -> "Catalog":
+    def from_folder(cls, folder: Path, option: str = "--fmu-dir") -> "Catalog":
         """Read every ``*.fmu`` in ``folder`` (not its subfolders), in name order.
 
         Parameters
         ----------
         folder : Path
             The folder of FMUs (:func:`orchestrator.core.runner.default_fmu_dir`).
+        option : str, optional
+            Where the folder was given, for the messages (``--fmu-dir``, ``$SERVO_FMU_DIR``).
 
         Returns
         -------
         Catalog
             Its types; a later FMU of the same model name replaces an earlier one.
+
+        Raises
+        ------
+        ~orchestrator.core.errors.ScenarioError
+            Located at ``option``: the folder does not exist, is not a folder, cannot be read or
+            holds no FMU; or an FMU in it cannot be read (each named).
         """
-        catalog = cls(Path(folder))
-        for fmu in sorted(Path(folder).glob("*.fmu")):
-            t = read_component_type(fmu)
+        from .errors import Location, Problem, ScenarioError
+
+        def problem(message: str) -> Problem:
+            return Problem(Location(option, None, str(folder)), message)
+
+        hint = f"{option} names a folder of FMUs: build them with python build_fmus.py --dest DIR, or leave " \
+               f"{option} out for build/fmus"
+        try:
+            if not Path(folder).is_dir():
+                raise ScenarioError([problem(f"{'is not a folder' if Path(folder).exists() else 'does not exist'}; "
+                                             f"{hint}")])
+            fmus = sorted(p for p in Path(folder).glob("*.fmu") if p.is_file())
+        except OSError as e:
+            raise ScenarioError([problem(f"cannot be read ({e.strerror or e}); {hint}")]) from None
+        if not fmus:
+            raise ScenarioError([problem(f"holds no FMUs (*.fmu); {hint}")])
+        catalog, problems = cls(Path(folder)), []
+        for fmu in fmus:
+            try:
+                t = read_component_type(fmu)
+            except Exception as e:  # noqa: BLE001 - FMPy raises what the archive or its XML makes it
+                problems.append(problem(f"{fmu.name} cannot be read as an FMU ({type(e).__name__}: "
+                                        f"{str(e)[:200] or 'no detail'}); rebuild it or move it away"))
+                continue
             catalog.types[t.name] = t
+        if problems:
+            raise ScenarioError(problems)
         return catalog
 
     def __contains__(self, name: str) -> bool:

@@ -1,4 +1,7 @@
-"""SIGINT and SIGTERM: end a command cleanly, between two FMU calls, never inside one.
+"""SIGINT, SIGTERM, SIGHUP and SIGQUIT: end a command cleanly, between two FMU calls, never inside one.
+
+All four are handled alike (SIGHUP: the terminal closed; SIGQUIT: Ctrl-\\): the command stops,
+removes what it wrote, says so, and exits with 128 + the signal (130, 143, 129, 131).
 
 Python delivers a signal by running its handler in the main thread at the next bytecode, which
 may be inside an FMU's Python code (pythonfmu's slaves run in this interpreter): an exception
@@ -18,7 +21,9 @@ import contextlib
 import signal
 from typing import Iterator
 
-SIGNALS = (signal.SIGINT, signal.SIGTERM)
+SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT)
+TERMINAL_SIGNALS = (signal.SIGINT, signal.SIGHUP, signal.SIGQUIT)
+"""The signals a terminal sends to its whole foreground process group (Ctrl-C, Ctrl-\\, hang-up)."""
 
 
 class Interrupted(BaseException):
@@ -86,7 +91,7 @@ def _handler(signum, frame) -> None:
 
 
 def install() -> None:
-    """Handle SIGINT and SIGTERM as this module says (the CLI calls it once)."""
+    """Handle :data:`SIGNALS` as this module says (the CLI calls it once)."""
     state.pending, state.raised, state.shield = None, False, 0
     for s in SIGNALS:
         signal.signal(s, _handler)
@@ -96,7 +101,8 @@ def install() -> None:
 def uninstall() -> None:
     """Restore the default handlers."""
     signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    for s in SIGNALS[1:]:
+        signal.signal(s, signal.SIG_DFL)
     state.installed = False
     state.pending, state.raised, state.shield = None, False, 0
 
@@ -139,19 +145,25 @@ def shielded() -> Iterator[None]:
 
 @contextlib.contextmanager
 def ignored_in_children() -> Iterator[None]:
-    """Start child processes (Dask workers) with SIGINT ignored, so that a Ctrl-C at the terminal,
-    which reaches the whole process group, stops only this process, which then closes them.
+    """Start child processes (Dask workers) with the :data:`TERMINAL_SIGNALS` ignored, so that a
+    Ctrl-C (or a closed terminal), which reaches the whole process group, stops only this process,
+    which then closes them.
+
+    An ignored disposition is what a child inherits through ``exec``; a blocked signal is not
+    enough (Dask's workers unblock SIGINT), and a handler is reset. So this process ignores them
+    too while the block runs: keep it to starting the processes.
 
     Yields
     ------
     None
-        SIGINT is ignored in this process too until the block ends (only once :func:`install` ran).
+        Those signals are ignored until the block ends (only once :func:`install` ran).
     """
     if not state.installed:
         yield
         return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    previous = {s: signal.signal(s, signal.SIG_IGN) for s in TERMINAL_SIGNALS}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)

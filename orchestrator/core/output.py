@@ -4,59 +4,47 @@ Every command that writes results (``run``, ``identify``, ``sweep``, ``tune``, `
 ``vss-check``, ``line-study``) claims its ``--out`` folder with :func:`claim` before it simulates:
 
 - ``--out`` must name a folder that does not exist, an empty folder, or a folder that holds an
-  earlier result of this tool and nothing else. An earlier result is recognised by its marker,
-  :data:`MARKER`, which lists every file the tool wrote there with its size; a result of an
-  earlier version without the marker by its ``run.json`` (``sweep.json``, ...) and file names. A folder holding any
-  other file (a user's ``notes.txt``), a file, a symbolic link or the folder one is in is
+  earlier result of this tool, unchanged, and nothing else. An earlier result is recognised by
+  its marker (:mod:`orchestrator.core.ownership`), which lists every file the tool wrote there
+  with its size and SHA-256 and names the folder by its identity. A folder holding any other file
+  (a user's ``notes.txt``), a file of ours that was edited since (even to the same size), a marker
+  that is not trusted (copied, written by hand), a file, a symbolic link or the folder one is in is
   refused (exit 2), and so is a folder that cannot be written, before anything runs.
 - The result is written into a hidden folder beside the target,
   ``.NAME.incomplete-PID``, and put in place when complete: renamed, or exchanged atomically
   with the earlier result (Linux ``renameat2(RENAME_EXCHANGE)``), which is then removed. At
   every moment ``NAME`` holds the earlier result or the new one, whole.
 - A run that fails or is interrupted removes its hidden folder (and the parent folders it
-  created); the leftovers of a run that was killed (SIGKILL) are recognised by name, marker and
-  a process id that no longer runs, and removed by the next claim of the same place.
+  created); the leftovers of a run that was killed (SIGKILL) are removed by the next claim of the
+  same place only when their trusted marker proves them the tool's and their process no longer runs.
+
+Names that become file or folder names inside a result (a comparison's cases, instances) are
+checked by :func:`name_problem`.
 
 Temporary folders (:func:`temporary_folder`) are named ``servo-line-PID-...`` in the system's
-temporary directory; :func:`remove_stale_temporary` removes those of processes that no longer
-run (a killed run's unzipped FMUs), and each command calls it when it starts.
+temporary directory and carry a marker; :func:`remove_stale_temporary` removes those of
+processes that no longer run (a killed run's unzipped FMUs), and each command calls it when it starts.
 """
 
 from __future__ import annotations
 
 import contextlib
 import ctypes
-import datetime
 import errno
-import json
 import os
 import re
 import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
 
 from .errors import Location, Problem, ScenarioError
+from .ownership import (MARKER, TEMPORARY_PREFIX, TOOL, alive, foreign_files, marker_is_foreign,  # noqa: F401
+                        remove_stale_temporary, temporary, temporary_folder, trusted_marker, write_marker)
 
-MARKER = ".servo-line-result.json"
-"""The file in every result folder that says this tool wrote it, and what it wrote."""
-TOOL = "servo-line orchestrate"
-LEGACY_FILES = {
-    "results.csv", "run.json", "plot.png", "frequency_response.csv", "identified.json", "estimation_history.csv",
-    "bode.png", "estimation.png", "linear_vs_cosim.png", "vss_check.json", "phase.png", "sweep.csv", "sweep.json",
-    "sweep.png", "compare.csv", "compare.json", "compare.png", "gains.json", "history.csv", "reaction.png",
-    "tune.png", "line_study.json", "line_study.csv", "line_study.png",
-}
-"""The files a result of a version before the marker could hold, at any depth (a sweep's points,
-a comparison's cases)."""
-LEGACY_IDENTITY = {"run.json": {"scenario", "steps", "versions"}, "sweep.json": {"scenario", "axes", "points"},
-                   "compare.json": {"variable", "cases"}, "gains.json": {"controller", "method"},
-                   "line_study.json": {"study", "methods"}}
-"""A file that says the folder is such a result, and the keys its JSON has."""
 _LEFTOVER = re.compile(r"^\.(?P<name>.+)\.(?P<kind>incomplete|old)-(?P<pid>\d+)$")
-TEMPORARY_PREFIX = "servo-line-"
-_TEMPORARY = re.compile(rf"^{re.escape(TEMPORARY_PREFIX)}(?P<pid>\d+)-")
+WORK_SUFFIX_BYTES = len(".incomplete-") + 1 + 10
+"""What the hidden work folder's name adds to a result folder's name (a dot, the suffix, a pid)."""
 
 
 NAME_BYTES = 200
@@ -103,75 +91,6 @@ def _problem(option: str, path: Path, message: str) -> ScenarioError:
     return ScenarioError([Problem(Location(option, None, str(path)), message)])
 
 
-def alive(pid: int) -> bool:
-    """Whether process ``pid`` runs (on this machine); a process of another user counts."""
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def _read_marker(folder: Path) -> dict | None:
-    try:
-        data = json.loads((folder / MARKER).read_text())
-    except (OSError, ValueError):
-        return None
-    return data if isinstance(data, dict) and data.get("tool") == TOOL else None
-
-
-def _files(folder: Path) -> dict[str, int]:
-    """Every file under ``folder`` (relative path -> size), and every empty folder (``"a/b/"``
-    -> -1), which this tool never leaves."""
-    found = {}
-    for root, dirs, names in os.walk(folder):
-        for name in names:
-            path = Path(root) / name
-            found[str(path.relative_to(folder))] = path.lstat().st_size
-        if not dirs and not names and Path(root) != Path(folder):
-            found[f"{Path(root).relative_to(folder)}/"] = -1
-    return found
-
-
-def foreign_files(folder: Path) -> list[str]:
-    """The files in ``folder`` that this tool did not write there (or that changed since): all of
-    them unless the folder is an earlier result of this tool.
-
-    Returns
-    -------
-    list of str
-        Relative paths, sorted (an empty folder as ``"a/b/"``); empty: the folder may be replaced.
-    """
-    present = _files(folder)
-    present.pop(MARKER, None)
-    marker = _read_marker(folder)
-    if marker is not None:
-        written = marker.get("files", {})
-        return sorted(f for f, size in present.items() if written.get(f) != size)
-    if present and not _legacy_result(folder, present):
-        return sorted(present)
-    return []
-
-
-def _legacy_result(folder: Path, present: dict[str, int]) -> bool:
-    """A result written before the marker existed: a top-level file of :data:`LEGACY_IDENTITY`
-    whose JSON has its keys, and nothing but :data:`LEGACY_FILES`."""
-    if not all(Path(f).name in LEGACY_FILES for f in present):
-        return False
-    for name, keys in LEGACY_IDENTITY.items():
-        try:
-            data = json.loads((folder / name).read_text())
-        except (OSError, ValueError):
-            continue
-        if isinstance(data, dict) and keys <= set(data):
-            return True
-    return False
-
-
 def _exchange(a: Path, b: Path) -> bool:
     """Swap two paths atomically (Linux ``renameat2``); ``False`` where that is not available."""
     try:
@@ -189,12 +108,13 @@ def _exchange(a: Path, b: Path) -> bool:
 
 def remove_leftovers(target: Path) -> list[Path]:
     """Remove the hidden folders that killed runs into ``target`` left beside it; an earlier
-    result set aside by a run killed while it replaced it is put back.
+    result set aside by a run killed while it replaced it is put back. Only folders whose trusted
+    marker proves them this tool's, of processes that no longer run, are touched.
 
     Returns
     -------
     list of Path
-        What was removed (folders of processes that no longer run only; not what was put back).
+        What was removed (not what was put back).
     """
     removed = []
     try:
@@ -203,13 +123,15 @@ def remove_leftovers(target: Path) -> list[Path]:
         return removed
     for entry in entries:
         m = _LEFTOVER.match(entry.name)
-        if not m or m["name"] != target.name or alive(int(m["pid"])) or not entry.is_dir() or entry.is_symlink():
+        if not m or m["name"] != target.name or alive(int(m["pid"])):
             continue
-        if m["kind"] == "old" and not target.exists() and not target.is_symlink():
-            entry.rename(target)  # the earlier result, set aside when a run was killed replacing it
-            continue
-        if m["kind"] == "incomplete" and _read_marker(entry) is None:
+        marker = trusted_marker(entry)
+        if marker is None or bool(marker.get("incomplete")) != (m["kind"] == "incomplete"):
             continue  # not one of ours
+        if m["kind"] == "old":
+            if not os.path.lexists(target):
+                entry.rename(target)  # the earlier result, set aside when a run was killed replacing it
+            continue
         shutil.rmtree(entry, ignore_errors=True)
         removed.append(entry)
     return removed
@@ -247,11 +169,11 @@ class ResultFolder:
         Path
             :attr:`target`, or ``NAME.new`` (``NAME.new2``, ...) beside it if other files appeared there.
         """
-        self._write_marker()
+        write_marker(self.path, self.command)
         target = self.target
         if target.is_symlink() or target.exists():
-            foreign = foreign_files(target) if target.is_dir() and not target.is_symlink() else [target.name]
-            if foreign:  # something appeared there while we ran: keep both, say where ours went
+            replaceable = target.is_dir() and not target.is_symlink() and foreign_files(target) == ([], [])
+            if not replaceable:  # something appeared or changed there while we ran: keep both, say where ours went
                 target = _free_name(target.with_name(f"{target.name}.new"))
                 self.path.rename(target)
                 self.committed = target
@@ -278,14 +200,6 @@ class ResultFolder:
             with contextlib.suppress(OSError):
                 folder.rmdir()
 
-    def _write_marker(self) -> None:
-        files = _files(self.path)
-        files.pop(MARKER, None)
-        (self.path / MARKER).write_text(json.dumps({
-            "tool": TOOL, "command": self.command,
-            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-            "files": files}, indent=1) + "\n")
-
     def __enter__(self) -> "ResultFolder":
         return self
 
@@ -298,10 +212,32 @@ class ResultFolder:
 
 def _free_name(path: Path) -> Path:
     candidate, n = path, 1
-    while candidate.exists() or candidate.is_symlink():
+    while os.path.lexists(candidate):
         n += 1
         candidate = path.with_name(f"{path.name}{n}")
     return candidate
+
+
+def _listed(names: list[str]) -> str:
+    return ", ".join(names[:5]) + (f" and {len(names) - 5} more" if len(names) > 5 else "")
+
+
+def refusal(folder: Path) -> str | None:
+    """Why ``folder`` (an existing folder) may not be replaced by a result, or ``None`` if it may."""
+    unknown, changed = foreign_files(folder)
+    if not unknown and not changed:
+        return None
+    said = []
+    if marker_is_foreign(folder):
+        said.append(f"its {MARKER} does not prove it a result of this tool (it names another folder, was edited, "
+                    f"or is of an earlier version)")
+        unknown = [n for n in unknown if n != MARKER]
+    if unknown:
+        said.append(f"holds files this tool did not write ({_listed(unknown)})")
+    if changed:
+        said.append(f"holds files changed since this tool wrote them ({_listed(changed)})")
+    return ("; ".join(said) + "; it replaces only an unchanged earlier result of its own: give a new or empty "
+            "folder, or move those files away (or the whole folder, to keep it)")
 
 
 def check_target(target: Path, option: str = "--out") -> Path:
@@ -318,10 +254,25 @@ def check_target(target: Path, option: str = "--out") -> Path:
     ------
     ScenarioError
         Located at ``option``: a symbolic link, a file, the current folder or one holding it, the
-        root, or a folder with files this tool did not write.
+        root, a name too long for the file system, or a folder with files this tool did not write
+        or that changed since it wrote them.
     """
     shown = Path(target)
-    target = Path(os.path.abspath(target))
+    try:
+        return _checked_target(shown, option)
+    except OSError as e:
+        raise _problem(option, shown, f"cannot be used: {e.strerror or e}") from None
+
+
+def _checked_target(shown: Path, option: str) -> Path:
+    target = Path(os.path.abspath(shown))
+    if target.parent == target:
+        raise _problem(option, shown, "is the root folder; name a folder for the results")
+    longest = _name_max(target.parent)
+    if len(os.fsencode(target.name)) + WORK_SUFFIX_BYTES > longest:
+        raise _problem(option, shown, f"has a name of {len(os.fsencode(target.name))} bytes; the file system takes "
+                                      f"{longest}, and this tool writes .NAME.incomplete-PID beside it: at most "
+                                      f"{longest - WORK_SUFFIX_BYTES} bytes")
     if target.is_symlink():
         raise _problem(option, shown, "is a symbolic link; give the folder itself")
     if target.exists() and not target.is_dir():
@@ -331,16 +282,21 @@ def check_target(target: Path, option: str = "--out") -> Path:
     if target == cwd or target in cwd.parents:
         raise _problem(option, shown, "is the folder you are in (or holds it); name a folder for the results, "
                                       "e.g. --out results/NAME")
-    if target.parent == target:
-        raise _problem(option, shown, "is the root folder; name a folder for the results")
     if target.is_dir():
-        foreign = foreign_files(target)
-        if foreign:
-            listed = ", ".join(foreign[:5]) + (f" and {len(foreign) - 5} more" if len(foreign) > 5 else "")
-            raise _problem(option, shown, f"holds files this tool did not write ({listed}); it replaces only a "
-                                          f"folder holding an earlier result of its own: give a new or empty "
-                                          f"folder, or move those files away")
+        why = refusal(target)
+        if why:
+            raise _problem(option, shown, why)
     return target
+
+
+def _name_max(folder: Path) -> int:
+    """The longest file name the file system at (or above) ``folder`` takes, in bytes (255 where unknown)."""
+    for candidate in (folder, *folder.parents):
+        try:
+            return os.pathconf(candidate, "PC_NAME_MAX")
+        except (OSError, ValueError):
+            continue
+    return 255
 
 
 def claim(target: Path, command: str, option: str = "--out") -> ResultFolder:
@@ -366,28 +322,33 @@ def claim(target: Path, command: str, option: str = "--out") -> ResultFolder:
     shown = Path(target)
     target = check_target(target, option)
     created = []
+
+    def undo():
+        for folder in reversed(created):
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+
     for parent in reversed(target.parents):
         if not parent.exists():
             try:
                 parent.mkdir()
             except OSError as e:
-                for folder in reversed(created):
-                    with contextlib.suppress(OSError):
-                        folder.rmdir()
+                undo()
                 raise _problem(option, shown, f"cannot create the folder {parent}: {e.strerror or e}") from None
             created.append(parent)
     remove_leftovers(target)
     work = target.with_name(f".{target.name}.incomplete-{os.getpid()}")
+    if os.path.lexists(work):
+        if trusted_marker(work) is None:  # a folder named like ours, not ours: leave it
+            undo()
+            raise _problem(option, shown, f"{work} exists and is not this tool's work folder; move it away")
+        shutil.rmtree(work)  # this process's own, of an earlier claim
     try:
-        if work.exists():
-            shutil.rmtree(work)
         work.mkdir()
-        (work / MARKER).write_text(json.dumps({"tool": TOOL, "command": command, "incomplete": True}) + "\n")
+        write_marker(work, command, incomplete=True)
     except OSError as e:
         shutil.rmtree(work, ignore_errors=True)
-        for folder in reversed(created):
-            with contextlib.suppress(OSError):
-                folder.rmdir()
+        undo()
         raise _problem(option, shown, f"cannot write into {target.parent}: {e.strerror or e}") from None
     return ResultFolder(target, command, work, created)
 
@@ -413,25 +374,3 @@ def subfolder(path: Path) -> Iterator[Path]:
     if path.exists():
         shutil.rmtree(path)
     work.rename(path)
-
-
-def temporary_folder(purpose: str) -> Path:
-    """A new folder ``servo-line-PID-PURPOSE-...`` (``purpose``: ``"fmus"``) in the system's temporary
-    directory, named after this process so that :func:`remove_stale_temporary` can tell when it is left over."""
-    return Path(tempfile.mkdtemp(prefix=f"{TEMPORARY_PREFIX}{os.getpid()}-{purpose}-"))
-
-
-def remove_stale_temporary() -> list[Path]:
-    """Remove the temporary folders of processes that no longer run; return them."""
-    removed = []
-    root = Path(tempfile.gettempdir())
-    try:
-        entries = list(root.iterdir())
-    except OSError:
-        return removed
-    for entry in entries:
-        m = _TEMPORARY.match(entry.name)
-        if m and not alive(int(m["pid"])) and entry.is_dir() and not entry.is_symlink():
-            shutil.rmtree(entry, ignore_errors=True)
-            removed.append(entry)
-    return removed

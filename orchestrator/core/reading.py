@@ -14,6 +14,8 @@ What the scenario, sweep and comparison files share (:mod:`orchestrator.core.sch
 from __future__ import annotations
 
 import difflib
+import os
+import stat
 from pathlib import Path
 
 import yaml
@@ -42,6 +44,22 @@ class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
 
     duplicates: list
     path: list
+    failed_at: str = ""
+    """The key path of a value its tag could not take."""
+
+
+def _construct(loader: _Loader, node: yaml.Node):
+    """``node``'s value; a value its tag cannot take (``!!float 100 lb``, ``!!int 4.5``) is a YAML
+    error at the node's line, not a Python exception."""
+    try:
+        return loader.construct_object(node, deep=True)
+    except (ValueError, TypeError, OverflowError, ArithmeticError) as e:
+        tag = node.tag.replace("tag:yaml.org,2002:", "!!")
+        shown = node.value if isinstance(node, yaml.ScalarNode) else "this value"
+        loader.failed_at = ".".join(loader.path).replace(".[", "[")
+        raise yaml.constructor.ConstructorError(None, None, f"{shown!r} is not a value of the tag {tag} "
+                                                            f"({str(e)[:80]}); write the value without the tag",
+                                                node.start_mark) from None
 
 
 def _mapping(loader: _Loader, node: yaml.MappingNode) -> _Mapping:
@@ -49,14 +67,14 @@ def _mapping(loader: _Loader, node: yaml.MappingNode) -> _Mapping:
     result = _Mapping()
     result.lines = {}
     for key_node, value_node in node.value:
-        key = loader.construct_object(key_node, deep=True)
+        key = _construct(loader, key_node)
         if isinstance(key, (dict, list)):
             raise yaml.constructor.ConstructorError(None, None, "a mapping key must be a plain value",
                                                     key_node.start_mark)
         if key in result:
             loader.duplicates.append((".".join(loader.path + [str(key)]), key, key_node.start_mark.line + 1))
         loader.path.append(str(key))
-        result[key] = loader.construct_object(value_node, deep=True)
+        result[key] = _construct(loader, value_node)
         loader.path.pop()
         result.lines[key] = key_node.start_mark.line + 1
     return result
@@ -66,7 +84,7 @@ def _sequence(loader: _Loader, node: yaml.SequenceNode) -> _Sequence:
     result = _Sequence()
     for i, item in enumerate(node.value):
         loader.path.append(f"[{i}]")
-        result.append(loader.construct_object(item, deep=True))
+        result.append(_construct(loader, item))
         loader.path.pop()
     result.lines = [item.start_mark.line + 1 for item in node.value]
     return result
@@ -135,7 +153,13 @@ def read_text(path: Path, what: str) -> str:
     """
     source = str(path)
     try:
-        with open(path, "rb") as f:
+        # Opened without blocking and checked before it is read: a FIFO or a device would hang or never end.
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+        with open(fd, "rb", closefd=True) as f:
+            kind = _kind(os.fstat(f.fileno()).st_mode)
+            if kind:
+                raise ScenarioError([Problem(Location(source, None, ""), f"is {kind}, not a file; give the {what} "
+                                                                         f"file itself")])
             data = f.read(MAX_FILE_BYTES + 1)
     except OSError as e:
         raise ScenarioError([Problem(Location(source, None, ""), f"cannot read the {what}: {e.strerror or e}")]) \
@@ -156,6 +180,16 @@ def read_text(path: Path, what: str) -> str:
         raise ScenarioError([Problem(Location(source, line, ""),
                                      f"not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start}); save the "
                                      f"{what} as UTF-8")]) from None
+
+
+def _kind(mode: int) -> str:
+    """What a file of ``mode`` is, if it is not a regular file (``"a FIFO"``), else ``""``."""
+    for test, kind in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return kind
+    return "" if stat.S_ISREG(mode) else "not a regular file"
 
 
 def _check_size(text: str, source: str) -> None:
@@ -268,9 +302,11 @@ def parse_yaml(text: str, source: str) -> tuple[object, list[Problem]]:
     loader.duplicates = []
     loader.path = []
     try:
-        data = loader.get_single_data()
+        node = loader.get_single_node()
+        data = _construct(loader, node) if node is not None else None
     except yaml.YAMLError as e:
-        raise ScenarioError([Problem(*_yaml_problem(e, text, source))]) from None
+        where, message = _yaml_problem(e, text, source)
+        raise ScenarioError([Problem(Location(where.source, where.line, loader.failed_at), message)]) from None
     finally:
         loader.dispose()
     problems = [Problem(Location(source, line, key_path.replace(".[", "[")), f"the key {key!r} appears more than once")

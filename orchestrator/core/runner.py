@@ -39,27 +39,41 @@ def default_fmu_dir() -> Path:
 
 
 def catalog(fmu_dir: Path | None = None, build: bool = True, say: Callable[[str], None] = print) -> Catalog:
-    """The component types in ``fmu_dir``, building the FMUs first if they are stale.
+    """The component types in ``fmu_dir``, building the FMUs first if they are stale and the folder
+    is the build's own.
+
+    Only the project's ``build/fmus`` and a folder ``build_fmus.py --dest`` made
+    (:func:`build_fmus.built_here`) are ever built into; any other folder (a user's FMUs) is read
+    as it is, and must exist and hold FMUs.
 
     Parameters
     ----------
     fmu_dir : Path, optional
         The folder of FMUs (default :func:`default_fmu_dir`).
     build : bool, optional
-        Build the FMUs into ``fmu_dir`` first if they are missing or older than the sources.
+        Build the FMUs into ``fmu_dir`` first if they are missing or older than the sources (only
+        into a folder of the build's own).
     say : callable, optional
         ``say(text)`` tells the user that the FMUs are being built.
 
     Returns
     -------
     Catalog
-    """
-    fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
-    if build:
-        import build_fmus
 
+    Raises
+    ------
+    ~orchestrator.core.errors.ScenarioError
+        Located at ``--fmu-dir`` (or ``$SERVO_FMU_DIR``): a folder that does not exist, is not a
+        folder, holds no FMUs, or holds an FMU that cannot be read.
+    """
+    import build_fmus
+
+    option = "--fmu-dir" if fmu_dir is not None or not os.environ.get(FMU_DIR_VARIABLE) else f"${FMU_DIR_VARIABLE}"
+    fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
+    own = Path(os.path.abspath(fmu_dir)) == build_fmus.DEFAULT_DEST or build_fmus.built_here(fmu_dir)
+    if build and own:
         build_fmus.ensure_built(fmu_dir, say)
-    return Catalog.from_folder(fmu_dir)
+    return Catalog.from_folder(fmu_dir, option)
 
 
 def load(path: str | Path, overrides: list[str] = (), fmu_dir: Path | None = None, build: bool = True,

@@ -44,6 +44,7 @@ from pathlib import Path
 import yaml
 
 from .errors import Location, Problem, ScenarioError
+from .output import name_problem
 from .reading import choices_text, line_of, parse_yaml, read_yaml, unknown_keys
 from .scenario import (DEFAULT_MAX_STEPS, SETTABLE_KEYS, Changes, ComponentSpec, ConnectionSpec, Plant, Scenario,
                        Value, change_parameter, value_text)
@@ -246,6 +247,9 @@ def _component(name, spec, line, r: _Reader) -> ComponentSpec | None:
     if not isinstance(name, str) or not name.isidentifier():
         r.problem(line, key_path, "an instance name must be an identifier (letters, digits, underscores)")
         return None
+    if (why := name_problem(name)) is not None:  # an identifier: only its length can be wrong
+        r.problem(line, f"components.{name[:40]}...", f"the instance name {why}")
+        return None
     if not isinstance(spec, dict):
         r.problem(line, key_path, "must be a mapping with 'type' and optional 'parameters'")
         return None
@@ -292,6 +296,11 @@ def _record(data, r: _Reader) -> tuple[Value, ...] | None:
     raw = data["record"]
     if not isinstance(raw, list) or not all(isinstance(ref, str) for ref in raw):
         r.problem(line_of(data, "record"), "record", "must be a list of 'instance.variable' names")
+        return None
+    if not raw:
+        r.problem(line_of(data, "record"), "record", "is empty, so nothing would be recorded: list the "
+                                                     "'instance.variable' names to record, or leave 'record' out "
+                                                     "to record every output")
         return None
     return tuple(Value(ref.strip(), r.at(line_of(raw, i), f"record[{i}]")) for i, ref in enumerate(raw))
 

@@ -220,7 +220,8 @@ def resolve(scenario: Scenario, catalog: Catalog) -> System:
         elif spec.type:
             problems.append(Problem(spec.type_where, f"unknown component type {spec.type!r}"
                                                      f"{suggest(spec.type, list(catalog.types))}; "
-                                                     f"types: {choices_text(sorted(catalog.types))}"))
+                                                     f"types in {catalog.folder}: "
+                                                     f"{choices_text(sorted(catalog.types))}"))
     broken: set[str] = set()
     links, port_uses = connections(scenario, types, problems, broken)
     for name, t in types.items():

@@ -28,8 +28,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import os
-import tempfile
 import uuid
 import zipfile
 from dataclasses import dataclass
@@ -37,7 +35,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..core.master import initialisation_order
-from ..core.output import TEMPORARY_PREFIX, TOOL
+from ..core.output import TOOL, temporary
 from .ssp import MARKER_NAME, checked_output, feedthrough_warnings, literal, resolved_parameters, write_atomically
 from ..core.system import System
 
@@ -146,8 +144,8 @@ def export_fmu(system: System, path: Path, say: Callable[[str], None] = print) -
     configuration = _container_configuration(system, step, parameters)
 
     def write(target: Path) -> None:
-        with tempfile.TemporaryDirectory(prefix=f"{TEMPORARY_PREFIX}{os.getpid()}-container-") as tmp:
-            made, unzipped = Path(tmp) / "made.fmu", Path(tmp) / "unzipped"
+        with temporary("container") as tmp:
+            made, unzipped = tmp / "made.fmu", tmp / "unzipped"
             unzipped.mkdir()  # create_container_fmu empties it first
             create_container_fmu(configuration, unzipped, made)
             # FMPy 0.3.32 zips its folder into a file inside that folder, so the FMU holds a stray
