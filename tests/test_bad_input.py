@@ -52,8 +52,15 @@ def scenario(tmp_path, name, text=None, data=None):
     return str(path)
 
 
+def fifo(tmp_path) -> str:
+    """A named pipe nobody writes to: reading it would block for ever."""
+    path = tmp_path / "fifo.yaml"
+    os.mkfifo(path)
+    return str(path)
+
+
 def cases(tmp_path):
-    """(name, argv, expected pattern) for each input class of issue 11."""
+    """(name, argv, expected pattern) for each input class of issues 11 and 19."""
     s = lambda name, text=None, data=None: scenario(tmp_path, name, text, data)  # noqa: E731
     out = str(tmp_path / "out")
     run = lambda path, *more: ["run", path, *more, "--out", out]  # noqa: E731
@@ -124,6 +131,30 @@ def cases(tmp_path):
         r"empty\.yaml:29 .*the value is empty"
     yield "control characters", ["validate", s("ctrl", data=STEP.replace("description: Open", "description: Op\x1ben").encode())], \
         r"ctrl\.yaml:9: not valid YAML: the character '\\x1b' is not allowed in YAML"
+    # issue 19
+    yield "a YAML tag its value does not fit", ["validate", s("tag", STEP.replace("length: 10 in", "length: !!float 10 in",
+                                                                                1))], \
+        r"tag\.yaml:29 components\.line_a\.parameters\.length: not valid YAML: '10 in' is not a value of the tag !!float"
+    yield "!!int 4.5", ["validate", s("tag2", STEP.replace("sections: 4", "sections: !!int 4.5", 1))], \
+        r"tag2\.yaml:\d+ components\.line_a\.parameters\.sections: not valid YAML: '4\.5' is not a value of the tag !!int"
+    yield "record: []", run(s("norecord", re.sub(r"^record: .*$", "record: []", STEP, flags=re.M))), \
+        r"norecord\.yaml:\d+ record: is empty, so nothing would be recorded"
+    yield "a FIFO as the scenario", ["validate", fifo(tmp_path)], r"fifo\.yaml: is a FIFO \(named pipe\), not a file"
+    yield "a device as the scenario", ["run", "/dev/zero", "--out", out], r"/dev/zero: is a character device, not a file"
+    yield "an --out name too long", ["run", str(SCENARIOS / "step_response.yaml"), "--out", str(tmp_path / ("o" * 300))], \
+        r"--out \S+: has a name of 300 bytes; the file system takes 255"
+    yield "--fmu-dir a file", ["validate", str(SCENARIOS / "step_response.yaml"), "--fmu-dir",
+                               str(SCENARIOS / "step_response.yaml")], r"--fmu-dir \S+: is not a folder"
+    yield "--fmu-dir /proc", ["validate", str(SCENARIOS / "step_response.yaml"), "--fmu-dir", "/proc"], \
+        r"--fmu-dir /proc: holds no FMUs"
+    yield "--fmu-dir below a file", ["list", "--fmu-dir", str(SCENARIOS / "step_response.yaml" / "x")], \
+        r"--fmu-dir \S+: does not exist"
+    yield "initial pressure -1e15 Pa", ["validate", str(SCENARIOS / "step_response.yaml"), "--set",
+                                        "line_a.initial_pressure=-1e15 Pa"], \
+        r"--set line_a\.initial_pressure=-1e15 Pa: line_a \(Line\) rejects initial_pressure = -1e\+15 Pa: must be >= -101325"
+    yield "supply pressure 1e15 Pa", ["validate", str(SCENARIOS / "step_response.yaml"), "--set",
+                                      "valve.supply_pressure=1e15"], \
+        r"--set valve\.supply_pressure=1e15: valve \(Servovalve\) rejects supply_pressure = 1e\+15 Pa: must be <= 1e\+09"
 
 
 def test_each_bad_input_is_located_in_bounded_time_and_memory(tmp_path, fmu_dir):
