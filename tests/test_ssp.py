@@ -45,7 +45,7 @@ def test_package_holds_the_system(packages):
         names = set(z.namelist())
         info = json.loads(z.read("export.json"))
     assert {"SystemStructure.ssd", "export.json", "resources/Line.fmu", "resources/Cylinder.fmu",
-            "resources/Servovalve.fmu", "resources/SignalSource.fmu"} == names
+            "resources/Servovalve.fmu", "resources/SignalSource.fmu", "resources/servo-line-export.json"} == names
     ssd = read_ssd(str(path))
     components = {c.name: c for c in ssd.system.elements}
     assert set(components) == {"signal", "valve", "line_a", "line_b", "cylinder"}

@@ -81,8 +81,8 @@ def test_case_labels_that_read_alike_get_folders_inside_the_result(tmp_path, cap
     """Labels that pass the check but become dots after the folder-name mapping stay inside."""
     scenario = a_scenario(tmp_path)
     comparison = tmp_path / "c.yaml"
-    comparison.write_text(f"variable: cylinder.v\nreference: 1 in/s\ncases:\n  ' .. ': {{scenario: s.yaml, set: "
-                          f"{{stop_time: 3 ms}}}}\n  '*..*': {{scenario: s.yaml, set: {{stop_time: 3 ms}}}}\n")
+    comparison.write_text("variable: cylinder.v\nreference: 1 in/s\ncases:\n  ' .. ': {scenario: s.yaml, set: "
+                          "{stop_time: 3 ms}}\n  '*..*': {scenario: s.yaml, set: {stop_time: 3 ms}}\n")
     assert scenario.exists()
     assert main("compare", comparison, "--out", tmp_path / "o") == 0, capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.yaml", "o", "s.yaml"]
@@ -274,3 +274,32 @@ def test_an_out_name_longer_than_the_file_system_takes_is_refused(tmp_path, caps
         err = refused(capsys, "run", STEP, *SHORT, "--out", tmp_path / ("o" * n))
         assert f"has a name of {n} bytes; the file system takes 255" in err, err
     assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize("command, suffix", [("export-ssp", ".ssp"), ("export-fmu", ".fmu")])
+def test_an_export_is_replaced_only_while_it_is_the_tools_own_and_unchanged(command, suffix, tmp_path, capsys,
+                                                                             fmu_dir):
+    """A look-alike (a user's archive with our marker's entry), a copy, and an export another
+    tool opened and saved are the user's."""
+    from orchestrator.exports.files import MARKER_NAME
+
+    ours = tmp_path / f"ours{suffix}"
+    assert main(command, STEP, "-o", ours) == 0
+    with zipfile.ZipFile(ours) as z:
+        marker = z.read(MARKER_NAME)
+    look_alike = tmp_path / f"look-alike{suffix}"
+    with zipfile.ZipFile(look_alike, "w") as z:
+        z.writestr("data.txt", "the user's")
+        z.writestr(MARKER_NAME, marker)
+    copy = tmp_path / f"copy{suffix}"
+    shutil.copy2(ours, copy)
+    edited = tmp_path / f"edited{suffix}"
+    shutil.copy2(ours, edited)
+    with zipfile.ZipFile(edited, "a") as z:
+        z.writestr("notes.txt", "added by another tool")
+    before = snapshot(tmp_path)
+    for path in (look_alike, copy, edited):
+        err = refused(capsys, command, STEP, "-o", path, within=10)
+        assert f"-o {path}: exists and was not written by this tool (or was changed since)" in err, err
+    assert snapshot(tmp_path) == before
+    assert main(command, STEP, "-o", ours) == 0  # its own, unchanged: replaced

@@ -24,20 +24,18 @@ delay on that path).
 
 from __future__ import annotations
 
-import glob
 import json
 import math
-import os
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 from xml.etree import ElementTree as ET
 
-from ..core.errors import Location, Problem, ScenarioError
 from ..core.master import prepare
-from ..core.output import TOOL, alive
+from ..core.output import TOOL
 from ..core.system import System
+from .files import checked_output, stamp, write_atomically
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -46,8 +44,6 @@ OSP = "http://opensimulationplatform.com/SSP/OSPAnnotations"
 NAMESPACES = {"ssd": SSD, "ssc": SSC, "ssv": SSV, "osp": OSP}
 SSD_NAME = "SystemStructure.ssd"
 INFO_NAME = "export.json"
-MARKER_NAME = "resources/servo-line-export.json"
-"""In an exported container FMU: says this tool wrote it (an SSP says so in its ``export.json``)."""
 
 # libcosim reads the SSD with a parser that matches these prefixes literally ("ssd:System").
 for _prefix, _uri in NAMESPACES.items():
@@ -197,72 +193,6 @@ def _units(root: ET.Element, system: System) -> None:
             ET.SubElement(element, _tag("ssc", "BaseUnit"), base)
 
 
-def written_here(path: Path) -> bool:
-    """Whether the file ``path`` is an export of this tool: an SSP whose ``export.json`` or an FMU
-    whose :data:`MARKER_NAME` says so (an SSP of an earlier version: its ``export.json``'s keys)."""
-    try:
-        with zipfile.ZipFile(path) as z:
-            names = set(z.namelist())
-            if MARKER_NAME in names:
-                return json.loads(z.read(MARKER_NAME)).get("tool") == TOOL
-            if INFO_NAME in names and SSD_NAME in names:
-                info = json.loads(z.read(INFO_NAME))
-                return info.get("tool") == TOOL or {"scenario", "step", "parameters"} <= set(info)
-    except (OSError, ValueError, zipfile.BadZipFile, AttributeError):
-        return False
-    return False
-
-
-def checked_output(path: Path, suffix: str, what: str) -> Path:
-    """``path`` for ``-o``, if it names a file ending in ``suffix`` that may be written: a new
-    one, or an earlier export of this tool (never a file it did not write)."""
-    path = Path(path)
-    where = Location("-o", None, str(path))
-    if path.suffix != suffix:
-        raise ScenarioError([Problem(where, f"{what}'s name must end in {suffix}")])
-    if path.is_symlink() or (path.exists() and not path.is_file()):
-        raise ScenarioError([Problem(where, "exists and is not a file")])
-    if path.exists() and not written_here(path):
-        raise ScenarioError([Problem(where, "exists and was not written by this tool, which replaces only its own "
-                                            "exports: give another name, or move that file away")])
-    try:
-        remove_stale_partials(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        _partial(path).touch()
-        _partial(path).unlink()
-    except OSError as e:
-        raise ScenarioError([Problem(where, f"cannot write into {path.parent}: {e.strerror or e}")]) from None
-    return path
-
-
-def _partial(path: Path) -> Path:
-    return path.with_name(f".{path.name}.partial-{os.getpid()}")
-
-
-def remove_stale_partials(path: Path) -> None:
-    """Remove what killed exports to ``path`` left beside it."""
-    for entry in path.parent.glob(f".{glob.escape(path.name)}.partial-*"):
-        pid = entry.name.rpartition("-")[2]
-        if pid.isdigit() and not alive(int(pid)) and entry.is_file():
-            entry.unlink(missing_ok=True)
-
-
-def write_atomically(path: Path, write: Callable[[Path], None]) -> None:
-    """``write`` a file beside ``path``, then put it in its place: a failed export leaves no file
-    that looks finished and keeps an earlier one."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = _partial(path)
-    try:
-        write(partial)
-        partial.replace(path)
-    except OSError as e:
-        partial.unlink(missing_ok=True)
-        raise ScenarioError([Problem(Location("-o", None, str(path)), f"cannot write it: {e.strerror or e}")])
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        raise
-
-
 def export_ssp(system: System, path: Path, say: Callable[[str], None] = print) -> Exported:
     """Write ``system`` as the SSP package ``path`` (see the module docstring)."""
     path = checked_output(path, ".ssp", "the package")
@@ -281,6 +211,7 @@ def export_ssp(system: System, path: Path, say: Callable[[str], None] = print) -
             z.writestr(INFO_NAME, json.dumps(info, indent=2) + "\n")
             for fmu in sorted({inst.type.fmu for inst in system.instances.values()}):
                 z.write(fmu, f"resources/{fmu.name}")
+            stamp(z, target)
 
     write_atomically(path, write)
     for warning in warnings:

@@ -26,7 +26,6 @@ warning, as for SSP (:mod:`orchestrator.exports.ssp`).
 from __future__ import annotations
 
 import copy
-import json
 import math
 import uuid
 import zipfile
@@ -35,9 +34,10 @@ from pathlib import Path
 from typing import Callable
 
 from ..core.master import initialisation_order
-from ..core.output import TOOL, temporary
-from .ssp import MARKER_NAME, checked_output, feedthrough_warnings, literal, resolved_parameters, write_atomically
+from ..core.output import temporary
 from ..core.system import System
+from .files import checked_output, stamp, write_atomically
+from .ssp import feedthrough_warnings, literal, resolved_parameters
 
 _CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}
 """FMI 2 type -> the container's name for it (connections)."""
@@ -154,7 +154,7 @@ def export_fmu(system: System, path: Path, say: Callable[[str], None] = print) -
                 for item in source.infolist():
                     if item.filename != "Container.zip":
                         written.writestr(item, source.read(item))
-                written.writestr(MARKER_NAME, json.dumps({"tool": TOOL, "scenario": str(system.scenario.path)}) + "\n")
+                stamp(written, target)
 
     write_atomically(path, write)
     for warning in warnings:
