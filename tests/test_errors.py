@@ -33,7 +33,7 @@ BAD_CASES = {
     # name: (edit of the seed scenario, expected regular expression, text on the reported line)
     "unknown type": (("type: Cylinder", "type: Cilinder"),
                      r"components\.cylinder\.type: unknown component type 'Cilinder' \(did you mean 'Cylinder'\?\); "
-                     r"types: Cylinder, FlowSource, Line", "type: Cilinder"),
+                     r"types in \S+: Cylinder, FlowSource, Line", "type: Cilinder"),
     "unknown instance": (("[line_b.b, valve.B]", "[line_b.b, valv.B]"),
                          r"connections\[4\]: 'valv\.B': no component 'valv' in the scenario \(did you mean 'valve'\?\)",
                          "valv.B"),

@@ -53,16 +53,29 @@ def _construct(loader: _Loader, node: yaml.Node):
     error at the node's line, not a Python exception."""
     try:
         return loader.construct_object(node, deep=True)
-    except (ValueError, TypeError, OverflowError, ArithmeticError) as e:
+    except yaml.YAMLError:
+        loader.failed_at = loader.failed_at or ".".join(loader.path).replace(".[", "[")
+        raise
+    except (ValueError, TypeError, OverflowError, ArithmeticError, AttributeError, LookupError):
         tag = node.tag.replace("tag:yaml.org,2002:", "!!")
         shown = node.value if isinstance(node, yaml.ScalarNode) else "this value"
         loader.failed_at = ".".join(loader.path).replace(".[", "[")
-        raise yaml.constructor.ConstructorError(None, None, f"{shown!r} is not a value of the tag {tag} "
-                                                            f"({str(e)[:80]}); write the value without the tag",
+        raise yaml.constructor.ConstructorError(None, None, f"{shown!r} is not a value of the tag {tag}; write "
+                                                            f"the value without the tag",
                                                 node.start_mark) from None
 
 
+def _expect(loader: _Loader, node: yaml.Node, kind: type, what: str) -> None:
+    """Refuse a node of another kind under a collection's tag (``!!seq 5``), at its line."""
+    if not isinstance(node, kind):
+        loader.failed_at = ".".join(loader.path).replace(".[", "[")
+        raise yaml.constructor.ConstructorError(None, None, f"the tag {node.tag.replace('tag:yaml.org,2002:', '!!')} "
+                                                            f"needs {what}; write the value without the tag",
+                                                node.start_mark)
+
+
 def _mapping(loader: _Loader, node: yaml.MappingNode) -> _Mapping:
+    _expect(loader, node, yaml.MappingNode, "a mapping")
     loader.flatten_mapping(node)
     result = _Mapping()
     result.lines = {}
@@ -81,6 +94,7 @@ def _mapping(loader: _Loader, node: yaml.MappingNode) -> _Mapping:
 
 
 def _sequence(loader: _Loader, node: yaml.SequenceNode) -> _Sequence:
+    _expect(loader, node, yaml.SequenceNode, "a list")
     result = _Sequence()
     for i, item in enumerate(node.value):
         loader.path.append(f"[{i}]")
