@@ -148,7 +148,7 @@ def cases(tmp_path):
     yield "--fmu-dir /proc", ["validate", str(SCENARIOS / "step_response.yaml"), "--fmu-dir", "/proc"], \
         r"--fmu-dir /proc: holds no FMUs"
     yield "--fmu-dir below a file", ["list", "--fmu-dir", str(SCENARIOS / "step_response.yaml" / "x")], \
-        r"--fmu-dir \S+: does not exist"
+        r"--fmu-dir \S+: cannot build the FMUs there: Not a directory"
     yield "initial pressure -1e15 Pa", ["validate", str(SCENARIOS / "step_response.yaml"), "--set",
                                         "line_a.initial_pressure=-1e15 Pa"], \
         r"--set line_a\.initial_pressure=-1e15 Pa: line_a \(Line\) rejects initial_pressure = -1e\+15 Pa: must be >= -101325"

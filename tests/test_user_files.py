@@ -138,16 +138,21 @@ def test_the_fmu_folder_variable_is_read_only_too(users_fmus, tmp_path, capsys, 
 
 
 @pytest.mark.parametrize("where, said", [
-    ("/", "holds no FMUs"), ("/proc", "holds no FMUs"), ("/sys/servo-line-nothing", "does not exist"),
-    ("FILE", "is not a folder"), ("FILE/x", "does not exist"), ("MISSING", "does not exist"),
+    ("/", "holds no FMUs"), ("/proc", "holds no FMUs"), ("EMPTY", "holds no FMUs"), ("FILE", "is not a folder"),
+    ("/sys/servo-line-nothing", "cannot build the FMUs there: Operation not permitted"),
+    ("/proc/servo-line-nothing", "cannot build the FMUs there: No such file or directory"),
+    ("FILE/x", "cannot build the FMUs there: Not a directory"),
 ])
 def test_an_fmu_folder_that_is_none_is_a_located_error(where, said, tmp_path, capsys, fmu_dir):
+    """A folder that does not exist yet is built into (created); every other kind that is not a
+    folder of FMUs is refused, and nothing is written."""
     (tmp_path / "FILE").write_text("a user's file")
-    folder = where.replace("FILE", str(tmp_path / "FILE")).replace("MISSING", str(tmp_path / "missing"))
+    (tmp_path / "EMPTY").mkdir()
+    folder = where.replace("FILE", str(tmp_path / "FILE")).replace("EMPTY", str(tmp_path / "EMPTY"))
     root_before = sorted(os.listdir("/"))
     before = snapshot(tmp_path)
     err = refused(capsys, "validate", STEP, "--fmu-dir", folder)
-    assert f"--fmu-dir {folder}: {said}" in err and "python build_fmus.py --dest DIR" in err, err
+    assert f"--fmu-dir {folder}: {said}" in err, err
     assert snapshot(tmp_path) == before and sorted(os.listdir("/")) == root_before
 
 

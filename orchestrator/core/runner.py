@@ -16,6 +16,7 @@ from typing import Callable
 
 from .backend import Backend
 from .catalog import Catalog
+from .errors import Location, Problem, ScenarioError
 from .master import Prepared, Result, prepare, run
 from .schema import load_scenario, scenario_from_mapping, scenario_from_text
 from .system import System, resolve
@@ -42,9 +43,9 @@ def catalog(fmu_dir: Path | None = None, build: bool = True, say: Callable[[str]
     """The component types in ``fmu_dir``, building the FMUs first if they are stale and the folder
     is the build's own.
 
-    Only the project's ``build/fmus`` and a folder ``build_fmus.py --dest`` made
-    (:func:`build_fmus.built_here`) are ever built into; any other folder (a user's FMUs) is read
-    as it is, and must exist and hold FMUs.
+    Only the project's ``build/fmus``, a folder that does not exist yet (it is created) and a
+    folder a build made (:func:`build_fmus.built_here`) are ever built into; any other folder (a
+    user's FMUs, an empty folder) is read as it is, and must hold FMUs.
 
     Parameters
     ----------
@@ -63,16 +64,21 @@ def catalog(fmu_dir: Path | None = None, build: bool = True, say: Callable[[str]
     Raises
     ------
     ~orchestrator.core.errors.ScenarioError
-        Located at ``--fmu-dir`` (or ``$SERVO_FMU_DIR``): a folder that does not exist, is not a
+        Located at ``--fmu-dir`` (or ``$SERVO_FMU_DIR``): a folder that cannot be created, is not a
         folder, holds no FMUs, or holds an FMU that cannot be read.
     """
     import build_fmus
 
     option = "--fmu-dir" if fmu_dir is not None or not os.environ.get(FMU_DIR_VARIABLE) else f"${FMU_DIR_VARIABLE}"
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
-    own = Path(os.path.abspath(fmu_dir)) == build_fmus.DEFAULT_DEST or build_fmus.built_here(fmu_dir)
+    own = (Path(os.path.abspath(fmu_dir)) == build_fmus.DEFAULT_DEST or not os.path.lexists(fmu_dir)
+           or build_fmus.built_here(fmu_dir))
     if build and own:
-        build_fmus.ensure_built(fmu_dir, say)
+        try:
+            build_fmus.ensure_built(fmu_dir, say)
+        except OSError as e:
+            raise ScenarioError([Problem(Location(option, None, str(fmu_dir)), f"cannot build the FMUs there: "
+                                                                               f"{e.strerror or e}")]) from None
     return Catalog.from_folder(fmu_dir, option)
 
 
