@@ -6,8 +6,10 @@
 - ``run.json``: the scenario, every instance's parameters as set (SI), the step, each line's
   sections and wave-speed deviation, the recording interval, the number of steps, the warnings,
   the wall time and package versions.
-- ``plot.png``: the recorded variables, one panel per quantity, in engineering units; pressures
-  are gauge (0 = atmospheric); the title says the resolved parameters, ``--set`` included.
+- ``plot.png``: the recorded variables, one row of panels per quantity, in engineering units;
+  pressures are gauge (0 = atmospheric); the whole run on the left and, where the signals change
+  in much less than the run, that window on the right (:func:`figure`); the title says the
+  resolved parameters, ``--set`` included.
 
 The folder is claimed and put in place by :mod:`orchestrator.core.output`, so a failed run never
 leaves a folder that looks finished and never touches what it did not write.
@@ -22,6 +24,9 @@ from importlib import metadata
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+
+from .figures import DPI, active_window, chattering, legend_above, line_style, time_axis
 from .master import Prepared, Result
 from .recording import write_csv as _write_csv
 
@@ -34,7 +39,7 @@ DISPLAY_UNITS = {
     "m3": ("cm3", 1e6),
 }
 QUANTITIES = {"A": "current", "Pa": "pressure, gauge", "m": "position", "m/s": "velocity", "m3/s": "flow",
-              "N": "force", "m3": "volume"}
+              "N": "force", "m3": "volume", "m/s^2": "acceleration", "(m/s)/s": "acceleration"}
 PACKAGES = ("fmpy", "pythonfmu", "numpy", "scipy", "matplotlib", "pint", "PyYAML", "tqdm")
 TITLE_CHARACTERS = 110
 """A title line is cut at this many characters (a description may be long)."""
@@ -240,7 +245,7 @@ def title(system, what: str = "", sections: dict[str, int] | None = None) -> str
 
 
 def plot(path: Path, result: Result, title_text: str) -> None:
-    """One panel per unit, engineering display units, time in ms for short runs.
+    """Write ``plot.png``: :func:`figure` as a PNG.
 
     Parameters
     ----------
@@ -252,26 +257,79 @@ def plot(path: Path, result: Result, title_text: str) -> None:
         The figure's title (:func:`title`).
     """
     plt = pyplot()
+    fig = figure(result, title_text)
+    fig.savefig(path, dpi=DPI, bbox_inches="tight")
+    plt.close(fig)
 
+
+def figure(result: Result, title_text: str):
+    """The run's figure: one row of panels per unit, in engineering display units, the whole run
+    on the left and, where the signals change in much less than the run
+    (:func:`~orchestrator.core.figures.active_window`), that detail on the right, shaded on the left.
+
+    Each trace of a panel has its own colour, dash and width (the later thinner and on top), a
+    chattering one is thin and beneath; the legends are inside the detail's (else the run's) panels.
+
+    Parameters
+    ----------
+    result : Result
+        The record (for a streamed run, the plot's copy: every row, or an envelope).
+    title_text : str
+        The figure's title (:func:`title`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Open: the caller saves and closes it.
+    """
+    plt = pyplot()
     groups: dict[str, list[int]] = {}
     for j, unit in enumerate(result.units[1:], start=1):
         groups.setdefault(unit, []).append(j)
     t = result.time
-    t_scale, t_unit = (1e3, "ms") if len(t) and t[-1] - t[0] <= 1.0 else (1.0, "s")
-    fig, axes = plt.subplots(len(groups), 1, sharex=True, figsize=(10, 2.3 * len(groups) + 1.0), squeeze=False)
-    for ax, (unit, cols) in zip(axes[:, 0], groups.items()):
-        shown, scale = display(unit)
-        for j in cols:
-            ax.plot(t * t_scale, result.data[:, j] * scale, label=result.columns[j], linewidth=1.1)
-        quantity = QUANTITIES.get(unit, "value")
-        ax.set_ylabel(f"{quantity} [{shown}]" if shown not in ("", "1") else quantity)
-        ax.grid(True, alpha=0.3)
-        ax.legend(**LEGEND_OUTSIDE)
-    axes[-1, 0].set_xlabel(f"time [{t_unit}]")
+    window = active_window(t, result.data[:, 1:]) if len(t) else None
+    spans = [(t[0], t[-1]) if len(t) else (0.0, 0.0)] + ([window] if window else [])
+    fig, axes = plt.subplots(len(groups), len(spans), sharex="col", squeeze=False, dpi=DPI,
+                             figsize=(13.0 if window else 10.0, 2.4 * len(groups) + 1.2),
+                             gridspec_kw={"width_ratios": [1.0, 2.2][:len(spans)]})
+    busy = {j: chattering(result.data[:, j]) for cols in groups.values() for j in cols}
+    for c, (lo, hi) in enumerate(spans):
+        ts, tu = time_axis(hi - lo)
+        rows = slice(max(int(np.searchsorted(t, lo)) - 1, 0), int(np.searchsorted(t, hi, "right")) + 1)
+        for ax, (unit, cols) in zip(axes[:, c], groups.items()):
+            _panel(ax, t[rows] * ts, result, rows, cols, unit, busy)
+            if c:
+                ax.set_xlim(lo * ts, hi * ts)
+                ax.ticklabel_format(axis="x", useOffset=False)
+            elif window:
+                ax.axvspan(window[0] * ts, window[1] * ts, color="0.88", linewidth=0, zorder=0)
+        axes[-1, c].set_xlabel(f"time [{tu}]")
+    _column_titles(axes[0], result, window)
     fig.suptitle(title_text, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    legend_above(fig, axes[:, -1])
+    return fig
+
+
+def _panel(ax, t, result: Result, rows: slice, cols: list[int], unit: str, busy: dict[int, bool]) -> None:
+    shown, scale = display(unit)
+    for k, j in enumerate(cols):
+        ax.plot(t, result.data[rows, j] * scale, label=result.columns[j], **line_style(k, busy[j]))
+    ax.set_ylabel(f"{QUANTITIES.get(unit, 'value')} [{shown or '1'}]", fontsize=9)
+    ax.grid(True, alpha=0.3)
+
+
+def _column_titles(top, result: Result, window: tuple[float, float] | None) -> None:
+    whole = "whole run"
+    if result.rows > len(result.data):
+        whole += f" ({result.rows:,} rows: each bucket's minimum and maximum)"
+    if window:
+        ts, tu = time_axis(window[1] - window[0])
+        top[0].set_title(whole, fontsize=8.5)
+        top[1].set_title(f"where the signals change: {window[0] * ts:.4g} to {window[1] * ts:.4g} {tu} "
+                         f"(shaded on the left)", fontsize=8.5)
+    elif whole != "whole run":
+        top[0].set_title(whole, fontsize=8.5)
 
 
 def write_run(folder: Path, prepared: Prepared, result: Result, backend: str,
