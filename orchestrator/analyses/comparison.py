@@ -33,7 +33,8 @@ import numpy as np
 from ..core.errors import Location, Problem, ScenarioError
 from ..core.output import name_problem
 from ..core.reading import line_of, read_yaml, unknown_keys
-from ..core.results import LEGEND_OUTSIDE, display, pyplot, write_run
+from ..core.figures import DPI, band, chattering, legend_above, line_style, time_axis
+from ..core.results import display, pyplot, write_run
 from ..core.schema import Value, value_text
 from . import INPUT, OUTPUT
 from . import control_design as control, response
@@ -240,36 +241,87 @@ def _folder(label: str) -> str:
 
 
 def _plot(path: Path, comparison: Comparison, curves, rows: list[dict], unit: str) -> None:
+    """Write ``compare.png`` (:func:`_figure`; ``rows``, the metrics, are not drawn)."""
+    plt = pyplot()
+    fig = _figure(comparison, curves, unit)
+    fig.savefig(path, dpi=DPI, bbox_inches="tight")
+    plt.close(fig)
+
+
+def _figure(comparison: Comparison, curves, unit: str):
+    """The response (above) and the current (below) of every case against time.
+
+    Each case has its own colour and dash in both panels. A chattering trace (a VSS current,
+    :func:`~orchestrator.core.figures.chattering`) is drawn as its band, minimum to maximum, with
+    its mean, beneath the other cases' lines; a trace several cases share is drawn once, labelled
+    with them all; each distinct reference once, dashed grey, on top. The caller closes the figure.
+    """
     plt = pyplot()
     shown, scale = display(unit)
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 6.4), gridspec_kw={"height_ratios": [3, 2]})
-    t_end = max(c[0][-1] for c in curves.values())
-    ts, tu = (1e3, "ms") if t_end <= 1.0 else (1.0, "s")
-    drawn: list[tuple[np.ndarray, np.ndarray]] = []
-    for label, (t, r, *_) in curves.items():  # each distinct reference once
-        if not any(np.allclose(np.interp(t, td, rd), r, rtol=1e-9, atol=0.0) for td, rd in drawn):
-            axes[0].plot(t * ts, r * scale, "--", color=str(0.2 + 0.25 * min(len(drawn), 2)), linewidth=1,
-                         label="reference" if not drawn else f"reference ({label})", zorder=3 + len(curves))
-            drawn.append((t, r))
-    # The busiest traces (a chattering VSS current) go underneath and a little transparent, the
-    # smooth ones on top, so that none hides another; the legend keeps the file's order.
-    busy = {row["case"]: row["chattering"] or 0.0 for row in rows}
-    rank = {label: k for k, label in enumerate(sorted(curves, key=lambda lb: -busy[lb]))}
-    noisy = max(busy.values()) if busy else 0.0
-    for label, (t, r, y, u, *_) in curves.items():
-        style = {"zorder": 2 + rank[label], "alpha": 0.55 if busy[label] > 0.5 * noisy > 0 and len(curves) > 1 else 1.0}
-        axes[0].plot(t * ts, y * scale, linewidth=1.1, label=label, **style)
-        axes[1].plot(t * ts, u * 1e3, linewidth=0.9, label=label, **style)
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(10, 7), dpi=DPI, gridspec_kw={"height_ratios": [3, 2]})
+    ts, tu = time_axis(max(c[0][-1] - c[0][0] for c in curves.values()))
+    _references(axes[0], curves, ts, scale)
+    place = {label: k for k, label in enumerate(curves)}
+    for ax, which, factor in ((axes[0], 2, scale), (axes[1], 3, 1e3)):
+        for labels, t, v in _distinct([(label, c[0], c[which]) for label, c in curves.items()]):
+            _trace(ax, t * ts, v * factor, _joined(labels, len(curves)), place[labels[0]])
     axes[0].set_ylabel(f"{comparison.variable} [{shown}]")
     axes[1].set_ylabel(f"{comparison.current} [mA]")
     axes[1].set_xlabel(f"time [{tu}]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
-        ax.legend(**LEGEND_OUTSIDE)
     fig.suptitle(comparison.description or comparison.path.stem, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    legend_above(fig, axes)
+    return fig
+
+
+def _references(ax, curves, ts: float, scale: float) -> None:
+    """Each distinct reference once, dashed, above every case."""
+    drawn: list[tuple[np.ndarray, np.ndarray]] = []
+    for label, (t, r, *_) in curves.items():
+        if not any(np.allclose(np.interp(t, td, rd), r, rtol=1e-9, atol=0.0) for td, rd in drawn):
+            ax.plot(t * ts, r * scale, "--", color=str(0.2 + 0.25 * min(len(drawn), 2)), linewidth=1,
+                    label="reference" if not drawn else f"reference ({label})", zorder=10)
+            drawn.append((t, r))
+
+
+def _distinct(traces: list[tuple[str, np.ndarray, np.ndarray]]) -> list[tuple[list[str], np.ndarray, np.ndarray]]:
+    """``(labels, t, v)`` per distinct trace: the cases whose traces are the same, together."""
+    groups: list[tuple[list[str], np.ndarray, np.ndarray]] = []
+    for label, t, v in traces:
+        same = next((g for g in groups if _same(g[1], g[2], t, v)), None)
+        if same is None:
+            groups.append(([label], t, v))
+        else:
+            same[0].append(label)
+    return groups
+
+
+def _same(t1: np.ndarray, v1: np.ndarray, t2: np.ndarray, v2: np.ndarray) -> bool:
+    """Whether two traces end together (within a step) and agree to 1e-9 at the first one's times
+    (the same 5 mA at different steps too)."""
+    step = float(np.max(np.diff(t2), initial=0.0))
+    tol = 1e-9 * float(np.max(np.abs(v2), initial=0.0))
+    return abs(t1[-1] - t2[-1]) <= step and bool(np.allclose(np.interp(t1, t2, v2), v1, rtol=1e-9, atol=tol))
+
+
+def _joined(labels: list[str], cases: int) -> str:
+    if len(labels) == 1:
+        return labels[0]
+    return "every case (the same)" if len(labels) == cases else f"{', '.join(labels)} (the same)"
+
+
+def _trace(ax, t: np.ndarray, v: np.ndarray, label: str, k: int) -> None:
+    """A case's trace in the ``k``-th style: a line; a chattering trace's band and mean, beneath."""
+    style = line_style(k)
+    if not chattering(v):
+        ax.plot(t, v, label=label, **style)
+        return
+    low, high, mean, chatters = band(v)
+    ax.fill_between(t, low, high, where=chatters, color=style["color"], alpha=0.3, linewidth=0, zorder=1,
+                    label=f"{label}: chattering, min to max")
+    ax.plot(t, mean, color=style["color"], linewidth=1.0, zorder=2, label=f"{label} (mean where it chatters)")
 
 
 def table(rows: list[dict], unit: str) -> str:
