@@ -7,7 +7,12 @@ pulse: an integrating system) is first corrected as in Appendix I: with
 ``K = y(T) / integral(u)``, ``y_c(t) = y(t) - K integral_0^t u``, and ``G = Y_c/U + K/(jw)``.
 The response is trusted only where the input's spectrum is strong enough to divide by, by
 default within 20 dB of ``|U(0)|`` (a trapezoid's spectrum has zeros; the thesis saw noise
-there). Resonances are the peaks of ``|G|`` (of ``|jw G|`` for an integrating system) in that
+there), and only up to the first zero of the input's spectrum, also one that falls between two
+grid points (its phase jumps there by about pi: with a band of 40 dB and the grid up to the
+Nyquist frequency, the 10-inch pulse test's band passed the trapezoid's zero at 250 Hz and found
+resonances at 251 and 327 Hz that are the zero's). :data:`BAND_DB_RANGE` bounds the band: below
+3 dB it is narrower than the input's half-power bandwidth, above 40 dB the division by the input
+amplifies the record's errors more than a hundredfold. Resonances are the peaks of ``|G|`` (of ``|jw G|`` for an integrating system) in that
 band; for each, the half-power frequencies ``f1 < f_r < f2`` give the damping exactly for a
 second-order system: with ``q = (f2^2 - f1^2)/(f1^2 + f2^2)``,
 ``zeta = sqrt((1 - 1/sqrt(1 + q^2))/2)`` and ``f_n^2 = (f1^2 + f2^2)/(2 (1 - 2 zeta^2))``.
@@ -30,7 +35,20 @@ units (the thesis worked in in/s and mA). ``P(0) = 1e6 I`` by default, a weak pr
 steps act as the exact projection and the estimate then averages the noise like least squares;
 the thesis's ``P(0) = I`` weighs the initial estimate as much as a few samples, which biases the
 result on a step response (whose excitation ends with its transient). A batch least-squares
-fit of the same model is the cross-check. The continuous form (eq 112-116) is the impulse-invariant one the thesis
+fit of the same model is the cross-check.
+
+Where ``P(0)`` is sound (:data:`P0_RANGE`, measured on the 10-inch pulse test, the 200-inch one
+at 20 mA and the 5 mA step test, sampled at 1 ms and at 0.2 ms, against the batch fit): from
+``1e3`` on the natural frequency and damping are within 1 % of it (at ``1e2`` the step test's
+damping is 6 % off, at the thesis's 1 from 50 to 120 %, at ``1e-3`` the estimate hardly leaves the
+initial one); up to ``1e14`` they are within 0.4 %, beyond that ``P`` loses its precision in the
+subtraction (at ``1e16`` the step test's estimate is NaN; ``inf`` leaves the initial estimate).
+With ``g = 0`` ``P(0)`` cancels out of the estimate: the update stops once ``phi'P phi`` has
+fallen to rounding noise relative to ``P(0)`` (``P`` is then singular), so that the estimate is the
+same from ``P(0) = 1e-100`` to ``1e100`` (:data:`EXACT_P0_RANGE`, where ``P(0)^2`` neither
+underflows nor overflows). The initial estimate's ``a1``, ``a2`` are at most
+:data:`MAX_INITIAL_A` in size: poles further than about 3 from the origin are no guess of a
+sampled physical system. The continuous form (eq 112-116) is the impulse-invariant one the thesis
 uses: poles ``p = ln(z)/h`` and residues scaled by ``1/h``.
 """
 
@@ -43,11 +61,22 @@ import numpy as np
 from scipy import signal
 
 HALF_POWER_DB = 10 * math.log10(2)
+BAND_DB_RANGE = (3.0, 40.0)
+"""[dB] the trusted band's depth below ``|U(0)|`` that the pulse test takes (module docstring)."""
+P0_RANGE = (1e3, 1e14)
+"""``P(0)`` of eq 77-78 (gain offset 1) where the estimate is sound (module docstring)."""
+EXACT_P0_RANGE = (1e-100, 1e100)
+"""``P(0)`` of the exact projection (gain offset 0), which cancels out of its estimate."""
+MAX_INITIAL_A = 10.0
+"""The largest ``|a1|``, ``|a2|`` of an initial estimate (module docstring)."""
+SINGULAR = 1e-9
+"""The exact projection stops once ``phi'P phi`` is below this fraction of ``P(0) phi'phi``."""
 
 
 def fourier(t: np.ndarray, x: np.ndarray, omega: np.ndarray) -> np.ndarray:
     """``integral x(t) exp(-j w t) dt`` over the record for each ``w`` [rad/s] (trapezoidal rule,
-    any sampling), i.e. ``A - jB`` of eq 73-74. Frequencies go in chunks of about 2e6 terms."""
+    any sampling), i.e. ``A - jB`` of eq 73-74, of one signal ``x`` or of each column of ``x``
+    (one exponential for all of them). Frequencies go in chunks of about 2e6 terms."""
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
     chunk = max(1, 2_000_000 // len(t))
@@ -55,12 +84,26 @@ def fourier(t: np.ndarray, x: np.ndarray, omega: np.ndarray) -> np.ndarray:
     dt = np.diff(t)
     weights[:-1] += dt / 2
     weights[1:] += dt / 2
-    wx = weights * x
-    out = np.empty(len(omega), dtype=complex)
+    wx = weights * x if x.ndim == 1 else weights[:, None] * x
+    out = np.empty((len(omega),) + x.shape[1:], dtype=complex)
     for start in range(0, len(omega), chunk):
         w = np.asarray(omega[start:start + chunk])[:, None]
         out[start:start + chunk] = np.exp(-1j * w * t[None, :]) @ wx
     return out
+
+
+def _zero_between(uf: np.ndarray) -> np.ndarray:
+    """Where the spectrum ``uf`` passes through a zero between a grid point and the one before:
+    its phase step there is more than pi/2 off the typical step (a pulse's delay turns its phase
+    steadily from one grid point to the next; a zero adds pi). A zero on a grid point counts too."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = uf[1:] / uf[:-1]
+    turn = ratio / np.abs(ratio)
+    known = np.isfinite(turn)
+    typical = np.sum(turn[known]) if np.any(known) else 1.0
+    off = np.ones(len(turn)) * np.pi
+    off[known] = np.abs(np.angle(turn[known] * np.conj(typical)))
+    return np.concatenate([[False], off > np.pi / 2])
 
 
 def cumulative_integral(t: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -195,13 +238,14 @@ def pulse_test(t: np.ndarray, u: np.ndarray, y: np.ndarray, frequency_hz: np.nda
         gain = y[-1] / u_area
         y = y - gain * cumulative_integral(t, u)
     w = 2 * np.pi * f
-    uf, yf = fourier(t, u, w), fourier(t, y, w)
+    uf, yf = fourier(t, np.column_stack([u, y]), w).T
     g = yf / uf
     if integrating:
         g = g + gain / (1j * w)
     reference = abs(u_area) if u_area != 0 else float(np.max(np.abs(uf)))
-    level = 20 * np.log10(np.abs(uf) / reference)
-    trusted = level >= -band_db
+    with np.errstate(divide="ignore"):  # an exact zero of the input's spectrum: -inf dB, outside
+        level = 20 * np.log10(np.abs(uf) / reference)
+    trusted = (level >= -band_db) & ~_zero_between(uf)
     outside = np.nonzero(~trusted)[0]
     band_end = float(f[outside[0]]) if len(outside) else None
     if len(outside):
@@ -283,7 +327,10 @@ def orthogonal_projection(y: np.ndarray, u: np.ndarray, h: float, initial=(-2.0,
     ``initial`` is the initial estimate in the data's units (the thesis, Appendix J, starts from
     ``a1 = -2``, ``a2 = 0.93``), ``p0`` is ``P(0)`` (a scalar times the identity, or a 3x3
     matrix) for the data scaled to unit peak, and ``gain_offset`` is the 1 of eq 77-78 (0: the
-    exact projection of Appendix J's program).
+    exact projection of Appendix J's program, which stops updating once ``phi'P phi`` is below
+    :data:`SINGULAR` times ``P(0) phi'phi``, ``P`` having become singular; before 2026-12 it
+    stopped below an absolute 1e-12 and went on dividing rounding noise at a large ``P(0)``: 101.9
+    Hz at ``P(0) = 1e6`` against 69.1 Hz at ``1e2`` and below on the 10-inch pulse test).
     """
     y, u = np.asarray(y, dtype=float), np.asarray(u, dtype=float)
     ys, us = float(np.max(np.abs(y))) or 1.0, float(np.max(np.abs(u))) or 1.0
@@ -291,11 +338,12 @@ def orthogonal_projection(y: np.ndarray, u: np.ndarray, h: float, initial=(-2.0,
     phi_all, target = _regressors(y / ys, u / us)
     theta = np.asarray(initial, dtype=float) / scale
     p = np.eye(3) * p0 if np.isscalar(p0) else np.array(p0, dtype=float)
+    prior = float(np.trace(p)) / 3
     history = [theta * scale]
     for phi, yk in zip(phi_all, target):
         p_phi = p @ phi
         denominator = gain_offset + phi @ p_phi
-        if denominator > 1e-12:
+        if denominator > (1e-12 if gain_offset else SINGULAR * prior * (phi @ phi)):
             theta = theta + p_phi * (yk - phi @ theta) / denominator
             p = p - np.outer(p_phi, p_phi) / denominator
         history.append(theta * scale)
