@@ -15,6 +15,26 @@ Into the result folder, besides what ``orchestrate run`` writes:
   continuous form's response to the same input (Figure 70);
 - ``linear_vs_cosim.png``: the co-simulation against the lumped-mass linear model driven by the
   same input (Figures 14-15, 30, 41-42).
+
+Every JSON number is finite (``null`` where one is absent). :func:`variable_problems` checks the
+input and output; the command checks the rest against the scenario before anything runs
+(:func:`orchestrator.commands.identify.check`: samples, frequencies, work, current).
+
+**Why the pulse test sits below the linear models at low frequency** (measured on
+``pulse_test.yaml``, the co-simulation's response at 1 Hz against the lumped-mass model's steady
+gain; the network models agree with it there). The pulse test's low end is the piston's final
+displacement per charge, ``x(T) / integral(i)``. The linear models are linearised about both
+chambers at ``Ps/2`` (each metering edge drops ``(Ps - Pt - P_L)/2``) for a small signal; the
+thesis's pulse test starts with every pressure at zero gauge and is a 10 mA pulse. Chamber B at
+0 Pa cannot drain to the tank until the piston has compressed it, so the chambers fill towards a
+mean of 1.1 MPa instead of sitting at 1.72 MPa: -2.8 dB (-4.1 dB at 1 mA, -3.7 dB at 20 mA). Started
+at ``Ps/2`` (``initial_pressure`` of the valve's ports, the lines and the chambers) the offset is
+what the pulse's amplitude leaves: -1.6 dB at 10 mA, -0.8 dB at 5 mA, -0.1 dB at 2 mA, +0.2 dB at
+1 mA (the load pressure of the piston's acceleration takes part of the orifices' drop). The
+Coulomb friction moves it by less than 0.3 dB (0.05 to 0.2 of the weight); without it the piston
+does not settle within the record. The 5 mA step test, whose valve stays open about the current
+the models linearise at, agrees within 0.01 dB. Not a defect of either model: ``bode.png`` says it
+in a note when the offset is larger than :data:`OFFSET_NOTE_DB`.
 """
 
 from __future__ import annotations
@@ -33,9 +53,12 @@ from ..core.results import LEGEND_OUTSIDE, display, pyplot, title, write_run
 from ..core.system import System
 from . import INPUT, OUTPUT
 from . import system_identification as ident
-from .linear_models import NotAServoSystem, servo_parts
+from .linear_models import NotAServoSystem, linear_block, servo_parts
 
-LINEAR_OUTPUTS = {"v": "velocity", "x": "position"}
+DPI = 110
+"""The figures' resolution [dots per inch]: they are laid out at it, so what is measured is what is saved."""
+OFFSET_NOTE_DB = 1.0
+"""[dB] ``bode.png`` explains a low-frequency offset from the linear models larger than this."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,30 +83,46 @@ class Settings:
     """The 1 of eq 77-78; 0 is the exact projection of the thesis's program (Appendix J)."""
 
 
-def _check_refs(system: System, settings: Settings) -> list[tuple[str, str]]:
+def _option(option: str, value: str, message: str) -> Problem:
+    return Problem(Location(option, None, value), message)
+
+
+def variable_problems(system: System, settings: Settings) -> tuple[list[Problem], list[tuple[str, str]]]:
+    """The problems of ``--input`` and ``--output`` (each a variable of the system, two different
+    signals), and the two as ``(instance, variable)``."""
     problems, refs = [], []
     for option, ref in (("--input", settings.input), ("--output", settings.output)):
         instance, _, variable = ref.partition(".")
         inst = system.instances.get(instance)
         if inst is None:
-            problems.append(Problem(Location(option, None, ref), f"no component {instance!r} in the scenario; "
-                                                                 f"components: {', '.join(system.instances)}"))
+            problems.append(_option(option, ref, f"no component {instance!r} in the scenario; "
+                                                 f"components: {', '.join(system.instances)}"))
             continue
         names = inst.type.inputs + inst.type.outputs
         if variable not in names:
-            problems.append(Problem(Location(option, None, ref), f"{instance} ({inst.type.name}) has no input or "
-                                                                 f"output {variable!r}; variables: {', '.join(names)}"))
+            problems.append(_option(option, ref, f"{instance} ({inst.type.name}) has no input or output "
+                                                 f"{variable!r}; variables: {', '.join(names)}"))
             continue
         refs.append((instance, variable))
-    if problems:
-        raise ScenarioError(problems)
-    return refs
+    if len(refs) == 2 and settings.input == settings.output:
+        problems.append(_option("--output", settings.output, "is the input itself (--input): the output must be "
+                                                             "another variable, e.g. cylinder.v or cylinder.x"))
+    elif len(refs) == 2:
+        for link in system.links:
+            if {tuple(link.src), tuple(link.dst)} == set(refs):
+                problems.append(_option("--output", settings.output,
+                                        f"is the same signal as the input {settings.input} (connected "
+                                        f"{'.'.join(link.src)} -> {'.'.join(link.dst)}): the output must be "
+                                        f"another variable, e.g. cylinder.v or cylinder.x"))
+    return problems, refs
 
 
 def identify(system: System, settings: Settings, out: Path, backend: str = "fmu", progress=None) -> dict:
-    """Run ``system``, identify it and write everything into ``out``; return ``identified.json``."""
-    refs = _check_refs(system, settings)
-    _check_samples(system, settings)
+    """Run ``system``, identify it and write everything into ``out``; return ``identified.json``.
+    Its input and output are checked here, the rest of ``settings`` by the command."""
+    problems, refs = variable_problems(system, settings)
+    if problems:
+        raise ScenarioError(problems)
     system = system.recording(refs)
     prepared, result = runner.simulate(system, backend, progress)
     t, u, y = result.time, result[settings.input], result[settings.output]
@@ -97,33 +136,14 @@ def identify(system: System, settings: Settings, out: Path, backend: str = "fmu"
 
     start = settings.estimation_start
     ys, us = ident.sample(t, y, settings.estimation_step, start), ident.sample(t, u, settings.estimation_step, start)
-
     estimation = ident.orthogonal_projection(ys, us, settings.estimation_step, settings.initial, settings.p0,
                                              settings.gain_offset)
     batch = ident.least_squares(ys, us, settings.estimation_step)
 
     current = settings.current if settings.current is not None else float(np.max(np.abs(u)))
-    variable = settings.output.rpartition(".")[2]
-    linear_block, curves = _linear_models(system, settings, current, variable, response.frequency_hz)
-
-    summary = {
-        "input": settings.input, "output": settings.output,
-        "units": {"input": system.instances[refs[0][0]].unit_of(refs[0][1]),
-                  "output": system.instances[refs[1][0]].unit_of(refs[1][1])},
-        **_model_block(estimation.model),
-        "least_squares": _model_block(batch),
-        "estimation": {"step": settings.estimation_step, "start": start, "samples": len(ys),
-                       "method": f"orthogonal projection (eq 77-78, gain offset {settings.gain_offset:g}), "
-                                 f"P(0) = {settings.p0:g} I on data scaled to unit peak",
-                       "initial": list(settings.initial)},
-        "pulse_test": {
-            "band_db": settings.band_db, "band_end_hz": response.band_end_hz,
-            "step_input": response.step_input,
-            "integrating": response.integrating, "integrator_gain": response.integrator_gain,
-            "resonances": [dataclasses.asdict(r) for r in resonances],
-        },
-        "linear_models": linear_block,
-    }
+    block, curves = linear_block(system, settings.output, current, response.frequency_hz)
+    block.update(_offset(response, curves, system, u, system.instances[refs[0][0]].unit_of(refs[0][1])))
+    summary = finite(_summary(system, settings, refs, estimation, batch, len(ys), response, resonances, block))
 
     def write(folder: Path) -> None:
         band = response.band()
@@ -133,27 +153,59 @@ def identify(system: System, settings: Settings, out: Path, backend: str = "fmu"
         np.savetxt(folder / "estimation_history.csv",
                    np.column_stack([np.arange(1, len(estimation.history) + 1), estimation.history]),
                    delimiter=",", header="k,a1,a2,b", comments="", fmt=["%d", "%.10g", "%.10g", "%.10g"])
-        (folder / "identified.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+        (folder / "identified.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
         _bode(folder / "bode.png", response, curves, resonances, summary, title(system))
         _estimation_plot(folder / "estimation.png", ys, us, estimation.model, summary)
-        _linear_plot(folder / "linear_vs_cosim.png", t, u, y, linear_block, system, settings, summary)
+        _linear_plot(folder / "linear_vs_cosim.png", t, u, y, block, settings, summary)
 
     write_run(out, prepared, result, backend, extra=write)
     return summary
 
 
-def _check_samples(system: System, settings: Settings) -> None:
-    """Refuse an estimation step that leaves fewer than 10 samples before the stop time."""
-    samples = math.floor((system.stop_time - settings.estimation_start) / settings.estimation_step + 1e-9) + 1
-    if samples < 10:
-        raise ScenarioError([Problem(Location("--estimation-step", None, f"{settings.estimation_step:g} s"),
-                                     f"leaves {max(samples, 0)} samples between {settings.estimation_start:g} s and "
-                                     f"the stop time {system.stop_time:g} s; the estimation needs at least 10")])
+def _summary(system, settings, refs, estimation, batch, samples, response, resonances, block) -> dict:
+    """``identified.json`` (the module docstring), before :func:`finite`."""
+    return {
+        "input": settings.input, "output": settings.output,
+        "units": {"input": system.instances[refs[0][0]].unit_of(refs[0][1]),
+                  "output": system.instances[refs[1][0]].unit_of(refs[1][1])},
+        **_model_block(estimation.model),
+        "least_squares": _model_block(batch),
+        "estimation": {"step": settings.estimation_step, "start": settings.estimation_start, "samples": samples,
+                       "method": f"orthogonal projection (eq 77-78, gain offset {settings.gain_offset:g}), "
+                                 f"P(0) = {settings.p0:g} I on data scaled to unit peak",
+                       "initial": list(settings.initial)},
+        "pulse_test": {
+            "band_db": settings.band_db, "band_end_hz": response.band_end_hz,
+            "step_input": response.step_input,
+            "integrating": response.integrating, "integrator_gain": response.integrator_gain,
+            "resonances": [dataclasses.asdict(r) for r in resonances],
+        },
+        "linear_models": block,
+    }
+
+
+def finite(value):
+    """``value`` for strict JSON: numpy numbers as Python's, NaN and infinities as ``None``."""
+    if isinstance(value, dict):
+        return {str(k): finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [finite(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    return value
 
 
 def _model_block(model: ident.DiscreteModel) -> dict:
     block = {"discrete": {"a1": model.a1, "a2": model.a2, "b": model.b, "step": model.h,
                           "form": "b z / (z^2 + a1 z + a2)"}}
+    if not all(map(math.isfinite, (model.a1, model.a2, model.b))):
+        block.update(natural_frequency_hz=None, damping_ratio=None, continuous=None,
+                     note="the estimate is not finite")
+        return block
     try:
         c = model.continuous()
     except ValueError as e:
@@ -164,43 +216,39 @@ def _model_block(model: ident.DiscreteModel) -> dict:
     return block
 
 
-def _linear_models(system, settings, current, variable, frequency_hz):
-    """The linear models' figures and frequency responses for the output (velocity or position)."""
-    if variable not in LINEAR_OUTPUTS:
-        return {"note": f"the linear models give the piston velocity and position, not {variable}"}, {}
-    try:
-        parts = servo_parts(system)
-    except NotAServoSystem as e:
-        return {"note": str(e)}, {}
-    if settings.output != f"{parts.names['cylinder']}.{variable}":
-        return {"note": f"the linear models give {parts.names['cylinder']}.v and .x"}, {}
-    lumped = parts.lumped_mass(current)
-    tf = lumped.velocity() if variable == "v" else lumped.position()
-    s = 2j * np.pi * frequency_hz
-    _, curve = tf.freqresp(2 * np.pi * frequency_hz)
-    spool = "" if lumped.spool is None else f", {parts.valve.spool_dynamics.replace('_', '-')} spool"
-    curves = {f"lumped mass lines (eq 98){spool}": curve}
-    for model in ("lossless", "laminar"):
-        g = parts.network(current, frequency_hz, model)
-        curves[f"four-pole lines, {model}{spool}"] = g if variable == "v" else g / s
-    block = {"current": current, "parts": parts.names,
-             "lumped_mass": {"natural_frequency_hz": lumped.natural_frequency_hz,
-                             "damping_ratio": lumped.damping_ratio, "steady_gain": lumped.steady_gain,
-                             "numerator": list(tf.num), "denominator": list(tf.den)}}
-    if lumped.spool is not None:  # in every model above, in series with the hydraulics
-        block["spool"] = {"dynamics": parts.valve.spool_dynamics, "numerator": list(lumped.spool[0]),
-                          "denominator": list(lumped.spool[1])}
-    for name, g in curves.items():
-        if name.startswith("four-pole"):
-            k = int(np.argmax(np.abs(g * (s if variable == "x" else 1))))
-            block[name.split(", ")[1] + "_lines"] = {"peak_frequency_hz": float(frequency_hz[k]),
-                                                     "peak_db": float(20 * np.log10(abs(g[k])))}
-    return block, curves
+def _offset(response, curves: dict, system: System, u: np.ndarray, unit: str) -> dict:
+    """The co-simulation's offset from the first linear model at the band's lowest frequency and,
+    where it is larger than :data:`OFFSET_NOTE_DB`, the note that explains it (module docstring)."""
+    band = response.band()
+    if not curves or not len(band.frequency_hz):
+        return {}
+    model = next(iter(curves.values()))[int(np.argmax(response.trusted))]
+    offset = float(band.magnitude_db[0] - 20 * np.log10(abs(model)))
+    found = {"low_frequency_offset_db": offset, "low_frequency_hz": float(band.frequency_hz[0])}
+    if not math.isfinite(offset) or abs(offset) <= OFFSET_NOTE_DB:
+        return found
+    parts = servo_parts(system)
+    cylinder = system.instances[parts.names["cylinder"]].parameters
+    start = sorted({cylinder.get("initial_pressure_A", 0.0), cylinder.get("initial_pressure_B", 0.0)})
+    peak = float(np.max(np.abs(u)))
+    shown = f"{peak * 1e3:.3g} mA" if unit == "A" else f"{peak:.3g} {unit}"
+    found["offset_note"] = (f"{offset:+.1f} dB from the linear models at {band.frequency_hz[0]:.3g} Hz: they are "
+                            f"linearised\nabout both chambers at Ps/2 = {parts.valve.supply_pressure / 2e6:.3g} MPa "
+                            f"for a small signal;\nthis run starts at {' and '.join(f'{p / 1e6:.3g}' for p in start)} "
+                            f"MPa, its input peaks at {shown}\n(identify_report's docstring)")
+    return found
 
 
 def _bode(path, response, curves, resonances, summary, heading: str):
-    plt = pyplot()
-    fig, (mag, phase) = plt.subplots(2, 1, sharex=True, figsize=(9, 7))
+    fig = bode_figure(response, curves, resonances, summary, heading)
+    fig.savefig(path, dpi=DPI, bbox_inches="tight")
+    pyplot().close(fig)
+
+
+def bode_figure(response, curves, resonances, summary, heading: str):
+    """``bode.png``'s figure: the pulse test's band, the linear models, the band's end, each
+    resonance and the note on the low-frequency offset, every label inside its axes."""
+    fig, (mag, phase) = pyplot().subplots(2, 1, sharex=True, figsize=(9, 7), dpi=DPI)
     band = response.band()
     unit = f"{summary['units']['output']}/{summary['units']['input']}"
     test = "step test" if response.step_input else "pulse test"
@@ -210,15 +258,24 @@ def _bode(path, response, curves, resonances, summary, heading: str):
         f = response.frequency_hz
         mag.semilogx(f, 20 * np.log10(np.abs(g)), style, label=name)
         phase.semilogx(f, np.degrees(np.unwrap(np.angle(g))), style)
+    low, high = mag.get_ylim()
+    mag.set_ylim(low - 0.08 * (high - low), high + 0.1 * (high - low))  # room for the labels
+    low, high = mag.get_ylim()
     if response.band_end_hz is not None:
         for ax in (mag, phase):
             ax.axvline(response.band_end_hz, color="0.6", linewidth=0.8)
         mag.annotate(f"band end {response.band_end_hz:.0f} Hz\n(input {summary['pulse_test']['band_db']:g} dB down)",
-                     (response.band_end_hz, mag.get_ylim()[0]), fontsize=7, ha="right", va="bottom")
+                     (response.band_end_hz, low), xytext=(-3, 3), textcoords="offset points", fontsize=7,
+                     ha="right", va="bottom")
     for r in resonances:
         text = f"{r.frequency_hz:.1f} Hz" + (f", zeta {r.damping_ratio:.3f}" if r.damping_ratio is not None else "")
-        mag.annotate(text, (r.frequency_hz, r.peak_db if not response.integrating else mag.get_ylim()[1]),
-                     fontsize=7, xytext=(4, 4), textcoords="offset points")
+        mag.annotate(text, (r.frequency_hz, r.peak_db if not response.integrating else high), fontsize=7,
+                     xytext=(4, 2) if not response.integrating else (4, -3), textcoords="offset points",
+                     va="bottom" if not response.integrating else "top")
+    note = summary["linear_models"].get("offset_note")
+    if note:
+        mag.annotate(note, (0, 1), xycoords="axes fraction", xytext=(4, -4), textcoords="offset points",
+                     fontsize=6.5, color="0.3", va="top", bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
     mag.set_ylabel(f"magnitude [dB re 1 {unit}]")
     phase.set_ylabel("phase [deg]")
     phase.set_xlabel("frequency [Hz]")
@@ -227,8 +284,25 @@ def _bode(path, response, curves, resonances, summary, heading: str):
     mag.legend(**LEGEND_OUTSIDE)
     fig.suptitle(f"{summary['output']} / {summary['input']}: {test} and linear models\n{heading}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    keep_inside(fig)
+    return fig
+
+
+def keep_inside(fig) -> None:
+    """Move every annotation of ``fig`` that sticks out of its axes back inside them (by its offset)."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        box = ax.get_window_extent(renderer)
+        for text in ax.texts:
+            if getattr(text, "anncoords", None) != "offset points":
+                continue
+            extent = text.get_window_extent(renderer)
+            dx = max(box.x0 - extent.x0, 0) + min(box.x1 - extent.x1, 0)
+            dy = max(box.y0 - extent.y0, 0) + min(box.y1 - extent.y1, 0)
+            if dx or dy:
+                x, y = text.xyann
+                text.xyann = (x + dx * 72 / fig.dpi, y + dy * 72 / fig.dpi)
 
 
 def _active_until(t, y):
@@ -266,7 +340,7 @@ def _estimation_plot(path, ys, us, model, summary):
     plt.close(fig)
 
 
-def _linear_plot(path, t, u, y, linear_block, system, settings, summary):
+def _linear_plot(path, t, u, y, linear_block, settings, summary):
     plt = pyplot()
     unit = summary["units"]["output"]
     shown, scale = display(unit)
