@@ -1,6 +1,7 @@
 """Fuzzing ``orchestrate``: seeded cases of every strategy in tests/fuzz_cases.py, in this process.
 
     python tests/fuzz.py --cases 5000 --seed 1            # by hand; tests/test_fuzz.py runs a few hundred
+    python tests/fuzz.py --cases 500 --strategies names,fmu_dir
 
 Every case runs in one sandbox folder (its working folder), which holds the user's files: notes,
 a folder of their own FMUs, a folder of corrupt FMUs, a copy of an earlier result, a look-alike
@@ -167,6 +168,10 @@ def check_outputs(sandbox: Path, case, rc: int, before: dict[str, str]) -> str |
         return f"files outside the result changed: {[k for k, _ in changed][:5]}"
     for output in case.outputs:
         path = sandbox / output
+        try:
+            os.lstat(path)
+        except OSError:  # absent, or a name the file system refuses
+            continue
         if path.is_file() and not written_here(path):
             return f"{output} is not wholly the tool's export"
         if not path.exists() or not path.is_dir():
@@ -213,19 +218,22 @@ def run_case(rng: random.Random, sandbox: Path, fake: str, n: int) -> dict:
     seconds = time.perf_counter() - started
     grown = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss) / 1024
     problem = check(rc, out.getvalue(), err.getvalue()) or check_outputs(sandbox, case, rc, before)
-    left = [e for e in set(os.listdir(tempfile.gettempdir())) - temporary if e.startswith("servo-line-")]
+    cache = f"servo-line-{os.getpid()}-fmus-"  # the FMUs this process unzipped once, kept for its next runs
+    left = [e for e in set(os.listdir(tempfile.gettempdir())) - temporary
+            if e.startswith("servo-line-") and not e.startswith(cache)]
     if problem is None and left:
         problem = f"left in the temporary directory: {left[:3]}"
     if problem is None and seconds > CASE_SECONDS:
         problem = f"took {seconds:.1f} s"
     if problem is None and grown > CASE_MB:
         problem = f"peak memory grew by {grown:.0f} MB"
-    for output in case.outputs:
+    for output in {Path(p).parts[0] for p in case.outputs}:  # with the parent folders the command made
         path = sandbox / output
-        if path.is_dir() and not path.is_symlink():
-            shutil.rmtree(path, ignore_errors=True)
-        elif path.exists():
-            path.unlink()
+        with contextlib.suppress(OSError):
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path, ignore_errors=True)
+            elif os.path.lexists(path):
+                path.unlink()
     return {"case": n, "strategy": case.strategy, "args": case.args, "rc": rc, "seconds": seconds,
             "problem": problem, "stderr": err.getvalue()[-2000:] if problem else "",
             "input": case.data[:3000].decode("utf-8", "replace") if problem else ""}
@@ -235,13 +243,24 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=300)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--strategies", default=",".join(fuzz_cases.STRATEGIES),
+                        help="the strategies to draw from, comma-separated (default: all)")
     args = parser.parse_args(argv)
+    chosen = args.strategies.split(",")
+    unknown = sorted(set(chosen) - set(fuzz_cases.STRATEGIES))
+    if unknown:
+        parser.error(f"unknown strategies {unknown}; strategies: {', '.join(fuzz_cases.STRATEGIES)}")
+    fuzz_cases.STRATEGIES = {k: v for k, v in fuzz_cases.STRATEGIES.items() if k in chosen}
     rng = random.Random(args.seed)
     outcomes: dict[str, dict[str, int]] = {}
     failures, slowest = [], (0.0, None)
     fake = fake_scheduler()
     with tempfile.TemporaryDirectory(prefix="fuzz-sandbox-") as tmp:
-        sandbox = Path(tmp)
+        sandbox = Path(tmp) / "sandbox"
+        sandbox.mkdir()
+        private = Path(tmp) / "tmp"  # the commands' temporary directory, which no other process uses
+        private.mkdir()
+        os.environ["TMPDIR"] = tempfile.tempdir = str(private)
         make_sandbox(sandbox)
         os.chdir(sandbox)
         for n in range(args.cases):

@@ -34,7 +34,12 @@ class Location:
 
     def __str__(self) -> str:
         where = f"{self.source}:{self.line}" if self.line is not None else self.source
-        return f"{where} {self.path}" if self.path else where
+        return _printable(f"{where} {self.path}" if self.path else where)
+
+
+def _printable(text: str) -> str:
+    """``text`` with its control characters escaped (``\\n``), so that a location stays on its line."""
+    return "".join(c if c.isprintable() or c == " " else c.encode("unicode_escape").decode("ascii") for c in text)
 
 
 @dataclass(frozen=True)
