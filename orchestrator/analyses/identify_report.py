@@ -42,6 +42,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -232,10 +233,11 @@ def _offset(response, curves: dict, system: System, u: np.ndarray, unit: str) ->
     start = sorted({cylinder.get("initial_pressure_A", 0.0), cylinder.get("initial_pressure_B", 0.0)})
     peak = float(np.max(np.abs(u)))
     shown = f"{peak * 1e3:.3g} mA" if unit == "A" else f"{peak:.3g} {unit}"
-    found["offset_note"] = (f"{offset:+.1f} dB from the linear models at {band.frequency_hz[0]:.3g} Hz: they are "
-                            f"linearised\nabout both chambers at Ps/2 = {parts.valve.supply_pressure / 2e6:.3g} MPa "
-                            f"for a small signal;\nthis run starts at {' and '.join(f'{p / 1e6:.3g}' for p in start)} "
-                            f"MPa, its input peaks at {shown}\n(identify_report's docstring)")
+    found["offset_note"] = (f"The {'step' if response.step_input else 'pulse'} test is {offset:+.1f} dB off the "
+                            f"linear models at {band.frequency_hz[0]:.3g} Hz: they are linearised about both chambers "
+                            f"at Ps/2 = {parts.valve.supply_pressure / 2e6:.3g} MPa for a small signal; this run "
+                            f"starts at {' and '.join(f'{p / 1e6:.3g}' for p in start)} MPa and its input peaks at "
+                            f"{shown} (identify_report's docstring).")
     return found
 
 
@@ -247,7 +249,7 @@ def _bode(path, response, curves, resonances, summary, heading: str):
 
 def bode_figure(response, curves, resonances, summary, heading: str):
     """``bode.png``'s figure: the pulse test's band, the linear models, the band's end, each
-    resonance and the note on the low-frequency offset, every label inside its axes."""
+    resonance inside its axes, the note on the low-frequency offset beside them, beneath the legend."""
     fig, (mag, phase) = pyplot().subplots(2, 1, sharex=True, figsize=(9, 7), dpi=DPI)
     band = response.band()
     unit = f"{summary['units']['output']}/{summary['units']['input']}"
@@ -272,10 +274,6 @@ def bode_figure(response, curves, resonances, summary, heading: str):
         mag.annotate(text, (r.frequency_hz, r.peak_db if not response.integrating else high), fontsize=7,
                      xytext=(4, 2) if not response.integrating else (4, -3), textcoords="offset points",
                      va="bottom" if not response.integrating else "top")
-    note = summary["linear_models"].get("offset_note")
-    if note:
-        mag.annotate(note, (0, 1), xycoords="axes fraction", xytext=(4, -4), textcoords="offset points",
-                     fontsize=6.5, color="0.3", va="top", bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
     mag.set_ylabel(f"magnitude [dB re 1 {unit}]")
     phase.set_ylabel("phase [deg]")
     phase.set_xlabel("frequency [Hz]")
@@ -284,6 +282,10 @@ def bode_figure(response, curves, resonances, summary, heading: str):
     mag.legend(**LEGEND_OUTSIDE)
     fig.suptitle(f"{summary['output']} / {summary['input']}: {test} and linear models\n{heading}", fontsize=9)
     fig.tight_layout()
+    note = summary["linear_models"].get("offset_note")
+    if note:  # beneath the legend, beside the data
+        box = mag.get_position()
+        fig.text(box.x1 + 0.012, box.y0, textwrap.fill(note, 44), fontsize=7, color="0.25", ha="left", va="bottom")
     keep_inside(fig)
     return fig
 
