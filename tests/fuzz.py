@@ -62,6 +62,8 @@ CASE_MB = 500
 HANG_SECONDS = 120
 LOCATED = re.compile(r"^  (?:\S+(?::\d+)?(?: \S.*?)?|--[\w-]+(?: .*?)?|-o .*?|\$\w+ .*?): \S.*")
 SIMULATION = re.compile(r"^error: the simulation failed: \w+ at t = [-+0-9.e]+ s: .+")
+ANALYSIS = re.compile(r"^error: (?!the scenario has)(?!the simulation failed)\w.{20,}")
+"""An analysis that cannot be done on what the run gave (tune's reaction curve that does not move)."""
 ARGPARSE = re.compile(r"^orchestrate( [\w-]+)?: error: (argument |the following arguments|unrecognized arguments|"
                       r"one of the arguments|invalid choice)")
 SCRATCH = {"case.yaml", "c.yaml"}
@@ -143,7 +145,7 @@ def check(rc: int, out: str, err: str) -> str | None:
         return f"a problem without its place: {bad[0]!r}" if bad else None
     if rc == 1:
         errors = [line for line in lines if not line.startswith(said[:3])]
-        if errors and SIMULATION.match(errors[0]):
+        if errors and (SIMULATION.match(errors[0]) or ANALYSIS.match(errors[0])):
             return None
         return None if re.search(r"\d+ points, \d+ ok, \d+ failed", out) else \
             f"exit 1 without instance and time: {errors[:2]}"

@@ -226,9 +226,18 @@ def number(rng: random.Random, unit: str | None) -> str:
     return f"{value} {rng.choice(UNITS[unit])}".strip() if value.strip() else value
 
 
+GOOD = {"--fmax": ["500 Hz", "2 kHz"], "--estimation-step": ["1 ms", "0.5 ms"], "--estimation-start": ["0 s", "1 ms"],
+        "--current": ["5 mA", "10 mA"], "--p0": ["1e6", "1e4"], "--band-db": ["20", "10"],
+        "--length": ["100 in", "20 in"], "--diameter": ["0.25 in"], "--fdm-step": ["0.1 ms", "0.5 ms"],
+        "--stop-time": ["5 ms", "20 ms"], "--sections": ["8", "4"], "--fdm-sections": ["4", "8"],
+        "--ftol": ["0.1"], "--max-evaluations": ["2", "3"], "--step-current": ["5 mA"], "--workers": ["1"]}
+"""Values of the analyses' options that work, so that some cases run to the end."""
+
+
 def options(rng: random.Random, table: dict[str, str | None], count: int) -> list[str]:
     chosen = rng.sample(sorted(table), k=min(count, len(table)))
-    return [f"{option}={number(rng, table[option])}" for option in chosen]
+    return [f"{option}={rng.choice(GOOD[option]) if rng.random() < 0.4 else number(rng, table[option])}"
+            for option in chosen]
 
 
 def identify_case(rng: random.Random, folder: Path) -> Case:
