@@ -184,3 +184,17 @@ def refuse(problems: list) -> None:
         from ..core.errors import ScenarioError
 
         raise ScenarioError(problems)
+
+
+def workers_problems(args) -> list:
+    """Problems of ``--workers`` or ``--scheduler``, for a command that runs on Dask: the number of
+    local workers against what this machine holds (:func:`~orchestrator.core.parallel.workers_problem`),
+    or the scheduler's address, its form first, then whether a Dask scheduler greets there within
+    the connection timeout (:func:`~orchestrator.core.parallel.scheduler_problem`)."""
+    from ..core import parallel
+
+    if args.scheduler is not None:
+        message = parallel.scheduler_problem(args.scheduler)
+        return [problem("--scheduler", args.scheduler, message)] if message else []
+    message = parallel.workers_problem(args.workers) if args.workers is not None else None
+    return [problem("--workers", args.workers, message)] if message else []

@@ -8,7 +8,7 @@ import os
 from pathlib import Path
 
 from . import (EXIT_SIMULATION, Claimed, add_backend, add_scenario_arguments, add_workers, claim, commit, load_system,
-               out_folder, problem, quantities, refuse, say)
+               out_folder, problem, quantities, refuse, say, workers_problems)
 
 NAME = "tune"
 HELP = "tune a scenario's PID: Ziegler-Nichols from the open-loop step response, Powell's minimisation of the ISE"
@@ -51,8 +51,7 @@ def options(args) -> tuple[float, tuple[str, ...]]:
         problems.append(problem("--ftol", args.ftol, "must be > 0"))
     if args.max_evaluations < 1:
         problems.append(problem("--max-evaluations", args.max_evaluations, "must be >= 1"))
-    if args.workers < 1:
-        problems.append(problem("--workers", args.workers, "must be at least 1"))
+    problems += workers_problems(args)
     params = tuple(g.strip() for g in args.params.split(",") if g.strip())
     wrong = [g for g in params if g not in GAINS]
     if wrong or not params:
