@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..analyses import INPUT, OUTPUT
 from . import (EXIT_SIMULATION, Claimed, add_scenario_arguments, add_workers, claim, commit, out_folder, problem,
-               progress, refuse, say)
+               progress, refuse, say, workers_problems)
 
 NAME = "sweep"
 HELP = "run a scenario over a grid of parameters, in parallel (Dask)"
@@ -18,8 +18,11 @@ def add_arguments(p) -> None:
     add_scenario_arguments(p)
     p.add_argument("--grid", action="append", default=[], metavar="INSTANCE.PARAM[,...]=V1,V2,...",
                    help="an axis of the grid; parameters before '=' take each value together")
-    add_workers(p, None, "local worker processes (default: one per core)",
-                "address of a running Dask scheduler, e.g. tcp://host:8786")
+    add_workers(p, None, "local worker processes (default: one per core, no more than the memory holds, nor "
+                         "than the runs)", "address of a running Dask scheduler, e.g. tcp://host:8786 (connection "
+                                           "timeout 5 s)")
+    p.add_argument("--max-total-steps", type=float, default=None, metavar="N",
+                   help="the most communication steps of all the runs together (default 1e8, about 3.5 h of one core)")
     p.add_argument("--out", type=Path, default=None, help="result folder (default: results/<name>-sweep)")
     p.add_argument("--input", default=None, help=f"input variable for the figures (default: {INPUT})")
     p.add_argument("--output", default=None, help=f"output variable for the figures (default: {OUTPUT})")
@@ -51,11 +54,22 @@ def the_sweep(args):
 
 
 def run(args) -> int:
-    from ..analyses.grid_sweep import run_sweep
+    import dataclasses
+    import math
 
-    if args.workers is not None and args.workers < 1:
-        refuse([problem("--workers", args.workers, "must be at least 1")])
-    sweep = the_sweep(args)
+    from ..analyses.grid_sweep import run_sweep, sweep_problems
+    from ..core.errors import ScenarioError
+
+    problems = workers_problems(args)
+    if args.max_total_steps is not None and not (math.isfinite(args.max_total_steps) and args.max_total_steps >= 1):
+        problems.append(problem("--max-total-steps", args.max_total_steps, "must be a number of steps, at least 1"))
+    try:
+        sweep = the_sweep(args)
+    except ScenarioError as e:
+        refuse(e.problems + problems)
+    if args.max_total_steps is not None:
+        sweep = dataclasses.replace(sweep, max_total_steps=args.max_total_steps)
+    refuse(problems + sweep_problems(sweep))
     out = out_folder(args, "-sweep")
     folder = claim(out, "sweep")
     bar = progress("sweep", "points")
