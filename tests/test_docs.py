@@ -425,7 +425,7 @@ def test_the_pages_show_the_commands():
     ("orchestrate run scenarios/pulse_test.yaml --set valve.no_such=1", "exits 2"),
     ("orchestrate run scenarios/pulse_test.yaml --set line_a.sections=-1", "exits 2"),
     ("orchestrate sweep scenarios/pulse_test.yaml --grid valve.no_such=1,2", "no parameter"),
-    ("orchestrate vss-check scenarios/vss_position.yaml --model results/pulse_test-identify/identified.json",
+    ("orchestrate vss-check scenarios/vss_position.yaml --model results/no_such-identify/identified.json",
      "no earlier command"),
     ("python -m orchestrator.benchmark --no-such-option", "does not accept"),
     ("python tests/fuzz.py --cases many", "does not accept"),
@@ -557,8 +557,9 @@ def run_all(timeout: float, keep: bool) -> int:
     for command in COMMANDS:
         blocks.setdefault((command.page, command.block), []).append(command)
     rows, started = [], time.perf_counter()
-    print(f"running the pages' commands in {copy} (the shared folder: {SHARED})", flush=True)
-    for block in blocks.values():
+    print(f"running the pages' commands in {copy} (the shared folder: {SHARED}"
+          f"{'' if SHARED.exists() else ', missing: the commands of its hosts will fail'})", flush=True)
+    for k, block in enumerate(blocks.values()):
         marks = copy.parent / "marks.txt"
         with open(marks, "w") as fd3:
             try:
@@ -567,7 +568,9 @@ def run_all(timeout: float, keep: bool) -> int:
                                       preexec_fn=lambda: os.dup2(fd3.fileno(), 3))
                 output = done.stdout + done.stderr
             except subprocess.TimeoutExpired as e:
-                output = f"(the block took longer than {timeout:g} s)\n{e.stdout or ''}{e.stderr or ''}"
+                said = b"".join(x for x in (e.stdout, e.stderr) if x)  # bytes, whatever text=True says
+                output = f"(the block took longer than {timeout:g} s)\n{said.decode(errors='replace')}"
+        (copy.parent / f"block-{k:02d}.log").write_text(block_script(block) + "\n" + output)
         seen = {}
         for line in marks.read_text().splitlines():
             _, n, *rest = line.split()
@@ -589,7 +592,7 @@ def run_all(timeout: float, keep: bool) -> int:
     print(f"{len(ran)} commands ran ({len(rows) - len(ran)} skipped: the installation, the whole suite, this run), "
           f"{len(failed)} did not exit 0, in {time.perf_counter() - started:.0f} s")
     if keep:
-        print(f"kept: {copy}")
+        print(f"kept: {copy}; each block's script and output: {copy.parent}/block-NN.log")
     else:
         shutil.rmtree(copy.parent, ignore_errors=True)
     return 1 if failed or missing else 0
