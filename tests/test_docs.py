@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import importlib
 import importlib.util
 import io
@@ -42,7 +43,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 if __name__ == "__main__":
@@ -79,7 +80,6 @@ class Command:
     parts: tuple[tuple[str, ...], ...]
     raw_parts: tuple[str, ...]
     substitutions: tuple[str, ...] = ()
-    writes: tuple[str, ...] = field(default=(), compare=False)
 
     @property
     def where(self) -> str:
@@ -201,14 +201,19 @@ def is_whole_suite(words: list[str]) -> bool:
     return words[:3] == ["python", "-m", "pytest"] and not any(w.startswith("tests/") for w in words[3:])
 
 
-def orchestrate_args(words: list[str]):
-    """``orchestrate``'s arguments parsed by the CLI's own parser (AssertionError if they fail)."""
+@functools.lru_cache(maxsize=1)
+def cli_parser() -> argparse.ArgumentParser:
     from orchestrator import cli
 
+    return cli.parser()
+
+
+def orchestrate_args(words: list[str]):
+    """``orchestrate``'s arguments parsed by the CLI's own parser (AssertionError if they fail)."""
     err = io.StringIO()
     try:
         with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-            return cli.parser().parse_args(words[1:])
+            return cli_parser().parse_args(words[1:])
     except SystemExit:
         raise AssertionError(f"orchestrate does not accept {shlex.join(words[1:])}: {err.getvalue()}") from None
 
@@ -243,7 +248,8 @@ def other_writes(words: list[str]) -> list[str]:
     return found
 
 
-def writes(command: Command) -> list[str]:
+@functools.lru_cache(maxsize=None)
+def writes(command: Command) -> tuple[str, ...]:
     found = []
     for part in command.parts:
         words, redirected = words_of(part)
@@ -252,7 +258,7 @@ def writes(command: Command) -> list[str]:
             found += orchestrate_writes(orchestrate_args(words))
         elif words:
             found += other_writes(words)
-    return found
+    return tuple(found)
 
 
 def written_before(command: Command) -> list[str]:
