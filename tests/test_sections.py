@@ -25,7 +25,7 @@ def test_response_converges_with_the_sections(fmu_dir, tmp_path):
     assert done.returncode == 0, done.stderr
     rows = list(csv.DictReader(open(out / "sweep.csv")))
     assert len(rows) == 6 and all(r["status"] == "ok" for r in rows)
-    by = {(round(float(r["line_a.length"]), 3), int(r["line_a.sections"])): r for r in rows}
+    by = {(round(float(r["line_a.length [m]"]), 3), int(r["line_a.sections [-]"])): r for r in rows}
     for length in (2.54, 5.08):
         delays = [float(by[(length, n)]["delay_s"]) for n in (8, 16, 32)]
         assert delays[2] <= delays[1] <= delays[0]
@@ -39,7 +39,7 @@ def test_response_converges_with_the_sections(fmu_dir, tmp_path):
 
 def _delay(length: str, sections: int, grid_step: str) -> float:
     from orchestrator.core import runner
-    from orchestrator.analyses import grid_sweep as sweep
+    from orchestrator.analyses import sweep_point as sweep
     overrides = [f"{line}.{key}={value}" for line in ("line_a", "line_b")
                  for key, value in (("length", length), ("sections", sections), ("thesis_grid_step", grid_step))]
     system = runner.load(SCENARIOS / "step_response.yaml", overrides, build=False)

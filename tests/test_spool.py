@@ -381,7 +381,8 @@ def test_the_spool_sweep_file(fmu_dir):
     with the spool's bandwidth, below the static spool's (measured: 104.7, 107.3 and 107.7 Hz for
     100 Hz, 200 Hz and static; at 50 Hz no peak is 3 dB prominent). (The sweep's own machinery,
     set:, reference: and the figures, runs in tests/test_sweep.py.)"""
-    from orchestrator.analyses.grid_sweep import _linear_figures, check, load_sweep_file
+    from orchestrator.analyses.grid_sweep import check, load_sweep_file
+    from orchestrator.analyses.sweep_point import _linear_figures
 
     sweep = load_sweep_file(SCENARIOS / "sweep_spool.yaml")
     assert [a.parameters for a in sweep.axes] == [("valve.spool_natural_frequency",)]

@@ -54,7 +54,7 @@ def test_sweep_on_two_workers_records_a_failed_point_and_matches_single_runs(tmp
     assert "rejects mass = -1 kg: must be > 0" in records[1]["error"]
     rows = list(csv.DictReader(open(tmp_path / "sweep" / "sweep.csv")))
     assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
-    assert float(rows[0]["cylinder.mass"]) == 45.0 and rows[1]["cylinder.mass"] == "-1 kg"
+    assert float(rows[0]["cylinder.mass [kg]"]) == 45.0 and float(rows[1]["cylinder.mass [kg]"]) == -1.0
     assert float(rows[2]["steady_output"]) == pytest.approx(0.021, rel=0.02)
     # twice the mass: the hydraulic natural frequency falls by sqrt(2), the first peak comes later
     assert float(rows[2]["linear_natural_frequency_hz"]) == pytest.approx(
@@ -98,7 +98,7 @@ def test_sweep_on_an_existing_cluster(tmp_path, fmu_dir, write_scenario):
     assert (tmp_path / "s" / "reference" / "results.csv").is_file() and not (tmp_path / "s" / "point-002").exists()
     with open(tmp_path / "s" / "sweep.csv") as f:
         rows = list(csv.DictReader(f))
-    assert [(r["point"], r["cylinder.mass"]) for r in rows] == [("0", "40"), ("1", "50"), ("reference", "60")]
+    assert [(r["point"], float(r["cylinder.mass [kg]"])) for r in rows] == [("0", 40), ("1", 50), ("reference", 60)]
     assert float(rows[2]["steady_output"]) == pytest.approx(float(rows[0]["steady_output"]), rel=0.02)
     with open(tmp_path / "s" / "frequency_responses.csv") as f:
         assert {r["point"] for r in csv.DictReader(f)} == {"0", "1", "reference"}

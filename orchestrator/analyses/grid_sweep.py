@@ -43,7 +43,7 @@ from ..core.errors import Location, Problem, ScenarioError
 from ..core.reading import line_of, read_yaml, unknown_keys
 from ..core.schema import Value, value_text
 from . import INPUT, OUTPUT
-from .sweep_figures import _linear_figures, estimated_steps, summarise  # noqa: F401 - also imported from here
+from ..core.courant import estimated_steps
 
 SWEEP_KEYS = ("description", "scenario", "set", "reference", "grid", "input", "output")
 COLUMNS = ("steady_output", "delay_s", "first_peak_time_s", "overshoot", "identified_frequency_hz", "identified_damping_ratio",
@@ -384,7 +384,7 @@ def _run_points(client, systems: list, points: list[list[str]], folders: list[Pa
     """Each system run on ``client`` into its folder, its record; a worker that dies fails its point."""
     from dask.distributed import as_completed
 
-    from .sweep_figures import run_point
+    from .sweep_point import run_point
 
     futures = {client.submit(run_point, system, points[k], str(folders[k]), sweep.input, sweep.output, pure=False,
                              key=f"servo-point-{k}-{time.time_ns()}"): k for k, system in enumerate(systems)}

@@ -54,7 +54,7 @@ from ..core.results import LEGEND_OUTSIDE, display, pyplot, title, write_run
 from ..core.system import System
 from . import INPUT, OUTPUT
 from . import system_identification as ident
-from .linear_models import NotAServoSystem, linear_block, servo_parts
+from .linear_models import linear_block, servo_parts
 
 DPI = 110
 """The figures' resolution [dots per inch]: they are laid out at it, so what is measured is what is saved."""

@@ -22,8 +22,6 @@ import signal
 from typing import Iterator
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT)
-TERMINAL_SIGNALS = (signal.SIGINT, signal.SIGHUP, signal.SIGQUIT)
-"""The signals a terminal sends to its whole foreground process group (Ctrl-C, Ctrl-\\, hang-up)."""
 
 
 class Interrupted(BaseException):
@@ -141,29 +139,3 @@ def shielded() -> Iterator[None]:
         yield
     finally:
         state.shield -= 1
-
-
-@contextlib.contextmanager
-def ignored_in_children() -> Iterator[None]:
-    """Start child processes (Dask workers) with the :data:`TERMINAL_SIGNALS` ignored, so that a
-    Ctrl-C (or a closed terminal), which reaches the whole process group, stops only this process,
-    which then closes them.
-
-    An ignored disposition is what a child inherits through ``exec``; a blocked signal is not
-    enough (Dask's workers unblock SIGINT), and a handler is reset. So this process ignores them
-    too while the block runs: keep it to starting the processes.
-
-    Yields
-    ------
-    None
-        Those signals are ignored until the block ends (only once :func:`install` ran).
-    """
-    if not state.installed:
-        yield
-        return
-    previous = {s: signal.signal(s, signal.SIG_IGN) for s in TERMINAL_SIGNALS}
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)

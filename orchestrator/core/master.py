@@ -1,14 +1,9 @@
 """The co-simulation master: set-up at the Courant step, then a Jacobi loop (DESIGN sections 2, 3).
 
-Set-up (:func:`prepare`): instantiate every component, set its parameters, and choose the step.
-
-- ``step: auto``: ``h`` is the smallest natural step of the lines, ``wave_travel_time /
-  sections`` (sections 4 where the scenario leaves them at 0). Every line whose sections are 0
-  then gets ``N = max(1, round(wave_travel_time / h))``; the line keeps its capacitance exact
-  and reports the wave-speed deviation ``wave_travel_time/(N h) - 1``.
-- an explicit step: every line with sections 0 gets ``N = round(wave_travel_time / h)``,
-  which must be at least 1.
-- every component with a ``time_step`` parameter is set to ``h``.
+Set-up (:func:`prepare`): instantiate every component, set its parameters, and choose the step
+(:mod:`orchestrator.core.courant`: ``step: auto`` takes the lines' smallest natural step, and a
+line whose sections are 0 takes its sections from the step); every component with a
+``time_step`` parameter is set to it.
 
 Each FMU checks its parameters when initialisation ends; what it rejects becomes a scenario
 error at the parameter's line in the scenario file.
@@ -28,10 +23,9 @@ from typing import Callable
 
 import numpy as np
 
-from models.constants import SECTIONS
-
 from . import interrupt
 from .backend import Backend, ComponentInstance
+from .courant import TYPICAL_STEPS_PER_SECOND, WAVE_SPEED_WARNING, LineSetup, check_work, choose_step  # noqa: F401
 from .errors import InitializationFailed, Problem, ScenarioError
 from .exchange import exchange_plan
 from .recording import MemoryRecorder
@@ -39,38 +33,8 @@ from .system import System
 
 STEP_CHECK_TOLERANCE = 1e-9
 """Relative tolerance of the check that every fixed-step component runs at the master's step."""
-WAVE_SPEED_WARNING = 0.01
-"""A line whose effective wave speed is further than this fraction off ``c0`` gets a warning."""
 REPORT_EVERY = 512
 """Steps between two progress reports (and interrupt checks are every step)."""
-TYPICAL_STEPS_PER_SECOND = 8000
-"""Roughly how many steps per wall second the servo system runs through the FMUs (README,
-Speed): for the estimate in the message that refuses a run longer than ``max_steps``."""
-
-
-@dataclass
-class LineSetup:
-    """How a line was set up: what the run metadata reports.
-
-    Attributes
-    ----------
-    sections : int
-        ``N``, the sections it runs with.
-    wave_travel_time, communication_step : float
-        ``L/c0`` and the master's step ``h`` [s].
-    wave_speed_deviation : float
-        ``wave_travel_time/(N h) - 1``; NaN for a line with non-physical parameters.
-    sections_chosen : bool
-        ``N`` was chosen from the step (the scenario left sections at 0).
-    """
-
-    sections: int
-    wave_travel_time: float
-    communication_step: float
-    wave_speed_deviation: float
-    sections_chosen: bool
-
-
 @dataclass
 class Prepared:
     """A system with its instances initialised and the step chosen: ``step`` ``h`` [s], ``n_steps``
@@ -165,8 +129,10 @@ def _initialise(system: System, backend: Backend, instances: dict[str, Component
         instances[name].enter_initialization(system.start_time, system.stop_time)
         parameters[name] = dict(inst.parameters)
 
-    step, setups = _choose_step(system, instances)
-    n_steps = _check_work(system, step)
+    travel = {name: instances[name].calculated("wave_travel_time")
+              for name, inst in system.instances.items() if inst.type.is_line}
+    step, setups = choose_step(system, travel)
+    n_steps = check_work(system, step)
     for name, setup in setups.items():
         instances[name].set_parameters({"sections": setup.sections, "time_step": step})
         parameters[name].update(sections=setup.sections, time_step=step)
@@ -228,67 +194,6 @@ def _recording_and_warnings(system: System, step: float, setups: dict) -> tuple[
                             f"{s.wave_travel_time / s.sections:.6g} s); 'step: auto' or sections = "
                             f"{max(1, round(s.wave_travel_time / step))} bring it within 1 %")
     return output_every, warnings
-
-
-def _check_work(system: System, step: float) -> int:
-    """The number of steps, if the scenario allows that many (``max_steps``): refused before any
-    component allocates its state or any record is allocated."""
-    span = system.stop_time - system.start_time
-    steps = span / step
-    if not math.isfinite(steps) or steps > system.max_steps:
-        shown = f"{steps:.4g}" if steps >= 1e9 else f"{math.ceil(steps):,}".replace(",", " ")
-        hours = steps / TYPICAL_STEPS_PER_SECOND / 3600
-        took = f"{hours:.3g} h" if hours >= 1 else f"{hours * 60:.3g} min"
-        ask = min(10 ** 15, math.ceil(steps * 1.001))
-        raise ScenarioError([Problem(system.scenario.stop_time.where,
-                                     f"stop_time = {system.stop_time:.6g} s at the step of {step:.6g} s is {shown} "
-                                     f"steps, more than max_steps = {system.max_steps} (roughly {took} at "
-                                     f"{TYPICAL_STEPS_PER_SECOND} steps/s); shorten the run, or run it on purpose "
-                                     f"with 'max_steps: {ask}' in the scenario or --set max_steps={ask} "
-                                     f"(with output_interval to record fewer rows)")])
-    return max(1, math.ceil(steps - 1e-9))
-
-
-def _choose_step(system: System, instances: dict[str, ComponentInstance]) -> tuple[float, dict[str, LineSetup]]:
-    """The master's step and each line's sections (see the module docstring).
-
-    A line whose wave travel time is not a positive number has non-physical parameters; it is
-    left to its own initialisation to say which, so it gets one section here.
-    """
-    lines = {name: inst for name, inst in system.instances.items() if inst.type.is_line}
-    travel = {name: instances[name].calculated("wave_travel_time") for name in lines}
-    valid = [n for n in lines if math.isfinite(travel[n]) and travel[n] > 0]
-    step = system.step
-    if step is None:
-        if not lines:
-            raise ScenarioError([Problem(system.scenario.step.where, "step: auto takes the step from the lines, and "
-                                                                     "this scenario has none; give the step, e.g. "
-                                                                     "'step: 57 us'")])
-        step = min((travel[n] / (lines[n].parameters["sections"] or SECTIONS) for n in valid), default=1.0)
-    problems, setups = [], {}
-    for name, inst in lines.items():
-        given = inst.parameters["sections"]
-        if name not in valid:
-            setups[name] = LineSetup(given or 1, travel[name], step, math.nan, not given)
-            continue
-        wanted = travel[name] / step
-        if not given and wanted > inst.type.max_of("sections", math.inf):
-            problems.append(Problem(system.scenario.step.where,
-                                    f"step = {step:.6g} s would need {wanted:.4g} sections in {name} (wave travel "
-                                    f"time {travel[name]:.6g} s), more than the Line's maximum of "
-                                    f"{inst.type.max_of('sections', math.inf):g}; use a longer step or 'step: auto'"))
-            continue
-        n = given or max(0 if system.step is not None else 1, round(wanted))
-        if n == 0:
-            problems.append(Problem(system.scenario.step.where,
-                                    f"step = {step:.6g} s is longer than twice the wave travel time of {name} "
-                                    f"({travel[name]:.6g} s), which would leave it no section; use a step of at most "
-                                    f"{travel[name]:.6g} s or 'step: auto'"))
-            continue
-        setups[name] = LineSetup(n, travel[name], step, travel[name] / (n * step) - 1.0, not given)
-    if problems:
-        raise ScenarioError(problems)
-    return step, setups
 
 
 def initialisation_order(system: System) -> list[str]:
