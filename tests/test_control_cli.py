@@ -86,7 +86,9 @@ def test_tune_on_dask_workers_with_a_seed_grid(fmu_dir, short_velocity, tmp_path
     (("--method", "powell", "--start", "1,2"), "--start 1,2: expected three gains KP,KI,KD"),
     (("--method", "powell", "--start", "1 mA/in,2,3"), "--start 1 mA/in: Kp:"),
     (("--method", "powell", "--step-current", "5 mm"), "--step-current 5 mm:"),
-    (("--method", "powell", "--step-current", "0 mA"), "--step-current 0 mA: must not be zero"),
+    (("--method", "powell", "--step-current", "0 mA"), "--step-current 0 mA: must be from 1 uA to 1 A in magnitude"),
+    (("--method", "powell", "--step-current", "1e-6 uA"), "--step-current 1e-6 uA: must be from 1 uA to 1 A"),
+    (("--method", "powell", "--ftol", "inf"), "--ftol inf: must be a relative tolerance above 0, at most 1"),
     (("--method", "powell", "--controller", "valve"), "'valve' is not a controller in the scenario"),
 ])
 def test_tune_refuses_bad_options(fmu_dir, args, expected, tmp_path):

@@ -39,16 +39,22 @@ def add_arguments(p) -> None:
     add_backend(p)
 
 
+MIN_STEP_CURRENT, MAX_STEP_CURRENT = 1e-6, 1.0
+"""[A] the open-loop step of Ziegler-Nichols' reaction curve, in magnitude."""
+
+
 def options(args) -> tuple[float, tuple[str, ...]]:
     """The step current in SI and the gains to vary, every problem of the options at once."""
     from ..analyses.control_design import GAINS
 
     q = quantities(args, {"--step-current": "A"})
     problems = []
-    if not q["--step-current"]:
-        problems.append(problem("--step-current", args.step_current, "must not be zero"))
-    if not args.ftol > 0:
-        problems.append(problem("--ftol", args.ftol, "must be > 0"))
+    if not MIN_STEP_CURRENT <= abs(q["--step-current"] or 0.0) <= MAX_STEP_CURRENT:
+        problems.append(problem("--step-current", args.step_current,
+                                f"must be from {MIN_STEP_CURRENT * 1e6:g} uA to {MAX_STEP_CURRENT:g} A in magnitude "
+                                f"(a servovalve's rated current is some mA)"))
+    if not 0 < args.ftol <= 1:
+        problems.append(problem("--ftol", args.ftol, "must be a relative tolerance above 0, at most 1"))
     if args.max_evaluations < 1:
         problems.append(problem("--max-evaluations", args.max_evaluations, "must be >= 1"))
     problems += workers_problems(args)
