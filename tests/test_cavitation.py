@@ -280,7 +280,7 @@ def test_cavitation_none_keeps_todays_objects_and_methods():
 
 @pytest.mark.parametrize("changes, name, text", [
     (dict(friction="unsteady"), "cavitation", "friction 'steady' or 'none'"),
-    (dict(initial_pressure=-0.2e6), "initial_pressure", "below the vapour pressure -98325 Pa gauge"),
+    (dict(initial_pressure=-1e5), "initial_pressure", "below the vapour pressure -98325 Pa gauge"),
     (dict(initial_pressure=0.0, initial_flow=1e-3), "initial_pressure", "below the vapour pressure"),
     (dict(vapour_pressure=-1.0), "vapour_pressure", ">= 0"),
     (dict(cavitation="on"), "cavitation", "'none', 'dvcm'"),

@@ -22,7 +22,6 @@ case), and each case's run in ``<case>/`` (results.csv, run.json, plot.png).
 from __future__ import annotations
 
 import csv
-import json
 import math
 import re
 from dataclasses import dataclass
@@ -36,6 +35,7 @@ from ..core.reading import line_of, read_yaml, unknown_keys
 from ..core.figures import DPI, band, chattering, legend_above, line_style, time_axis
 from ..core.results import display, pyplot, write_run
 from ..core.schema import Value, value_text
+from ..core.strict_json import write_json
 from . import INPUT, OUTPUT
 from . import control_design as control, response
 
@@ -212,11 +212,11 @@ def _write(work: Path, comparison: Comparison, rows: list[dict], curves: dict, u
                                for k in METRICS])
         for row in rows:
             w.writerow([row["case"]] + ["" if row[k] is None else f"{row[k]:.6g}" for k in METRICS])
-    (work / "compare.json").write_text(json.dumps({
+    write_json(work / "compare.json", {
         "description": comparison.description, "variable": comparison.variable, "unit": unit,
         "metric_units": {**METRIC_UNITS, "steady_error": unit, "ise": f"({unit})^2*s"},
         "settling_band": response.SETTLING_BAND, "delay_fraction": response.DELAY_FRACTION,
-        "steady_fraction": response.STEADY_FRACTION, "cases": rows}, indent=2) + "\n")
+        "steady_fraction": response.STEADY_FRACTION, "cases": rows})
     _plot(work / "compare.png", comparison, curves, rows, unit)
 
 

@@ -40,7 +40,6 @@ in a note when the offset is larger than :data:`OFFSET_NOTE_DB`.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import textwrap
 from pathlib import Path
@@ -51,6 +50,7 @@ from scipy import signal
 from ..core import runner
 from ..core.errors import Location, Problem, ScenarioError
 from ..core.results import LEGEND_OUTSIDE, display, pyplot, title, write_run
+from ..core.strict_json import finite, write_json
 from ..core.system import System
 from . import INPUT, OUTPUT
 from . import system_identification as ident
@@ -154,7 +154,7 @@ def identify(system: System, settings: Settings, out: Path, backend: str = "fmu"
         np.savetxt(folder / "estimation_history.csv",
                    np.column_stack([np.arange(1, len(estimation.history) + 1), estimation.history]),
                    delimiter=",", header="k,a1,a2,b", comments="", fmt=["%d", "%.10g", "%.10g", "%.10g"])
-        (folder / "identified.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+        write_json(folder / "identified.json", summary)
         _bode(folder / "bode.png", response, curves, resonances, summary, title(system))
         _estimation_plot(folder / "estimation.png", ys, us, estimation.model, summary)
         _linear_plot(folder / "linear_vs_cosim.png", t, u, y, block, settings, summary)
@@ -183,21 +183,6 @@ def _summary(system, settings, refs, estimation, batch, samples, response, reson
         },
         "linear_models": block,
     }
-
-
-def finite(value):
-    """``value`` for strict JSON: numpy numbers as Python's, NaN and infinities as ``None``."""
-    if isinstance(value, dict):
-        return {str(k): finite(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return [finite(v) for v in value]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    return value
 
 
 def _model_block(model: ident.DiscreteModel) -> dict:

@@ -38,7 +38,6 @@ lack the shortest wave, and the limit is on the safe side there.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,6 +49,7 @@ from models.constants import INCH
 from .response import oscillation
 from ..core.results import LEGEND_OUTSIDE, pyplot
 from ..core.units import MAX_MAGNITUDE
+from ..core.strict_json import write_json
 
 MAX_STEPS = 500_000
 """The most steps the FDM or the MOC takes."""
@@ -305,7 +305,7 @@ def _write(work: Path, study: Study, base, flow: float, curves: dict) -> dict:
     work.mkdir(parents=True, exist_ok=True)
     for row in rows:  # strict JSON: an absent figure is null
         row.update({k: v if not isinstance(v, float) or math.isfinite(v) else None for k, v in row.items()})
-    (work / "line_study.json").write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
+    write_json(work / "line_study.json", data)
     with open(work / "line_study.csv", "w") as f:
         f.write("method,frequency_hz,damping_ratio,frequency_error_percent,rms_error_percent\n")
         for r in rows:

@@ -19,13 +19,13 @@ point's run and figures: :mod:`orchestrator.analyses.sweep_point`).
 from __future__ import annotations
 
 import csv
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 
 from ..core.schema import value_text
+from ..core.strict_json import write_json
 
 RESPONSE_COLUMNS = ("frequency_hz", "magnitude_db", "phase_deg", "network_magnitude_db", "network_phase_deg")
 """The columns of a point's curves (``record["curves"]``), after ``point``, in ``frequency_responses.csv``."""
@@ -232,20 +232,7 @@ def write_results(out: Path, sweep, records: list[dict], reference: dict | None,
                "points": records}
     if reference is not None:
         summary["reference"] = reference
-    (out / "sweep.json").write_text(json.dumps(finite(summary), indent=2, allow_nan=False) + "\n")
-
-
-def finite(value):
-    """``value`` for JSON: numpy numbers as Python's, NaN and infinities as ``None``, tuples as lists."""
-    if isinstance(value, dict):
-        return {str(k): finite(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return [finite(v) for v in value]
-    if isinstance(value, (bool, np.bool_, int, np.integer)):
-        return value.item() if isinstance(value, np.generic) else value
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    return value if value is None or isinstance(value, str) else str(value)
+    write_json(out / "sweep.json", summary)
 
 
 def write_table(path: Path, sweep, records: list[dict], columns: tuple[str, ...], units: dict[str, str],

@@ -15,7 +15,6 @@ Files in the result folder:
 from __future__ import annotations
 
 import csv
-import json
 import math
 from pathlib import Path
 
@@ -23,6 +22,7 @@ import numpy as np
 
 from . import control_design as control
 from ..core.results import LEGEND_OUTSIDE, display, pyplot, title
+from ..core.strict_json import write_json
 
 
 def gain_units(system, loop: control.Loop) -> dict[str, str]:
@@ -82,7 +82,7 @@ def write(out: Path, system, loop: control.Loop, tuning: control.Tuning, method:
     data = summary(system, loop, tuning, method)
     work = Path(out)
     work.mkdir(parents=True, exist_ok=True)
-    (work / "gains.json").write_text(json.dumps(data, indent=2) + "\n")
+    write_json(work / "gains.json", data)
     with open(work / "history.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["n", "phase", *control.GAINS, "ise", "status"])

@@ -10,13 +10,13 @@ for order 3, with the sliding line of an order-2 plane; sigma/c1 against time), 
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
 import numpy as np
 
 from . import control_design as control
 from ..core.results import LEGEND_OUTSIDE, display, pyplot, title, write_run
+from ..core.strict_json import write_json
 
 
 def write(out: Path, system, loop: control.Loop, conditions, numerator, denominator, source: str, note: str,
@@ -40,7 +40,7 @@ def write(out: Path, system, loop: control.Loop, conditions, numerator, denomina
     }
 
     def extra(folder: Path) -> None:
-        (folder / "vss_check.json").write_text(json.dumps(data, indent=2) + "\n")
+        write_json(folder / "vss_check.json", data)
         _phase_plot(folder / "phase.png", system, loop, result, params, data)
 
     write_run(out, prepared, result, backend, extra=extra)

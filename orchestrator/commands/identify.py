@@ -19,7 +19,7 @@ from pathlib import Path
 
 from ..analyses import INPUT, OUTPUT
 from . import (add_backend, add_scenario_arguments, claim, commit, load_system, out_folder, problem, progress,
-               quantities, refuse, say)
+               quantities, refuse)
 
 NAME = "identify"
 HELP = "run a scenario, pulse-test it, estimate a second-order model and compare the linear models"

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import contextlib
-import os
 from pathlib import Path
 
 from . import (EXIT_SIMULATION, Claimed, add_backend, add_scenario_arguments, add_workers, claim, commit, load_system,

@@ -18,7 +18,6 @@ leaves a folder that looks finished and never touches what it did not write.
 from __future__ import annotations
 
 import datetime
-import json
 import platform
 from importlib import metadata
 from pathlib import Path
@@ -29,6 +28,7 @@ import numpy as np
 from .figures import DPI, active_window, chattering, legend_above, line_style, time_axis
 from .master import Prepared, Result
 from .recording import write_csv as _write_csv
+from .strict_json import write_json
 
 DISPLAY_UNITS = {
     "A": ("mA", 1e3),
@@ -365,7 +365,7 @@ def write_run(folder: Path, prepared: Prepared, result: Result, backend: str,
         write_csv(folder / "results.csv", result)
     elif Path(result.streamed_to).resolve() != (folder / "results.csv").resolve():
         raise ValueError(f"the run streamed its record to {result.streamed_to}, not into {folder}")
-    (folder / "run.json").write_text(json.dumps(run_metadata(prepared, result, backend), indent=2) + "\n")
+    write_json(folder / "run.json", run_metadata(prepared, result, backend))
     sections = {name: setup.sections for name, setup in prepared.lines.items()}
     plot(folder / "plot.png", result, title(prepared.system, sections=sections))
     if extra is not None:
