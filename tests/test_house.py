@@ -139,3 +139,17 @@ def test_every_command_module_is_a_command():
             "validate", "list"} == set(names)
     for m in modules:
         assert callable(m.add_arguments) and callable(m.run) and m.HELP, m.__name__
+
+
+def test_every_result_json_is_written_strict():
+    """A result's JSON goes through orchestrator.core.strict_json.write_json (no NaN, no
+    Infinity, which are not JSON); only the tool's own markers, of integers and text, are written
+    directly."""
+    direct = []
+    for name, path in _modules().items():
+        if name.startswith("orchestrator") and name not in ("orchestrator.core.strict_json",
+                                                            "orchestrator.core.ownership"):
+            for number, line in enumerate(path.read_text().splitlines(), 1):
+                if "write_text(json.dumps(" in line or "json.dump(" in line:
+                    direct.append(f"{name}:{number}")
+    assert direct == []
