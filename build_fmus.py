@@ -39,6 +39,8 @@ import zipfile
 from pathlib import Path
 from typing import Callable, Iterator
 
+from orchestrator.core.ownership import alive, identity
+
 ROOT = Path(__file__).resolve().parent
 DEFAULT_DEST = ROOT / "build" / "fmus"
 MANIFEST = "manifest.json"
@@ -135,11 +137,6 @@ def install_binary(fmu: Path, binary: Path, identifier: str, config: str) -> Non
     rebuilt.replace(fmu)
 
 
-def _identity(folder: Path) -> dict[str, int]:
-    st = os.lstat(folder)
-    return {"device": st.st_dev, "inode": st.st_ino}
-
-
 def _manifest(dest: Path) -> dict | None:
     try:
         manifest = json.loads((Path(dest) / MANIFEST).read_text())
@@ -158,10 +155,11 @@ def up_to_date(dest: Path = DEFAULT_DEST) -> bool:
 def built_here(dest: Path) -> bool:
     """Whether ``dest`` is a folder a build made: its manifest is this tool's, names the folder
     by its identity, and nothing but the FMUs, the manifest, the lock and stages is there."""
+    dest = Path(dest)
     manifest = _manifest(dest)
     try:
         if (manifest is None or manifest.get("tool") != TOOL or manifest.get("format") != FORMAT
-                or manifest.get("folder") != _identity(dest)):
+                or manifest.get("folder") != identity(dest)):
             return False
         ours = {p.name for p in expected_fmus(dest)} | {MANIFEST, LOCK}
         return all(name in ours or name.startswith(STAGE_PREFIX) for name in os.listdir(dest))
@@ -204,7 +202,7 @@ def _stage(dest: Path) -> Iterator[Path]:
     whose process no longer runs (killed) are removed first (``dest`` is the build's own)."""
     for entry in dest.glob(f"{STAGE_PREFIX}*"):
         pid = entry.name[len(STAGE_PREFIX):]
-        if pid.isdigit() and not _alive(int(pid)) and entry.is_dir() and not entry.is_symlink():
+        if pid.isdigit() and not alive(int(pid)) and entry.is_dir() and not entry.is_symlink():
             shutil.rmtree(entry, ignore_errors=True)
     stage = dest / f"{STAGE_PREFIX}{os.getpid()}"
     shutil.rmtree(stage, ignore_errors=True)
@@ -213,16 +211,6 @@ def _stage(dest: Path) -> Iterator[Path]:
         yield stage
     finally:
         shutil.rmtree(stage, ignore_errors=True)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except (PermissionError, OverflowError):
-        return True
-    return True
 
 
 def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
@@ -262,7 +250,7 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
             shutil.move(str(fmu), target)
             built.append(target)
             say(f"built {target.relative_to(ROOT) if target.is_relative_to(ROOT) else target}")
-        (dest / MANIFEST).write_text(json.dumps({"tool": TOOL, "format": FORMAT, "folder": _identity(dest),
+        (dest / MANIFEST).write_text(json.dumps({"tool": TOOL, "format": FORMAT, "folder": identity(dest),
                                                  "sources": sources, "fmus": sorted(p.name for p in built)},
                                                 indent=2) + "\n")
     return built
