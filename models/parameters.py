@@ -231,8 +231,26 @@ class Parameters:
             elif not rule(value):
                 found.append(Problem(f.name, value, f.metadata["unit"], rule.explain(value)))
         if not found:
-            found.extend(self._cross_checks())
+            try:
+                found.extend(self._cross_checks())
+            except ArithmeticError as e:  # a value so small or large that its powers under- or overflow
+                name = self._most_extreme()
+                unit = next(f.metadata["unit"] for f in fields(self) if f.name == name)
+                found.append(Problem(name, getattr(self, name), unit,
+                                     f"the model's arithmetic fails with it ({type(e).__name__}: {e}): a value this "
+                                     f"far from its default is beyond what the model computes"))
         return found
+
+    def _most_extreme(self) -> str:
+        """The float field whose value is the most orders of magnitude from its default (the likely
+        cause of an arithmetic failure)."""
+        def distance(f) -> float:
+            value, default = getattr(self, f.name), f.default
+            if not (_finite(value) and _finite(default) and value and default):
+                return -1.0
+            return abs(math.log10(abs(value)) - math.log10(abs(default)))
+
+        return max((f for f in fields(self) if isinstance(getattr(self, f.name), float)), key=distance).name
 
     def _cross_checks(self) -> list[Problem]:
         """Checks that involve several fields; run only when every field passes its own rule."""

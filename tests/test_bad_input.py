@@ -152,6 +152,11 @@ def cases(tmp_path):
     yield "initial pressure -1e15 Pa", ["validate", str(SCENARIOS / "step_response.yaml"), "--set",
                                         "line_a.initial_pressure=-1e15 Pa"], \
         r"--set line_a\.initial_pressure=-1e15 Pa: line_a \(Line\) rejects initial_pressure = -1e\+15 Pa: must be >= -101325"
+    yield "a diameter whose fourth power underflows", ["validate", str(SCENARIOS / "step_response.yaml"), "--set",
+                                                     "line_a.diameter=1e-100"], \
+        r"--set line_a\.diameter=1e-100: line_a \(Line\) rejects diameter = 1e-100 m: the model's arithmetic fails"
+    yield "the same in line-study", ["line-study", "--diameter", "1e-320 m", "--out", out], \
+        r"--diameter 1e-320 m: the MOC's line: diameter = \S+ m: the model's arithmetic fails"
     yield "supply pressure 1e15 Pa", ["validate", str(SCENARIOS / "step_response.yaml"), "--set",
                                       "valve.supply_pressure=1e15"], \
         r"--set valve\.supply_pressure=1e15: valve \(Servovalve\) rejects supply_pressure = 1e\+15 Pa: must be <= 1e\+09"

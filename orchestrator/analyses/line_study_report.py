@@ -114,7 +114,15 @@ class Study:
         found += [Issue((name,), "must be at least 2") for name in ("sections", "fdm_sections") if getattr(self, name) < 2]
         if found:
             return found
-        found = self._line_issues() + self._moc_issues() + self._fdm_issues() + self._exact_issues()
+        found = self._line_issues()
+        for more in (self._moc_issues, self._fdm_issues, self._exact_issues):
+            try:
+                found += more()
+            except ArithmeticError as e:  # a line so far from sound that its figures under- or overflow
+                if not found:
+                    found.append(Issue(("diameter", "length"), f"the study's arithmetic fails with this line "
+                                                               f"({type(e).__name__}: {e})"))
+                break
         return list(dict.fromkeys(found))
 
     def _line_issues(self) -> list[Issue]:
