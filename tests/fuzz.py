@@ -144,7 +144,7 @@ def check(rc: int, out: str, err: str) -> str | None:
         bad = [line for line in errors[1:] if not LOCATED.match(line)]
         return f"a problem without its place: {bad[0]!r}" if bad else None
     if rc == 1:
-        errors = [line for line in lines if not line.startswith(said[:3])]
+        errors = [line for line in lines if line.startswith("error:")]  # after what the command said it does
         if errors and (SIMULATION.match(errors[0]) or ANALYSIS.match(errors[0])):
             return None
         return None if re.search(r"\d+ points, \d+ ok, \d+ failed", out) else \
