@@ -157,6 +157,9 @@ def cases(tmp_path):
         r"--set line_a\.diameter=1e-100: line_a \(Line\) rejects diameter = 1e-100 m: the model's arithmetic fails"
     yield "the same in line-study", ["line-study", "--diameter", "1e-320 m", "--out", out], \
         r"--diameter 1e-320 m: the MOC's line: diameter = \S+ m: the model's arithmetic fails"
+    yield "a step too short to count the steps", ["validate", str(SCENARIOS / "step_response.yaml"), "--set",
+                                                 "stop_time=1e6 s", "--set", "line_b.length=1e-300"], \
+        r"--set stop_time=1e6 s: stop_time = 1e\+06 s at the step of \S+ s is more steps than can be counted"
     yield "supply pressure 1e15 Pa", ["validate", str(SCENARIOS / "step_response.yaml"), "--set",
                                       "valve.supply_pressure=1e15"], \
         r"--set valve\.supply_pressure=1e15: valve \(Servovalve\) rejects supply_pressure = 1e\+15 Pa: must be <= 1e\+09"

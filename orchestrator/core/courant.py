@@ -89,7 +89,12 @@ def check_work(system: System, step: float) -> int:
     component allocates its state or any record is allocated."""
     span = system.stop_time - system.start_time
     steps = span / step
-    if not math.isfinite(steps) or steps > system.max_steps:
+    if not math.isfinite(steps):
+        raise ScenarioError([Problem(system.scenario.stop_time.where,
+                                     f"stop_time = {system.stop_time:.6g} s at the step of {step:.6g} s is more steps "
+                                     f"than can be counted: the step is far too short (with 'step: auto', a line's "
+                                     f"L/(N c0); check the lines' lengths and sections)")])
+    if steps > system.max_steps:
         shown = f"{steps:.4g}" if steps >= 1e9 else f"{math.ceil(steps):,}".replace(",", " ")
         hours = steps / TYPICAL_STEPS_PER_SECOND / 3600
         took = f"{hours:.3g} h" if hours >= 1 else f"{hours * 60:.3g} min"
