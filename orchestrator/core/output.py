@@ -39,8 +39,8 @@ from pathlib import Path
 from typing import Iterator
 
 from .errors import Location, Problem, ScenarioError
-from .ownership import (MARKER, TEMPORARY_PREFIX, TOOL, alive, foreign_files, marker_is_foreign,  # noqa: F401
-                        remove_stale_temporary, temporary, temporary_folder, trusted_marker, write_marker)
+from .ownership import MARKER, alive, foreign_files, marker_is_foreign, trusted_marker, write_marker
+from .ownership import TOOL, remove_stale_temporary, temporary, temporary_folder  # noqa: F401 - for the commands
 
 _LEFTOVER = re.compile(r"^\.(?P<name>.+)\.(?P<kind>incomplete|old)-(?P<pid>\d+)$")
 WORK_SUFFIX_BYTES = len(".incomplete-") + 1 + 10
