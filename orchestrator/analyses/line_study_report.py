@@ -46,10 +46,11 @@ import numpy as np
 
 from models.constants import INCH
 
-from .response import oscillation
+from ..core.errors import at_least, at_most
 from ..core.results import LEGEND_OUTSIDE, pyplot
-from ..core.units import MAX_MAGNITUDE
 from ..core.strict_json import write_json
+from ..core.units import MAX_MAGNITUDE
+from .response import oscillation
 
 MAX_STEPS = 500_000
 """The most steps the FDM or the MOC takes."""
@@ -67,18 +68,6 @@ EXACT_SAMPLES_PER_PERIOD = 20
 
 def _count(n: int) -> str:
     return f"{n:,}".replace(",", " ")
-
-
-def _down(x: float) -> str:
-    """``x`` rounded down to three significant digits: a bound "at most" that holds."""
-    scale = 10.0 ** (math.floor(math.log10(x)) - 2)
-    return f"{math.floor(x / scale) * scale:.3g}"
-
-
-def _up(x: float) -> str:
-    """``x`` rounded up to three significant digits: a bound "at least" that holds."""
-    scale = 10.0 ** (math.floor(math.log10(x)) - 2)
-    return f"{math.ceil(x / scale) * scale:.3g}"
 
 
 @dataclass(frozen=True)
@@ -145,7 +134,7 @@ class Study:
             widest = math.sqrt(4 * MAX_MAGNITUDE / (math.pi * self.inlet_velocity))
             found.append(Issue(("diameter",), f"the study's inlet flow of {self.inlet_velocity / INCH:g} in/s over "
                                               f"the bore, {flow:.3g} m3/s, is beyond the tool's range of "
-                                              f"{MAX_MAGNITUDE:g}; a bore of at most {_down(widest)} m"))
+                                              f"{MAX_MAGNITUDE:g}; a bore of at most {at_most(widest)} m"))
         return list(dict.fromkeys(found))
 
     def _moc_issues(self) -> list[Issue]:
@@ -158,12 +147,12 @@ class Study:
                                f"the MOC's {n} sections take a step of L/(N c0) = {h:.4g} s: the stop time "
                                f"{self.stop_time:g} s is {steps:.4g} steps, more than the {_count(MAX_STEPS)} the line "
                                f"study takes (roughly {took} at {MOC_STEPS_PER_SECOND} steps/s); a stop time of at "
-                               f"most {_down(MAX_STEPS * h)} s, or fewer sections"))
+                               f"most {at_most(MAX_STEPS * h)} s, or fewer sections"))
         if h > self.stop_time:
             found.append(Issue(("length", "stop_time", "sections"),
                                f"the MOC's step L/(N c0) = {h:.4g} s with {n} sections is longer than the stop time "
-                               f"{self.stop_time:g} s: a line of at most {_down(self.length * self.stop_time / h)} m, "
-                               f"or a stop time of at least {_up(h)} s"))
+                               f"{self.stop_time:g} s: a line of at most {at_most(self.length * self.stop_time / h)} m, "
+                               f"or a stop time of at least {at_least(h)} s"))
         return found
 
     def _fdm_issues(self) -> list[Issue]:
@@ -177,12 +166,12 @@ class Study:
             found.append(Issue(("fdm_step", "fdm_sections", "diameter", "length"),
                                f"the FDM is unstable at a step of {dt:g} s: (c0 dt/dx)^2 + 2 R dt A/rho = "
                                f"{courant**2 + 2 * f:.4g} must stay below 4 (c0 dt/dx = {courant:.3g}, R dt A/rho = "
-                               f"{f:.3g}); a step of at most {_down(stable)} s with {m} sections of this line"))
+                               f"{f:.3g}); a step of at most {at_most(stable)} s with {m} sections of this line"))
         if dt > period / FDM_STEPS_PER_PERIOD:
             found.append(Issue(("fdm_step", "length"),
                                f"the FDM's step of {dt:g} s does not resolve the line's period 4L/c0 = {period:.4g} s "
                                f"in {FDM_STEPS_PER_PERIOD} steps; a step of at most "
-                               f"{_down(period / FDM_STEPS_PER_PERIOD)} s"))
+                               f"{at_most(period / FDM_STEPS_PER_PERIOD)} s"))
         steps = self.stop_time / dt
         if steps < 1:
             found.append(Issue(("fdm_step", "stop_time"), f"the FDM's step of {dt:g} s is longer than the stop time "
@@ -191,7 +180,7 @@ class Study:
             found.append(Issue(("stop_time", "fdm_step"),
                                f"the stop time {self.stop_time:g} s at the FDM's step of {dt:g} s is {steps:.4g} "
                                f"steps, more than the {_count(MAX_STEPS)} the line study takes; a stop time of at most "
-                               f"{_down(MAX_STEPS * dt)} s or a step of at least {_up(self.stop_time / MAX_STEPS)} s"))
+                               f"{at_most(MAX_STEPS * dt)} s or a step of at least {at_least(self.stop_time / MAX_STEPS)} s"))
         elif (steps + 1) * (m + 1) > MAX_FDM_VALUES:
             found.append(Issue(("fdm_sections", "stop_time", "fdm_step"),
                                f"the FDM's {m + 1} nodes over {steps:.4g} steps are {(steps + 1) * (m + 1):.4g} node "
@@ -207,7 +196,7 @@ class Study:
         return [Issue(("stop_time", "length"),
                       f"the exact line's inversion ({EXACT_SAMPLES} samples over four times the stop time) would "
                       f"leave fewer than {EXACT_SAMPLES_PER_PERIOD} in a period of the line (4L/c0 = {period:.4g} "
-                      f"s): a stop time of at most {_down(longest)} s")]
+                      f"s): a stop time of at most {at_most(longest)} s")]
 
 
 def run(study: Study, out: Path, fmu_dir: Path | None = None, backend: str = "fmu", say=print) -> dict:

@@ -18,6 +18,7 @@ import math
 from pathlib import Path
 
 from ..analyses import INPUT, OUTPUT
+from ..core.errors import at_least
 from . import (add_backend, add_scenario_arguments, claim, commit, load_system, out_folder, problem, progress,
                quantities, refuse)
 
@@ -128,12 +129,6 @@ def _duration(seconds: float) -> str:
             f"{seconds / 3600:.3g} h")
 
 
-def _up(x: float) -> str:
-    """``x`` rounded up to three significant digits: a bound "at least" that holds."""
-    scale = 10.0 ** (math.floor(math.log10(x)) - 2)
-    return f"{math.ceil(x / scale) * scale:.3g}"
-
-
 def _sample_problems(system, settings) -> list:
     """The estimation's start within the run, and from :data:`MIN_SAMPLES` to
     :data:`MAX_ESTIMATION_SAMPLES` samples."""
@@ -152,7 +147,7 @@ def _sample_problems(system, settings) -> list:
         return [problem("--estimation-step", f"{h:g} s",
                         f"{stop - start:g} s from {start:g} s at {h:g} s is {samples:.6g} samples, more than the "
                         f"{most} the estimation takes (roughly {took} at {SAMPLES_PER_SECOND} samples/s); use a "
-                        f"step of at least {_up((stop - start) / (MAX_ESTIMATION_SAMPLES - 1))} s or a later "
+                        f"step of at least {at_least((stop - start) / (MAX_ESTIMATION_SAMPLES - 1))} s or a later "
                         f"--estimation-start")]
     return []
 
@@ -197,7 +192,7 @@ def _record_problems(system, settings) -> list:
     if settings.estimation_step < interval / 2 * (1 - 1e-9):
         problems.append(problem("--estimation-step", f"{settings.estimation_step:g} s",
                                 f"less than half the record's sampling interval of {interval:.6g} s: most of its "
-                                f"samples would be the record's interpolated; use at least {_up(interval / 2)} s"))
+                                f"samples would be the record's interpolated; use at least {at_least(interval / 2)} s"))
     pairs = rows * settings.points
     if pairs > MAX_FOURIER_PAIRS:
         took = _duration(pairs / PAIRS_PER_SECOND)

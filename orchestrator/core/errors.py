@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 
@@ -135,3 +136,15 @@ class InitializationFailed(Exception):
     def __init__(self, problems: list[tuple[str | None, str]]):
         self.problems = list(problems)
         super().__init__("; ".join(m for _, m in self.problems))
+
+
+def at_most(x: float) -> str:
+    """``x`` rounded down to three significant digits, for a message's bound "at most" that holds."""
+    scale = 10.0 ** (math.floor(math.log10(x)) - 2)
+    return f"{math.floor(x / scale) * scale:.3g}"
+
+
+def at_least(x: float) -> str:
+    """``x`` rounded up to three significant digits, for a message's bound "at least" that holds."""
+    scale = 10.0 ** (math.floor(math.log10(x)) - 2)
+    return f"{math.ceil(x / scale) * scale:.3g}"
