@@ -134,7 +134,7 @@ def test_a_long_run_on_a_terminal_shows_progress(tmp_path, fmu_dir):
     if pid == 0:  # the child: the command on the terminal
         os.chdir(ROOT)
         os.execv(sys.executable, [sys.executable, "-m", "orchestrator.cli", "run", str(SCENARIOS / "pulse_test.yaml"),
-                                  "--set", "stop_time=3 s", "--backend", "in-process", "--out", str(tmp_path / "out")])
+                                  "--set", "stop_time=8 s", "--backend", "in-process", "--out", str(tmp_path / "out")])
     seen, deadline = b"", time.time() + 300
     while time.time() < deadline:
         ready, _, _ = select.select([fd], [], [], 1.0)

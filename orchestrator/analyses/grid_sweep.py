@@ -39,11 +39,11 @@ from typing import Callable
 
 import yaml
 
+from ..core.courant import TYPICAL_STEPS_PER_SECOND, estimated_steps
 from ..core.errors import Location, Problem, ScenarioError
 from ..core.reading import line_of, read_yaml, unknown_keys
 from ..core.schema import Value, value_text
 from . import INPUT, OUTPUT
-from ..core.courant import estimated_steps
 
 SWEEP_KEYS = ("description", "scenario", "set", "reference", "grid", "input", "output")
 COLUMNS = ("steady_output", "delay_s", "first_peak_time_s", "overshoot", "identified_frequency_hz", "identified_damping_ratio",
@@ -283,10 +283,10 @@ def check(sweep: Sweep, fmu_dir: Path | None, say: Callable[[str], None]):
     probes, problems = _systems(base, sweep.probes() + extra)
     _refuse_if_any(problems + _variable_problems(sweep, probes[0] if probes else None))
     steps = {estimated_steps(system) for system in probes}
-    if len(steps) == 1:  # the grid does not change the step: the work is known before the rest is built
+    if len(steps) == 1:  # no axis alone changes the step: an early estimate, before the rest is built
         _refuse_if_any(work_problems(sweep, steps.pop() * (sweep.count + len(extra))))
     systems, problems = _systems(base, sweep.changes() + extra)
-    _refuse_if_any(problems)
+    _refuse_if_any(problems)  # two axes together may still change it (both lines longer): every point's
     _refuse_if_any(work_problems(sweep, sum(estimated_steps(system) for system in systems)))
     first = systems[0]
     units = {ref: first.instances[ref.partition(".")[0]].unit_of(ref.partition(".")[2])
@@ -327,8 +327,6 @@ def _variable_problems(sweep: Sweep, system) -> list[Problem]:
 def work_problems(sweep: Sweep, total: float) -> list[Problem]:
     """``total`` steps of all the runs beyond :attr:`Sweep.max_total_steps`, as the master refuses a
     run beyond ``max_steps``: the grid, the count, the time it would take and how to ask for it."""
-    from ..core.master import TYPICAL_STEPS_PER_SECOND
-
     if total <= sweep.max_total_steps:
         return []
     hours = total / TYPICAL_STEPS_PER_SECOND / 3600

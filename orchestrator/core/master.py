@@ -25,7 +25,7 @@ import numpy as np
 
 from . import interrupt
 from .backend import Backend, ComponentInstance
-from .courant import TYPICAL_STEPS_PER_SECOND, WAVE_SPEED_WARNING, LineSetup, check_work, choose_step  # noqa: F401
+from .courant import WAVE_SPEED_WARNING, LineSetup, check_work, choose_step
 from .errors import InitializationFailed, Problem, ScenarioError
 from .exchange import exchange_plan
 from .recording import MemoryRecorder
