@@ -10,7 +10,9 @@ communication point must agree.
 
 from __future__ import annotations
 
+import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -104,10 +106,11 @@ class Scenario:
         lines += [f"output {self.vr(name)}" for name in self.outputs]
         return "\n".join(lines) + "\n"
 
-    def run_host(self, host: Path, workdir: Path, **env_changes) -> subprocess.CompletedProcess:
+    def run_host(self, host: Path, workdir: Path, options: tuple[str, ...] = (), **env_changes
+                 ) -> subprocess.CompletedProcess:
         spec = workdir / f"{self.identifier}.spec"
         spec.write_text(self.spec())
-        return subprocess.run([str(host), str(self.folder), self.identifier, self.md.guid, repr(self.step),
+        return subprocess.run([str(host), *options, str(self.folder), self.identifier, self.md.guid, repr(self.step),
                                str(self.n_steps), str(spec)], check=False, capture_output=True, text=True, timeout=120,
                               env=host_environment(**env_changes), cwd=workdir)
 
@@ -235,3 +238,30 @@ def test_c_host_takes_numpy_from_pythonpath(host, unzipped, tmp_path):
     done = scenario.run_host(host, tmp_path, PYTHONPATH=os.pathsep.join([str(decoy.parent), _dependency_path()]))
     assert done.returncode == 1
     assert "decoy numpy from PYTHONPATH" in done.stderr and "fmi2Instantiate of Line failed" in done.stderr
+
+
+def test_the_c_hosts_timing_mode_steps_as_its_rows_do(host, unzipped, tmp_path):
+    """``--time`` runs the same sequence and writes no row but the last: its instantiation time and
+    cost per step are finite and positive (no speed is asserted), and the row is FMPy's last."""
+    n = 500
+    scenario = Scenario(unzipped["Line"], line_step(unzipped["Line"]), n, LINE_PARAMETERS, LINE_INPUTS, LINE_OUTPUTS)
+    done = scenario.run_host(host, tmp_path, options=("--time",))
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert len(lines) == 4 and lines[0].startswith("# fmi2_host: executable "), done.stdout
+    instantiation = re.fullmatch(r"# instantiation (\S+) s \(fmi2Instantiate to fmi2ExitInitializationMode\)",
+                                 lines[1])
+    cost = re.fullmatch(rf"# {n} steps in (\S+) s: (\S+) us/step \(fmi2SetReal of 4 inputs, fmi2DoStep, "
+                        r"fmi2GetReal of 4 outputs\)", lines[2])
+    assert instantiation and cost, done.stdout
+    first, wall, per_step = float(instantiation.group(1)), float(cost.group(1)), float(cost.group(2))
+    assert all(math.isfinite(x) and x > 0 for x in (first, wall, per_step))
+    assert per_step == pytest.approx(wall / n * 1e6, rel=1e-5)
+    last = np.array([float(x) for x in lines[3].split()])
+    assert np.array_equal(last, scenario.run_fmpy()[-1])
+    assert last[0] == pytest.approx(n * scenario.step) and last[3] > 4e5  # the line has moved on
+
+
+def test_the_c_hosts_usage_names_the_timing_mode(host):
+    done = subprocess.run([str(host), "--time"], check=False, capture_output=True, text=True, timeout=60, env={})
+    assert done.returncode == 2 and "usage:" in done.stderr and "[--time] FMU_DIR" in done.stderr

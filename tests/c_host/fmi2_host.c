@@ -14,7 +14,7 @@
  *
  * Usage:
  *
- *     fmi2_host FMU_DIR MODEL_IDENTIFIER GUID STEP_SIZE N_STEPS SPEC_FILE
+ *     fmi2_host [--time] FMU_DIR MODEL_IDENTIFIER GUID STEP_SIZE N_STEPS SPEC_FILE
  *
  * A pythonfmu FMU's binary is not linked to libpython; run the host with the Python the FMU
  * was built with preloaded and its dependencies (numpy) on the path:
@@ -46,6 +46,18 @@
  * for k = 0 .. N_STEPS-1: set inputs, fmi2DoStep(start + k*STEP_SIZE, STEP_SIZE), print
  * row k+1 -> fmi2Terminate -> fmi2FreeInstance.
  *
+ * --time: the stepping cost instead of the rows. The same sequence, but the loop writes nothing:
+ * each of its N_STEPS steps is fmi2SetReal of the inputs, fmi2DoStep and fmi2GetReal of the
+ * outputs, and clock_gettime(CLOCK_MONOTONIC) is read around the whole loop and around the
+ * instantiation (fmi2Instantiate to the end of fmi2ExitInitializationMode; for this project's
+ * FMUs, which start Python in a host that has none, the start of Python with it). It prints the
+ * header line with the executable, then
+ *
+ *     # instantiation S s (fmi2Instantiate to fmi2ExitInitializationMode)
+ *     # N steps in S s: U us/step (fmi2SetReal of I inputs, fmi2DoStep, fmi2GetReal of O outputs)
+ *
+ * and the last row only ("time out1 out2 ...", %.17g: the row the rows mode prints last).
+ *
  * Output (stdout): two header lines starting with '#' (the executable, from /proc/self/exe;
  * the columns, "time vrN ..."), then N_STEPS+1 rows "time out1 out2 ..."
  * separated by single spaces, every number printed with %.17g (it reads back bit-exact).
@@ -66,6 +78,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "fmi2FunctionTypes.h"
@@ -407,6 +420,39 @@ static void print_row(double time, fmi2Real *values)
     putchar('\n');
 }
 
+/* [s] CLOCK_MONOTONIC. */
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* --time: N_STEPS steps of set inputs, fmi2DoStep, get outputs, with nothing written; then the
+ * cost per step and the last row. */
+static void timed_steps(double step_size, long n_steps, fmi2Real *values)
+{
+    double started, wall;
+    long k;
+    size_t i;
+    check(fmu.getReal(instance, outputs, n_outputs, values), "fmi2GetReal (outputs)", start_time);
+    started = now();
+    for (k = 0; k < n_steps; k++) {
+        double time = start_time + (double)k * step_size;
+        set_inputs(time);
+        check(fmu.doStep(instance, time, step_size, fmi2True), "fmi2DoStep", time);
+        check(fmu.getReal(instance, outputs, n_outputs, values), "fmi2GetReal (outputs)", time + step_size);
+    }
+    wall = now() - started;
+    printf("# %ld steps in %.9f s: %.6g us/step (fmi2SetReal of %u inputs, fmi2DoStep, fmi2GetReal of %u "
+           "outputs)\n", n_steps, wall, n_steps > 0 ? wall / (double)n_steps * 1e6 : 0.0, (unsigned)n_inputs,
+           (unsigned)n_outputs);
+    printf("%.17g", start_time + (double)n_steps * step_size);
+    for (i = 0; i < n_outputs; i++)
+        printf(" %.17g", values[i]);
+    putchar('\n');
+}
+
 int main(int argc, char **argv)
 {
     const char *fmu_dir, *model_identifier, *guid;
@@ -416,9 +462,16 @@ int main(int argc, char **argv)
     fmi2Real values[MAX_ITEMS];
     fmi2CallbackFunctions callbacks;
     size_t i;
+    int timed = argc > 1 && strcmp(argv[1], "--time") == 0;
+    double started, instantiation;
 
+    if (timed) {
+        argv[1] = argv[0];
+        argv++;
+        argc--;
+    }
     if (argc != 7) {
-        fprintf(stderr, "usage: %s FMU_DIR MODEL_IDENTIFIER GUID STEP_SIZE N_STEPS SPEC_FILE\n"
+        fprintf(stderr, "usage: %s [--time] FMU_DIR MODEL_IDENTIFIER GUID STEP_SIZE N_STEPS SPEC_FILE\n"
                         "(the spec file format is described at the top of fmi2_host.c)\n", argv[0]);
         return 2;
     }
@@ -446,6 +499,7 @@ int main(int argc, char **argv)
 
     /* loggingOn = fmi2True: pythonfmu 0.7.0 passes no message at all to the logger without it,
      * not even the error that explains a refused step or a rejected parameter. */
+    started = now();
     instance = fmu.instantiate(model_identifier, fmi2CoSimulation, guid, resources, &callbacks, fmi2False,
                                fmi2True);
     if (instance == NULL) {
@@ -470,6 +524,7 @@ int main(int argc, char **argv)
     check(fmu.enterInitializationMode(instance), "fmi2EnterInitializationMode", start_time);
     set_inputs(start_time);
     check(fmu.exitInitializationMode(instance), "fmi2ExitInitializationMode", start_time);
+    instantiation = now() - started;
 
     /* The process image, for whoever wants to check that no Python executable runs this. */
     {
@@ -478,16 +533,21 @@ int main(int argc, char **argv)
         self[length > 0 ? length : 0] = '\0';
         printf("# fmi2_host: executable %s, FMU %s\n", length > 0 ? self : "?", model_identifier);
     }
-    printf("# time");
-    for (i = 0; i < n_outputs; i++)
-        printf(" vr%u", (unsigned)outputs[i]);
-    putchar('\n');
-    print_row(start_time, values);
-    for (k = 0; k < n_steps; k++) {
-        double time = start_time + (double)k * step_size;
-        set_inputs(time);
-        check(fmu.doStep(instance, time, step_size, fmi2True), "fmi2DoStep", time);
-        print_row(start_time + (double)(k + 1) * step_size, values);
+    if (timed) {
+        printf("# instantiation %.9f s (fmi2Instantiate to fmi2ExitInitializationMode)\n", instantiation);
+        timed_steps(step_size, n_steps, values);
+    } else {
+        printf("# time");
+        for (i = 0; i < n_outputs; i++)
+            printf(" vr%u", (unsigned)outputs[i]);
+        putchar('\n');
+        print_row(start_time, values);
+        for (k = 0; k < n_steps; k++) {
+            double time = start_time + (double)k * step_size;
+            set_inputs(time);
+            check(fmu.doStep(instance, time, step_size, fmi2True), "fmi2DoStep", time);
+            print_row(start_time + (double)(k + 1) * step_size, values);
+        }
     }
 
     check(fmu.terminate(instance), "fmi2Terminate", start_time + (double)n_steps * step_size);
