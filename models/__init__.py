@@ -5,6 +5,7 @@ dataclass, declared inputs and outputs, and ``step(t, h)``. ``COMPONENTS`` maps 
 names (the FMU model names) to the model classes.
 """
 
+from . import _compiled  # noqa: F401  first: the compiled modules, or their sources where one changed
 from .controller import PIDController, PIDControllerParameters, VSSController, VSSControllerParameters
 from .cylinder import Cylinder, CylinderParameters
 from .interface import Model, StepError, Var

@@ -27,6 +27,8 @@ import math
 from dataclasses import dataclass
 from typing import Iterable
 
+import cython
+
 from .constants import ATMOSPHERIC_PRESSURE, LINE_IMPEDANCE
 
 PA = "Pa"
@@ -171,8 +173,19 @@ def port_kinds(inputs: Iterable[Var], outputs: Iterable[Var]) -> dict[str, str]:
     return kinds
 
 
+# What a model's compiled ``_kernel`` returns (compiled, the enum of interface.pxd):
+# KERNEL_DONE: it took the step and nothing needs Python; KERNEL_PYTHON: it took nothing and the
+# step needs Python (``_after_kernel`` takes it: a model or a configuration without a kernel, a
+# step of another size, a non-finite input; the state is unchanged); KERNEL_CHECK: it took the
+# step and Python must look at the outputs (one is not finite, or a port is below vacuum:
+# ``_after_kernel`` raises or notes it).
+if not cython.compiled:
+    KERNEL_DONE, KERNEL_PYTHON, KERNEL_CHECK = 0, 1, 2
+
+
+@cython.cclass
 class Model:
-    """Base of the component models: the declared interface and the life cycle.
+    """Base of the component models: the declared interface, the life cycle and the kernel.
 
     Subclasses set ``Parameters`` (a :class:`~models.parameters.Parameters` dataclass),
     ``INPUTS``, ``OUTPUTS``, optionally ``CALCULATED`` (values computed from the parameters
@@ -180,14 +193,22 @@ class Model:
     inputs at the same instant), and implement ``step``. A step checks what it produced: a
     non-finite output raises :class:`StepError` (:func:`non_finite_outputs` says which, from what
     inputs), a Q-type port below vacuum is noted in :attr:`warnings` (:func:`note_vacuum`).
+
+    The kernel (:mod:`models._compiled`): a model whose step is typed implements ``_kernel(t, h)``,
+    which takes the step without Python and returns :data:`KERNEL_DONE`, :data:`KERNEL_PYTHON`
+    or :data:`KERNEL_CHECK`, and ``_after_kernel(code, t, h)``, which does in Python what the
+    kernel left to it; its ``step`` is the two in turn, so that the kernel is the one
+    implementation of the step whoever calls it. Compiled, :meth:`kernel` gives a C caller (the
+    master's loop, the FMU binary) the kernel's entry point and the addresses of the variables.
     """
 
-    Parameters: type
-    INPUTS: tuple[Var, ...] = ()
-    OUTPUTS: tuple[Var, ...] = ()
-    CALCULATED: tuple[Var, ...] = ()
-    FEEDTHROUGH: dict[str, tuple[str, ...]] = {}
-    DESCRIPTION: str = ""
+    # (class attributes without annotations: in a compiled class an annotation declares a C field)
+    Parameters = None
+    INPUTS = ()
+    OUTPUTS = ()
+    CALCULATED = ()
+    FEEDTHROUGH = {}
+    DESCRIPTION = ""
 
     def __init__(self, params):
         """Check the parameters and set every input to its declared start value.
@@ -221,8 +242,10 @@ class Model:
             [s] the start time.
         """
 
-    def step(self, t: float, h: float) -> None:  # pragma: no cover - abstract
+    def step(self, t: float, h: float) -> None:
         """Advance from ``t`` to ``t + h`` with the inputs held; write the outputs for ``t + h``.
+
+        The kernel, then Python for what it left (a model without a kernel overrides this).
 
         Parameters
         ----------
@@ -236,7 +259,52 @@ class Model:
         StepError
             If the step cannot be taken (the subclasses say when).
         """
-        raise NotImplementedError
+        code = self._kernel(t, h)
+        if code != KERNEL_DONE:
+            self._after_kernel(code, t, h)
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _kernel(self, t: cython.double, h: cython.double) -> cython.int:
+        """The compiled step (module docstring of :mod:`models._compiled`); here: none."""
+        return KERNEL_PYTHON
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _refresh(self) -> cython.void:
+        """Bring the outputs that feed through from the inputs up to date (``FEEDTHROUGH``)."""
+
+    def _after_kernel(self, code: int, t: float, h: float) -> None:  # pragma: no cover - abstract
+        """Do in Python what ``_kernel`` returned ``code`` for (:data:`KERNEL_PYTHON`,
+        :data:`KERNEL_CHECK`), for the step from ``t`` by ``h``."""
+        raise NotImplementedError(f"{type(self).__name__} has neither a kernel nor a step of its own")
+
+    def _kernel_variables(self) -> dict[str, int]:
+        """The address of each input and output attribute the kernel keeps (compiled only:
+        ``cython.cast(cython.Py_ssize_t, cython.address(self.p_a))`` each)."""
+        return {}
+
+    def kernel(self):
+        """The compiled step for a caller in C, or ``None`` (pure path, or no kernel here).
+
+        Returns
+        -------
+        tuple or None
+            ``(step, refresh, model, variables)``: the addresses of the C functions
+            ``int step(void *model, double t, double h)`` and ``void refresh(void *model)``, the
+            model's address (valid while this object lives) and ``{attribute: address of its
+            double}`` for every input and output. The codes are :data:`KERNEL_DONE`,
+            :data:`KERNEL_PYTHON` and :data:`KERNEL_CHECK`; for the last two the caller calls
+            ``_after_kernel(code, t, h)`` (with the GIL).
+        """
+        if not cython.compiled:
+            return None
+        variables = self._kernel_variables()
+        if any(v.attr not in variables for v in self.INPUTS + self.OUTPUTS):
+            return None
+        return (_function_address(0), _function_address(1), id(self), variables)
 
     @classmethod
     def ports(cls) -> dict[str, str]:
@@ -250,11 +318,34 @@ class Model:
         return port_kinds(cls.INPUTS, cls.OUTPUTS)
 
 
+@cython.cfunc
+@cython.nogil
+@cython.exceptval(check=False)
+def _kernel_entry(model: cython.p_void, t: cython.double, h: cython.double) -> cython.int:
+    """The C entry point of every model's kernel: ``model`` is the model object."""
+    return cython.cast(Model, model)._kernel(t, h)
+
+
+@cython.cfunc
+@cython.nogil
+@cython.exceptval(check=False)
+def _refresh_entry(model: cython.p_void) -> cython.void:
+    """The C entry point of every model's ``_refresh``."""
+    cython.cast(Model, model)._refresh()
+
+
+def _function_address(which: int) -> int:
+    """The address of :func:`_kernel_entry` (0) or :func:`_refresh_entry` (1), compiled only."""
+    if which == 0:
+        return cython.cast(cython.Py_ssize_t, _kernel_entry)
+    return cython.cast(cython.Py_ssize_t, _refresh_entry)
+
+
 VACUUM = -ATMOSPHERIC_PRESSURE
 """[Pa] gauge: a port pressure below it is below absolute zero (the oil would cavitate first)."""
 
 
-def note_vacuum(model: "Model", t: float) -> None:
+def note_vacuum(model: Model, t: float) -> None:
     """Note in ``model.warnings``, once per port, each Q-type port whose pressure is below vacuum.
 
     A model calls it when one of its port pressures is below :data:`VACUUM` (its cavitation is
@@ -279,7 +370,7 @@ def note_vacuum(model: "Model", t: float) -> None:
                                   f"bounds it), so the results from then on are not physical")
 
 
-def non_finite_outputs(model: "Model", t: float, h: float) -> "StepError":
+def non_finite_outputs(model: Model, t: float, h: float) -> StepError:
     """The error for a step that produced a non-finite output: which, and from what inputs.
 
     Parameters
@@ -379,7 +470,7 @@ def require_connected(t: float, **impedances: float) -> None:
                             f"(a line or a volume) connected to it")
 
 
-def non_finite_inputs(model: "Model", t: float) -> StepError:
+def non_finite_inputs(model: Model, t: float) -> StepError:
     """The error for a step whose inputs are not all finite.
 
     Parameters

@@ -59,15 +59,20 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cython
 import numpy as np
+from cython.cimports.libc.math import isfinite
 
 from . import constants as k
 from .cavitation import atmospheric_pressure_param, cavitation_param, vapour_pressure_param
 from .friction import WEIGHTINGS
 from .interface import Model, Var, c_port, non_finite_inputs, non_finite_outputs, ports, require_step
 from .line_cavitation import cavitation_problems, line_cavities
-from .line_friction import LINE_FRICTIONS, UnsteadyFriction, line_friction
+from .line_friction import KERNEL_FRICTIONS, LINE_FRICTIONS, UnsteadyFriction, line_friction
 from .parameters import GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, between, one_of, param
+
+if not cython.compiled:  # compiled: cimported (line.pxd)
+    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON
 
 MAX_WAVE_SPEED_DEVIATION = 0.5
 """Largest |c/c0 - 1| a ``time_step`` may impose before the line refuses it."""
@@ -220,6 +225,7 @@ class LineParameters(Parameters):
         return found
 
 
+@cython.cclass
 class Line(Model):
     """MOC line with C-type ports ``a`` and ``b`` (see the module docstring).
 
@@ -283,6 +289,11 @@ class Line(Model):
             self._p_ends = 0.5 * (p0 + self.p_b)
         # bound once: with one section the line is entirely in the waves and has no interior
         self._advance = self._hold_ends if n == 1 else self.friction.advance
+        self._fast = type(self.friction) in KERNEL_FRICTIONS
+        """Whether the compiled :meth:`_kernel` takes the step (steady friction or none, no cavities)."""
+        self._steady = self.friction if self._fast else None
+        self.p_mid = self._mid_pressure()
+        self.cavity_volume = self.friction.cavity_volume
 
     @property
     def unsteady(self) -> bool:
@@ -297,48 +308,81 @@ class Line(Model):
     Q = property(lambda self: self.friction.Q, doc="flow towards b at nodes 0..N [m^3/s] (unsteady friction).")
     y = property(lambda self: self.friction.y, doc="states of the weighting's terms per node (unsteady friction).")
     weights = property(lambda self: self.friction.weights, doc="the weighting function (unsteady friction).")
-    cavity_volume = property(lambda self: self.friction.cavity_volume,
-                             doc="[m^3] total vapour cavity volume of the interior nodes (output ``cavity_volume``).")
-
     # Outputs are read at communication points: the waves leaving the nodes next to the ends.
+    # With one section they feed through from the other end's inputs (_refresh); p_mid and
+    # cavity_volume are attributes, set by each step.
     @property
     def c_a(self) -> float:
         """[Pa] the wave published at end ``a`` (output ``a.c``)."""
-        return self.p_b - self.Bm * self.q_b if self.sections == 1 else self._c_a
+        self._refresh()
+        return self._c_a
 
     @property
     def c_b(self) -> float:
         """[Pa] the wave published at end ``b`` (output ``b.c``)."""
-        return self.p_a - self.Bm * self.q_a if self.sections == 1 else self._c_b
+        self._refresh()
+        return self._c_b
 
-    @property
-    def p_mid(self) -> float:
-        """[Pa] pressure at ``x = L/2``: node ``N/2``, or for an odd ``N`` the mean of the two
-        nodes beside the middle. With one section those are the ends, taken as they were at the
-        start of the last step (so that the output does not feed through from the inputs)."""
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _refresh(self) -> cython.void:
+        """With one section, the waves from the other end's inputs of the same instant."""
+        if self.sections == 1:
+            self._c_a = self.p_b - self.Bm * self.q_b
+            self._c_b = self.p_a - self.Bm * self.q_a
+
+    def _mid_pressure(self) -> float:
+        """[Pa] output ``p_mid``, the pressure at ``x = L/2``: node ``N/2``, or for an odd ``N``
+        the mean of the two nodes beside the middle. With one section those are the ends, taken
+        as they were at the start of the last step (so that the output does not feed through
+        from the inputs)."""
         n = self.sections
         if n == 1:
             return self._p_ends
         node_pressure = self.friction.node_pressure
         return 0.5 * (node_pressure(n // 2) + node_pressure(n - n // 2))
 
-    def step(self, t: float, h: float) -> None:
-        """Advance the waves one section, from ``t`` to ``t + h``, with the end inputs held.
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _kernel(self, t: cython.double, h: cython.double) -> cython.int:
+        """The step compiled (:class:`~models.interface.Model`): the waves one section on, from
+        ``t`` to ``t + h``, with the end inputs held. Steady friction or none, at the line's own
+        step and with finite inputs; anything else is :meth:`_after_kernel`'s."""
+        if not self._fast or h != self.h:
+            return KERNEL_PYTHON
+        pa: cython.double = self.p_a
+        qa: cython.double = self.q_a
+        pb: cython.double = self.p_b
+        qb: cython.double = self.q_b
+        if not isfinite(pa + qa + pb + qb):
+            return KERNEL_PYTHON
+        n: cython.int = self.sections
+        if n == 1:  # _hold_ends: the waves follow from the inputs
+            self._p_ends = 0.5 * (pa + pb)
+            self.p_mid = self._p_ends
+            return KERNEL_DONE
+        self._steady._advance(pa, qa, pb, qb)
+        self._c_a = self._steady.wave_a
+        self._c_b = self._steady.wave_b
+        self.p_mid = 0.5 * (self._steady._node_pressure(n // 2) + self._steady._node_pressure(n - n // 2))
+        if not isfinite(self._c_a + self._c_b):
+            return KERNEL_CHECK
+        return KERNEL_DONE
 
-        Parameters
-        ----------
-        t : float
-            [s] time at the start of the step.
-        h : float
-            [s] the step; it must be the line's ``communication_step`` (a rounding leftover of
-            at most 1 ns is a no-op).
+    def _after_kernel(self, code: int, t: float, h: float) -> None:
+        """The step in Python where the kernel left it (:meth:`step`, :class:`~models.interface.Model`):
+        a step of another size (within the tolerance, or a rounding leftover of at most 1 ns,
+        a no-op), a non-finite input, unsteady friction or cavities.
 
         Raises
         ------
         StepError
             If ``h`` is not the line's step, an input is not finite, or the waves overflow.
         """
-        # h == self.h, the usual case, needs no check (a call saved on the hot path)
+        if code == KERNEL_CHECK:
+            raise non_finite_outputs(self, t, h)
         if h != self.h and not require_step(h, self.h, self._why, "set the line's time_step to the master's step "
                                             "(and sections to about wave_travel_time/step)"):
             return
@@ -346,8 +390,22 @@ class Line(Model):
         if not math.isfinite(pa + qa + pb + qb):
             raise non_finite_inputs(self, t)
         self._c_a, self._c_b = c_a, c_b = self._advance(pa, qa, pb, qb)
+        self.p_mid = self._mid_pressure()
+        self.cavity_volume = self.friction.cavity_volume
         if not math.isfinite(c_a + c_b):
             raise non_finite_outputs(self, t, h)
+
+    def _kernel_variables(self) -> dict[str, int]:
+        return {"p_a": cython.cast(cython.Py_ssize_t, cython.address(self.p_a)),
+                "q_a": cython.cast(cython.Py_ssize_t, cython.address(self.q_a)),
+                "p_b": cython.cast(cython.Py_ssize_t, cython.address(self.p_b)),
+                "q_b": cython.cast(cython.Py_ssize_t, cython.address(self.q_b)),
+                "c_a": cython.cast(cython.Py_ssize_t, cython.address(self._c_a)),
+                "Zc_a": cython.cast(cython.Py_ssize_t, cython.address(self.Zc_a)),
+                "c_b": cython.cast(cython.Py_ssize_t, cython.address(self._c_b)),
+                "Zc_b": cython.cast(cython.Py_ssize_t, cython.address(self.Zc_b)),
+                "p_mid": cython.cast(cython.Py_ssize_t, cython.address(self.p_mid)),
+                "cavity_volume": cython.cast(cython.Py_ssize_t, cython.address(self.cavity_volume))}
 
     def _hold_ends(self, pa: float, qa: float, pb: float, qb: float) -> tuple[float, float]:
         """One section: no interior, the waves follow from the inputs (``c_a``, ``c_b``); keep

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import cython
 import numpy as np
 
 from .friction import Weighting, weighting
@@ -39,6 +40,7 @@ if TYPE_CHECKING:  # pragma: no cover - types only
     from .line import LineParameters
 
 
+@cython.cclass
 class LineFriction:
     """Base of the line friction strategies: the steady (trapezoidal) part common to all.
 
@@ -60,6 +62,8 @@ class LineFriction:
         [m^3] the vapour cavities' total volume (0: these strategies have none, models.line_cavitation).
     """
 
+    # C fields (line_friction.pxd): B, Bm, Zc and wave_a, wave_b [Pa], the waves of the last
+    # advance, where the compiled step leaves them.
     cavity_volume = 0.0
 
     def __init__(self, params: LineParameters):
@@ -152,11 +156,13 @@ class LineFriction:
         raise NotImplementedError
 
 
+@cython.cclass
 class SteadyFriction(LineFriction):
     """Steady laminar friction, ``R = 128 mu/(pi D^4)`` per unit length (thesis eq 9, 27-28).
 
     The interior nodes ``1..N-1`` are stored as the characteristic values ``u = CP`` and
-    ``w = CM`` that arrived at them (module docstring).
+    ``w = CM`` that arrived at them (module docstring). :meth:`_advance` is the step, compiled
+    (:mod:`models._compiled`); ``u`` and ``w`` are numpy arrays it works on in place.
 
     Parameters
     ----------
@@ -164,6 +170,8 @@ class SteadyFriction(LineFriction):
         The line's checked parameters; every node starts at ``initial_pressure`` at rest, or
         with the steady ``initial_flow`` Q0 and its friction drop (``u = P + B Q0``, ``w = P - B Q0``).
     """
+
+    # C fields (line_friction.pxd): alpha, and _u, _w, the compiled step's views of u and w.
 
     def __init__(self, params: LineParameters):
         super().__init__(params)
@@ -175,25 +183,77 @@ class SteadyFriction(LineFriction):
         else:
             p = params.initial_node_pressures()[1:-1]
             self.u, self.w = p + self.B * q0, p - self.B * q0
+        self._bind()
+
+    def _bind(self) -> None:
+        """Let the compiled step see the arrays ``u`` and ``w`` (after a restore too)."""
+        self._u = self.u
+        self._w = self.w
+
+    def __setstate__(self, state) -> None:
+        fields, attributes = state
+        vars(self).update(attributes)
+        self.B, self.Bm, self.Zc, self.wave_a, self.wave_b, self.alpha = fields
+        self._bind()
+
+    def __reduce__(self):
+        fields = (self.B, self.Bm, self.Zc, self.wave_a, self.wave_b, self.alpha)
+        attributes = {k: v for k, v in vars(self).items() if k not in ("_u", "_w")}
+        return (_new, (type(self),), (fields, attributes))
 
     def advance(self, pa: float, qa: float, pb: float, qb: float) -> tuple[float, float]:
         """One step of the interior nodes (see :meth:`LineFriction.advance`)."""
-        u, w, alpha, bm = self.u, self.w, self.alpha, self.Bm
-        d = alpha * (u - w)
-        right = w + d                  # P + Bm Q, sent to the next node towards b
-        left = u - d                   # P - Bm Q, sent to the next node towards a
-        u[1:] = right[:-1]
-        u[0] = pa - bm * qa            # end a: P0 + Bm Qx0 with Qx0 = -a.q
-        w[:-1] = left[1:]
-        w[-1] = pb - bm * qb           # end b: PN - Bm QxN with QxN = b.q
-        u0, w0, un, wn = float(u[0]), float(w[0]), float(u[-1]), float(w[-1])
-        return u0 - alpha * (u0 - w0), wn + alpha * (un - wn)
+        self._advance(pa, qa, pb, qb)
+        return self.wave_a, self.wave_b
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _advance(self, pa: cython.double, qa: cython.double, pb: cython.double, qb: cython.double) -> cython.void:
+        """:meth:`advance`, the waves left in ``wave_a``, ``wave_b``. Each node ``i`` sends
+        ``right = w + alpha (u - w)`` to node ``i + 1`` and ``left = u - alpha (u - w)`` to
+        node ``i - 1``; the end nodes send ``pa - Bm qa`` (end a: ``P0 + Bm Qx0``, ``Qx0 = -a.q``)
+        and ``pb - Bm qb`` (end b: ``PN - Bm QxN``, ``QxN = b.q``). One pass in place: a node's
+        new ``u`` is its left neighbour's old values, read the pass before."""
+        u, w = self._u, self._w
+        alpha: cython.double = self.alpha
+        bm: cython.double = self.Bm
+        m: cython.Py_ssize_t = u.shape[0]
+        arriving: cython.double = pa - bm * qa
+        i: cython.Py_ssize_t
+        for i in range(m):
+            ui: cython.double = u[i]
+            wi: cython.double = w[i]
+            d: cython.double = alpha * (ui - wi)
+            u[i] = arriving
+            arriving = wi + d
+            if i > 0:
+                w[i - 1] = ui - d
+        w[m - 1] = pb - bm * qb
+        u0: cython.double = u[0]
+        w0: cython.double = w[0]
+        un: cython.double = u[m - 1]
+        wn: cython.double = w[m - 1]
+        self.wave_a = u0 - alpha * (u0 - w0)
+        self.wave_b = wn + alpha * (un - wn)
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _node_pressure(self, i: cython.Py_ssize_t) -> cython.double:
+        return 0.5 * (self._u[i - 1] + self._w[i - 1])
 
     def node_pressure(self, i: int) -> float:
         """``P_i = (u + w)/2`` at interior node ``i`` (see :meth:`LineFriction.node_pressure`)."""
-        return 0.5 * float(self.u[i - 1] + self.w[i - 1])
+        return float(self._node_pressure(i))
 
 
+def _new(cls):
+    """An empty strategy of ``cls``, for unpickling (``__setstate__`` fills it)."""
+    return cls.__new__(cls)
+
+
+@cython.cclass
 class NoFriction(SteadyFriction):
     """No wall friction: the steady scheme with ``R = 0``, so ``B = Bm = Zc`` and ``alpha = 1``.
 
@@ -306,6 +366,8 @@ LINE_FRICTIONS: dict[str, type[LineFriction]] = {
     "unsteady": UnsteadyFriction,
 }
 """The strategy of each value of ``LineParameters.friction`` (the first is the default)."""
+KERNEL_FRICTIONS = (SteadyFriction, NoFriction)
+"""The strategies whose step the line's compiled kernel calls directly (exactly these types)."""
 
 
 def line_friction(params: LineParameters) -> LineFriction:

@@ -20,11 +20,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cython
+from cython.cimports.libc.math import isfinite, sin
+
 from . import constants as k
 from .interface import Model, Var, non_finite_outputs
 from .parameters import FINITE, NONNEGATIVE, Parameters, Problem, one_of, param
 
+if not cython.compiled:  # compiled: cimported (signal.pxd)
+    from .interface import KERNEL_CHECK, KERNEL_DONE
+
 KINDS = ("constant", "step", "ramp", "sine", "trapezoid")
+_TWO_PI = 2 * math.pi  # a C double compiled (signal.pxd)
 
 
 @dataclass(frozen=True)
@@ -56,28 +63,8 @@ class SignalSourceParameters(Parameters):
         float
             ``y(t)``, in the SI unit of the input it drives.
         """
-        tau = t - self.start_time
-        a, y0, kind = self.amplitude, self.offset, self.kind
-        if kind == "constant":
-            return y0 + a
-        if tau < 0:
-            return y0
-        if kind == "step":
-            return y0 + a
-        if kind == "ramp":
-            return y0 + (a * tau / self.rise_time if tau < self.rise_time else a)
-        if kind == "sine":
-            return y0 + a * math.sin(2 * math.pi * self.frequency * tau + self.phase)
-        # trapezoid
-        if tau < self.rise_time:
-            return y0 + a * tau / self.rise_time
-        tau -= self.rise_time
-        if tau < self.hold_time:
-            return y0 + a
-        tau -= self.hold_time
-        if tau < self.fall_time:
-            return y0 + a * (1.0 - tau / self.fall_time)
-        return y0
+        return float(waveform(KINDS.index(self.kind), t, self.start_time, self.amplitude, self.offset,
+                              self.rise_time, self.hold_time, self.fall_time, self.frequency, self.phase))
 
     def _cross_checks(self) -> list[Problem]:
         if self.kind == "trapezoid" and self.rise_time + self.hold_time + self.fall_time == 0:
@@ -85,6 +72,44 @@ class SignalSourceParameters(Parameters):
         return []
 
 
+@cython.cfunc
+@cython.nogil
+@cython.exceptval(check=False)
+def _waveform(kind: cython.int, t: cython.double, start: cython.double, a: cython.double, y0: cython.double,
+              rise: cython.double, hold: cython.double, fall: cython.double, frequency: cython.double,
+              phase: cython.double) -> cython.double:
+    """The formulas of the module docstring; ``kind`` is the index in :data:`KINDS`."""
+    tau: cython.double = t - start
+    if kind == 0:  # constant
+        return y0 + a
+    if tau < 0:
+        return y0
+    if kind == 1:  # step
+        return y0 + a
+    if kind == 2:  # ramp
+        return y0 + (a * tau / rise if tau < rise else a)
+    if kind == 3:  # sine
+        return y0 + a * sin(_TWO_PI * frequency * tau + phase)
+    # trapezoid
+    if tau < rise:
+        return y0 + a * tau / rise
+    tau -= rise
+    if tau < hold:
+        return y0 + a
+    tau -= hold
+    if tau < fall:
+        return y0 + a * (1.0 - tau / fall)
+    return y0
+
+
+def waveform(kind: int, t: float, start: float, a: float, y0: float, rise: float, hold: float, fall: float,
+             frequency: float, phase: float) -> float:
+    """:meth:`SignalSourceParameters.value` with the parameters as numbers (``kind`` the index in
+    :data:`KINDS`); compiled, the kernel's own function."""
+    return _waveform(kind, t, start, a, y0, rise, hold, fall, frequency, phase)
+
+
+@cython.cclass
 class SignalSource(Model):
     """Signal source (see the module docstring)."""
 
@@ -92,25 +117,31 @@ class SignalSource(Model):
     DESCRIPTION = "Signal source: constant, step, ramp, sine or the thesis's trapezoid pulse"
     OUTPUTS = (Var("y", "1", "[M] the signal, in the SI unit of the input it drives"),)
 
+    def __init__(self, params: SignalSourceParameters):
+        super().__init__(params)
+        p = self.params
+        self._kind = KINDS.index(p.kind)
+        self._shape = (p.start_time, p.amplitude, p.offset, p.rise_time, p.hold_time, p.fall_time, p.frequency,
+                       p.phase)
+        self.y = 0.0
+
     def start(self, t0: float) -> None:
         """Output the signal at ``t0`` [s]."""
         self.y = self.params.value(t0)
 
-    def step(self, t: float, h: float) -> None:
-        """Output the signal at the end of the step.
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _kernel(self, t: cython.double, h: cython.double) -> cython.int:
+        """Output the signal at the end of the step, ``t + h`` (any step: the signal is
+        evaluated, not integrated); a value that is not finite is :meth:`_after_kernel`'s."""
+        s = self._shape
+        self.y = _waveform(self._kind, t + h, s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7])
+        return KERNEL_DONE if isfinite(self.y) else KERNEL_CHECK
 
-        Parameters
-        ----------
-        t : float
-            [s] the step's start.
-        h : float
-            [s] the step (any length: the signal is evaluated, not integrated).
+    def _after_kernel(self, code: int, t: float, h: float) -> None:
+        """The value is not finite: raise :class:`~models.interface.StepError`."""
+        raise non_finite_outputs(self, t, h)
 
-        Raises
-        ------
-        StepError
-            If the value is not finite.
-        """
-        self.y = self.params.value(t + h)
-        if not math.isfinite(self.y):
-            raise non_finite_outputs(self, t, h)
+    def _kernel_variables(self) -> dict[str, int]:
+        return {"y": cython.cast(cython.Py_ssize_t, cython.address(self.y))}

@@ -1,0 +1,99 @@
+"""Which modules of ``models`` run compiled, and whether each compiled one is current.
+
+The models are written once, in Cython's pure-Python mode: each module in :data:`MODULES` is
+plain Python that runs as it is, and ``pip install`` (``setup.py``) also compiles it with Cython
+into an extension module beside it, which Python then imports instead. The hot path (a model's
+``_kernel``, the strategies it calls) is typed so that the compiled step runs without Python.
+
+A compiled module is used only while it is current: ``setup.py`` writes :data:`MANIFEST` with
+the SHA-256 of each source it compiled, and :func:`use_current` (run when this module is
+imported, which ``models/__init__`` does before anything else) loads the ``.py`` instead of a compiled module whose source
+has changed since, saying so once, so that an edit takes effect before the next install.
+``SERVO_LINE_PURE=1`` in the environment runs every module on the pure path (the tests check
+both).
+
+Without a compiler (or without Cython at install time) everything runs on the pure path: the
+same results, about 50 times slower per step (:func:`status` says which path is taken).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.machinery
+import importlib.util
+import json
+import os
+import sys
+import warnings
+
+MODULES = ("interface", "line_friction", "line", "signal")
+"""The modules compiled, in the order they are compiled (``setup.py`` reads this tuple)."""
+MANIFEST = "_compiled.json"
+"""The file beside this one that lists the compiled modules' source hashes."""
+PURE_ENVIRONMENT = "SERVO_LINE_PURE"
+"""Set to ``1``: every module runs on the pure path."""
+
+_here = os.path.dirname(os.path.abspath(__file__))
+_status: dict[str, str] = {}
+
+
+def source_hash(path: str) -> str:
+    """The SHA-256 of a source file, as the manifest lists it."""
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+def _compiled_file(name: str) -> str | None:
+    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+        path = os.path.join(_here, name + suffix)
+        if os.path.isfile(path):
+            return path
+    return None
+
+
+def use_current(package: str) -> None:
+    """Load the pure sources instead of the compiled modules of ``package`` if one is not current.
+
+    Compiled modules share their C types (a compiled line is a compiled model), so they are
+    taken all together or not at all: one changed source, or ``SERVO_LINE_PURE``, and every
+    module of :data:`MODULES` runs from its source.
+
+    Parameters
+    ----------
+    package : str
+        The package's name as imported (``models``; another name inside an FMU).
+    """
+    try:
+        with open(os.path.join(_here, MANIFEST)) as f:
+            manifest = json.load(f)
+    except (OSError, ValueError):
+        manifest = {}
+    compiled = {name: _compiled_file(name) for name in MODULES}
+    if not all(compiled.values()):
+        _status.update({name: "pure (not compiled)" for name in MODULES})
+        return
+    stale = [name for name in MODULES if manifest.get(name) != source_hash(os.path.join(_here, name + ".py"))]
+    pure = os.environ.get(PURE_ENVIRONMENT, "") not in ("", "0")
+    if not (stale or pure):
+        _status.update({name: "compiled" for name in MODULES})
+        return
+    why = PURE_ENVIRONMENT if pure else f"{', '.join(stale)} changed since compiled"
+    _status.update({name: f"pure ({why})" for name in MODULES})
+    if stale and not pure:
+        warnings.warn(f"models: {why}: running the sources (slower); `pip install -e .` compiles them again",
+                      stacklevel=3)
+    for name in MODULES:
+        source = os.path.join(_here, name + ".py")
+        spec = importlib.util.spec_from_file_location(f"{package}.{name}", source)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module
+        spec.loader.exec_module(module)
+        setattr(sys.modules[package], name, module)
+
+
+def status() -> dict[str, str]:
+    """How each module of :data:`MODULES` runs: ``compiled`` or ``pure (why)``."""
+    return dict(_status)
+
+
+use_current(__package__)

@@ -1,0 +1,13 @@
+# The C declarations of models/interface.py for the compiled modules that cimport them (Cython's
+# "augmenting .pxd"): the kernel's return codes and the model base's kernel, which the compiled
+# models override.
+
+cpdef enum:
+    KERNEL_DONE = 0
+    KERNEL_PYTHON = 1
+    KERNEL_CHECK = 2
+
+cdef class Model:
+    cdef dict __dict__
+    cdef int _kernel(self, double t, double h) noexcept nogil
+    cdef void _refresh(self) noexcept nogil

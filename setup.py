@@ -1,0 +1,55 @@
+"""Compiles the models' hot modules with Cython (``models/_compiled.py`` lists them).
+
+``pip install -e .`` runs this; the modules stay plain Python (Cython's pure-Python mode) and
+run as they are where no compiler or no Cython is found, which the install then says.
+"""
+
+import hashlib
+import json
+import runpy
+import sys
+from pathlib import Path
+
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+HERE = Path(__file__).resolve().parent
+COMPILED = runpy.run_path(str(HERE / "models" / "_compiled.py"))
+DIRECTIVES = {"language_level": 3, "boundscheck": False, "wraparound": False, "cdivision": True,
+              "initializedcheck": False}
+
+
+def extensions():
+    """The Cython extensions, or none (with a message) without Cython."""
+    try:
+        from Cython.Build import cythonize
+    except ImportError:
+        print("servo-line: Cython not found: the models run on the pure path (slower)", file=sys.stderr)
+        return []
+    modules = [Extension(f"models.{name}", [f"models/{name}.py"]) for name in COMPILED["MODULES"]]
+    try:
+        return cythonize(modules, compiler_directives=DIRECTIVES, quiet=True)
+    except Exception as e:  # Cython's errors are printed above it
+        print(f"servo-line: Cython could not translate the models ({e}): they run on the pure path (slower)",
+              file=sys.stderr)
+        return []
+
+
+class OptionalBuildExt(build_ext):
+    """Builds the extensions if it can; without a compiler the models run on the pure path."""
+
+    def run(self):
+        try:
+            super().run()
+        except Exception as e:  # no compiler: the pure path, said once
+            print(f"servo-line: the models could not be compiled ({e}); they run on the pure path (slower)",
+                  file=sys.stderr)
+            return
+        manifest = {name: hashlib.sha256((HERE / "models" / f"{name}.py").read_bytes()).hexdigest()
+                    for name in COMPILED["MODULES"]}
+        for folder in {HERE / "models", Path(self.build_lib) / "models"}:
+            if folder.is_dir():
+                (folder / COMPILED["MANIFEST"]).write_text(json.dumps(manifest, indent=1) + "\n")
+
+
+setup(ext_modules=extensions(), cmdclass={"build_ext": OptionalBuildExt})
