@@ -96,4 +96,5 @@ def status() -> dict[str, str]:
     return dict(_status)
 
 
-use_current(__package__)
+if __package__:  # imported as part of the package (setup.py reads this file on its own)
+    use_current(__package__)

@@ -1,0 +1,128 @@
+"""The models compiled (Cython's pure-Python mode, models/_compiled.py) and on the pure path.
+
+The compiled modules must be what runs after an install with a compiler, give the same numbers as
+their sources, hand a C caller a kernel that steps the model as ``step`` does, and give way to
+their sources as soon as one changes.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import models
+from models import Line, LineParameters, SignalSource, SignalSourceParameters, _compiled
+
+ROOT = Path(__file__).resolve().parents[1]
+HAVE_COMPILER = shutil.which("cc") is not None or shutil.which("gcc") is not None
+compiled = pytest.mark.skipif(not all(v == "compiled" for v in _compiled.status().values()),
+                              reason=f"the models run on the pure path here: {_compiled.status()}")
+
+STEP = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double)
+REFRESH = ctypes.CFUNCTYPE(None, ctypes.c_void_p)
+
+
+@pytest.mark.skipif(not HAVE_COMPILER, reason="no C compiler: the install leaves the models pure")
+def test_an_install_with_a_compiler_runs_the_compiled_models():
+    if os.environ.get(_compiled.PURE_ENVIRONMENT, "") not in ("", "0"):
+        pytest.skip("SERVO_LINE_PURE is set")
+    assert _compiled.status() == {name: "compiled" for name in _compiled.MODULES}
+    assert all(Path(getattr(models, name).__file__).suffix == ".so" for name in _compiled.MODULES)
+
+
+def _double(address: int) -> ctypes.c_double:
+    return ctypes.c_double.from_address(address)
+
+
+@compiled
+@pytest.mark.parametrize("sections", [1, 4, 7])
+def test_the_kernel_steps_a_line_as_step_does(sections):
+    """Two lines driven alike, one by ``step`` and one through the kernel's C entry point and the
+    addresses of its variables: the same numbers, bit for bit (tolerance 0)."""
+    params = LineParameters(sections=sections, initial_pressure=2e6)
+    by_python, by_c = Line(params), Line(params)
+    step, refresh, model, variables = by_c.kernel()
+    assert set(variables) == {v.attr for v in Line.INPUTS + Line.OUTPUTS}
+    c_step, c_refresh = STEP(step), REFRESH(refresh)
+    h = by_python.h
+    for n in range(60):
+        pa, qa = 2e6 + 1e5 * np.sin(n / 5), 1e-6 * np.cos(n / 3)
+        pb, qb = 2e6 - 5e4 * n / 60, -2e-6
+        for attr, value in zip(("p_a", "q_a", "p_b", "q_b"), (pa, qa, pb, qb)):
+            setattr(by_python, attr, value)
+            _double(variables[attr]).value = value
+        c_refresh(model)
+        for out in ("c_a", "c_b", "p_mid", "Zc_a", "Zc_b"):
+            assert _double(variables[out]).value == getattr(by_python, out), (n, out)
+        by_python.step(n * h, h)
+        assert c_step(model, n * h, h) == 0
+    assert by_c.p_mid == by_python.p_mid and by_c.c_a == by_python.c_a
+
+
+@compiled
+def test_the_kernel_leaves_what_it_cannot_take_to_python():
+    """Another step size, or a non-finite input: code 1 (KERNEL_PYTHON) with the state unchanged,
+    and ``step`` gives the located error; an overflow: code 2 (KERNEL_CHECK)."""
+    line = Line(LineParameters())
+    step, _, model, variables = line.kernel()
+    c_step = STEP(step)
+    before = (line.c_a, line.c_b, line.p_mid)
+    assert c_step(model, 0.0, line.h * 2) == 1
+    _double(variables["p_a"]).value = float("nan")
+    assert c_step(model, 0.0, line.h) == 1
+    assert (line.c_a, line.c_b, line.p_mid) == before
+    with pytest.raises(models.StepError, match="non-finite input"):
+        line.step(0.0, line.h)
+    line.p_a, line.q_a = 1e308, -1e308  # finite inputs whose wave pa - Bm qa overflows
+    assert c_step(model, 0.0, line.h) == 2
+    with pytest.raises(models.StepError, match="overflowed"):
+        line.step(line.h, line.h)
+
+
+@compiled
+def test_a_signal_kernel_evaluates_the_waveform_at_the_end_of_the_step():
+    source = SignalSource(SignalSourceParameters(kind="sine", amplitude=2.0, frequency=3.0, phase=0.4))
+    step, _, model, variables = source.kernel()
+    for t in (0.0, 0.013, 0.5):
+        assert STEP(step)(model, t, 0.001) == 0
+        assert _double(variables["y"]).value == source.params.value(t + 0.001)
+
+
+def _pulse_test_csv(tmp_path: Path, name: str, pure: bool) -> bytes:
+    env = dict(os.environ)
+    env.pop(_compiled.PURE_ENVIRONMENT, None)
+    if pure:
+        env[_compiled.PURE_ENVIRONMENT] = "1"
+    out = tmp_path / name
+    subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", str(ROOT / "scenarios" / "pulse_test.yaml"),
+                    "--backend", "in-process", "--out", str(out)], check=True, cwd=ROOT, env=env,
+                   capture_output=True)
+    return (out / "results.csv").read_bytes()
+
+
+@compiled
+def test_the_pure_path_gives_the_compiled_results_byte_for_byte(tmp_path):
+    assert _pulse_test_csv(tmp_path, "pure", True) == _pulse_test_csv(tmp_path, "compiled", False)
+
+
+@compiled
+def test_a_changed_source_runs_from_its_source_and_says_so(tmp_path):
+    """A copy of the package whose line.py gained a comment: every module from its source (the
+    compiled ones share their types), with a warning naming the module."""
+    copy = tmp_path / "models"
+    shutil.copytree(ROOT / "models", copy, ignore=shutil.ignore_patterns("__pycache__"))
+    (copy / "line.py").write_text((copy / "line.py").read_text() + "\n# edited\n")
+    probe = ("import warnings; warnings.simplefilter('always'); import models, models._compiled as c; "
+             "print(c.status()['line'], models.line.__file__.endswith('.py'))")
+    done = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(tmp_path)})
+    assert done.returncode == 0, done.stderr
+    assert "pure (line changed since compiled) True" in done.stdout
+    assert "line changed since compiled" in done.stderr and "pip install -e ." in done.stderr
