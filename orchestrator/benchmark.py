@@ -245,7 +245,7 @@ def measure(paths: list[Path], repeat: int, shared: Path, host_steps: int) -> di
 
 
 def _row(label: str, value: float | None = None, unit: str = "", ratio: float | None = None, target: str = "") -> str:
-    figure = "-" if value is None else f"{value:.3g} {unit}" if value < 10 else f"{value:.1f} {unit}"
+    figure = "-" if value is None else f"{value:#.3g} {unit}" if value < 10 else f"{value:.1f} {unit}"
     ratio_text = "" if ratio is None else f"{ratio:.2f}x" if ratio < 10 else f"{ratio:.0f}x"
     return f"  {label:44} {figure:>10} {ratio_text:>7}  {target}".rstrip()
 
