@@ -26,7 +26,8 @@ import os
 import sys
 import warnings
 
-MODULES = ("interface", "line_friction", "line", "signal")
+MODULES = ("interface", "numerics", "waves", "oil", "cavitation", "cylinder_friction", "piston", "cylinder", "line_friction",
+           "line", "signal")
 """The modules compiled, in the order they are compiled (``setup.py`` reads this tuple)."""
 MANIFEST = "_compiled.json"
 """The file beside this one that lists the compiled modules' source hashes."""
@@ -68,18 +69,20 @@ def use_current(package: str) -> None:
             manifest = json.load(f)
     except (OSError, ValueError):
         manifest = {}
-    compiled = {name: _compiled_file(name) for name in MODULES}
-    if not all(compiled.values()):
+    missing = [name for name in MODULES if _compiled_file(name) is None]
+    if len(missing) == len(MODULES):
         _status.update({name: "pure (not compiled)" for name in MODULES})
         return
-    stale = [name for name in MODULES if manifest.get(name) != source_hash(os.path.join(_here, name + ".py"))]
+    stale = [name for name in MODULES if name not in missing
+             and manifest.get(name) != source_hash(os.path.join(_here, name + ".py"))]
     pure = os.environ.get(PURE_ENVIRONMENT, "") not in ("", "0")
-    if not (stale or pure):
+    if not (missing or stale or pure):
         _status.update({name: "compiled" for name in MODULES})
         return
-    why = PURE_ENVIRONMENT if pure else f"{', '.join(stale)} changed since compiled"
+    why = (PURE_ENVIRONMENT if pure else f"{', '.join(stale)} changed since compiled" if stale
+           else f"{', '.join(missing)} not compiled")
     _status.update({name: f"pure ({why})" for name in MODULES})
-    if stale and not pure:
+    if not pure:
         warnings.warn(f"models: {why}: running the sources (slower); `pip install -e .` compiles them again",
                       stacklevel=3)
     for name in MODULES:

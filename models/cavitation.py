@@ -65,7 +65,9 @@ from __future__ import annotations
 
 import math
 
+import cython
 import numpy as np
+from cython.cimports.libc.math import expm1
 
 from . import constants as k
 from .parameters import NONNEGATIVE, POSITIVE, Problem, one_of, param
@@ -152,7 +154,11 @@ def cavity_pressure(params) -> float | None:
     return vapour_pressure_gauge(params.vapour_pressure, params.atmospheric_pressure)
 
 
-def lumped_cavity(volume: float, s: float, p_v: float, stiffness: float) -> float:
+@cython.ccall
+@cython.nogil
+@cython.exceptval(check=False)
+def lumped_cavity(volume: cython.double, s: cython.double, p_v: cython.double,
+                  stiffness: cython.double) -> cython.double:
     """The cavity of a lumped volume whose liquid state ``s`` is below ``p_v``.
 
     ``V (1 - exp(-max(p_v - s, 0)/beta))``, to first order :func:`vapour_cavity`'s
@@ -175,7 +181,10 @@ def lumped_cavity(volume: float, s: float, p_v: float, stiffness: float) -> floa
     float
         [m^3] the cavity's volume, 0 where ``s >= p_v``.
     """
-    return -volume * math.expm1(min(s - p_v, 0.0) / stiffness)
+    below: cython.double = s - p_v
+    if 0.0 < below:  # min(s - p_v, 0.0)
+        below = 0.0
+    return -volume * expm1(below / stiffness)
 
 
 def below_vapour(params, name: str, value: float) -> list[Problem]:

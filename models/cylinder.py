@@ -41,22 +41,27 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cython
+from cython.cimports.libc.math import isfinite
+
 from . import constants as k
-from .cavitation import (atmospheric_pressure_param, below_vapour, cavitation_param, cavity_pressure, lumped_cavity,
-                         vapour_pressure_param)
+from .cavitation import atmospheric_pressure_param, below_vapour, cavitation_param, cavity_pressure, vapour_pressure_param
 from .cylinder_friction import piston_friction
-from .interface import (VACUUM, Model, StepError, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports,
-                        q_port, require_connected)
-from .numerics import locate_crossing, rk4_step, substeps
+from .interface import (Model, StepError, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
+                        require_connected)
+from .numerics import substeps
 from .oil import air_fraction_param, air_law, polytropic_exponent_param
 from .parameters import FINITE, GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, between, param
+from .piston import EVENT_TOLERANCE, MAX_EVENTS_PER_STEP, PistonDynamics  # noqa: F401 (re-exported)
 from .waves import ArrivingWave
 
-EVENT_TOLERANCE = 1e-9
-"""Events are located to this fraction of the substep."""
-MAX_EVENTS_PER_STEP = 64
-"""More mode changes than this within one step means the piston chatters at the friction limit;
-the last mode is then kept to the end of the step."""
+# What the kernel found that Python reports (_after_kernel), the faults of a step: NON_FINITE_INPUT,
+# UNCONNECTED, TOO_STIFF, NON_FINITE_STATE (compiled: the enum of cylinder.pxd).
+if not cython.compiled:  # compiled: cimported (cylinder.pxd)
+    from .cavitation import lumped_cavity
+    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, VACUUM_PA
+    State = tuple
+    NON_FINITE_INPUT, UNCONNECTED, TOO_STIFF, NON_FINITE_STATE = 1, 2, 3, 4
 
 
 @dataclass(frozen=True)
@@ -131,6 +136,7 @@ class CylinderParameters(Parameters):
         return found
 
 
+@cython.cclass
 class Cylinder(Model):
     """Double-rod cylinder (see the module docstring)."""
 
@@ -177,14 +183,17 @@ class Cylinder(Model):
         """The friction law of the piston (:mod:`models.cylinder_friction`)."""
         self._air = air_law(p)
         """The oil's bulk modulus law with entrained air, or ``None`` (constant ``bulk_modulus``)."""
-        self._mechanics = (p.area, p.mass, p.bulk_modulus, p.internal_leakage, p.external_leakage,
-                           p.chamber_volume_A, p.chamber_volume_B)
         self._floor = cavity_pressure(p)
         """[Pa] the chambers' vapour pressure (gauge) with cavitation on, else ``None``."""
+        self._has_floor = self._floor is not None
+        self._cavity_stiffness = 0.0
         if self._floor is not None:  # the oil's modulus in a cavitating chamber, for its cavity's volume
             self._cavity_stiffness = p.bulk_modulus if self._air is None else self._air(self._floor)
+        self._piston = PistonDynamics(p, self.friction, self._air, self._floor)
+        """The equations of a step and their integration (:mod:`models.piston`)."""
         self._s_A, self._s_B = self.p_A, self.p_B  # the liquid states: the pressures while no cavity is open
         self.cavity_volume_A = self.cavity_volume_B = 0.0
+        self._fault = 0
 
     def start(self, t0: float) -> None:
         """Port flows from the waves at ``t0`` and the initial chamber pressures.
@@ -197,15 +206,67 @@ class Cylinder(Model):
         self.q_A = self._wave_A.start(self.c_A, self.Zc_A, self.p_A)
         self.q_B = self._wave_B.start(self.c_B, self.Zc_B, self.p_B)
 
-    def step(self, t: float, h: float) -> None:
-        """Integrate piston and chambers from ``t`` to ``t + h``, locating every mode change.
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _kernel(self, t: cython.double, h: cython.double) -> cython.int:
+        """Integrate piston and chambers from ``t`` to ``t + h`` (any ``h > 0``: the RK4
+        substeps follow the stiffness), locating every mode change (:mod:`models.piston`).
+        What it cannot take (a non-finite input, a port with no C-type component connected,
+        dynamics too fast for the step, a non-finite state) it leaves in ``_fault`` for
+        :meth:`_after_kernel`; a non-finite output or a chamber below vacuum it flags."""
+        cA: cython.double = self.c_A
+        zA: cython.double = self.Zc_A
+        cB: cython.double = self.c_B
+        zB: cython.double = self.Zc_B
+        F_ext: cython.double = self.F_ext
+        if not isfinite(cA + zA + cB + zB + F_ext):
+            self._fault = NON_FINITE_INPUT
+            return KERNEL_PYTHON
+        if not (zA > 0 and zB > 0):
+            self._fault = UNCONNECTED
+            return KERNEL_PYTHON
+        ca0, dca, iza = self._wave_A._over_step(cA, zA, h)
+        cb0, dcb, izb = self._wave_B._over_step(cB, zB, h)
+        self._piston._waves(ca0, dca, iza, cb0, dcb, izb, F_ext)
+        y: State = (self.x, self.v, self._s_A, self._s_B)
+        if self._piston._integrate(y, self.stuck, self.direction, h) < 0:
+            self._fault = TOO_STIFF
+            return KERNEL_PYTHON
+        if not self._piston._finite():
+            self._fault = NON_FINITE_STATE
+            return KERNEL_PYTHON
+        y = (self._piston.y0, self._piston.y1, self._piston.y2, self._piston.y3)
+        self.x, self.v, self._s_A, self._s_B = y
+        pa: cython.double = y[2]
+        pb: cython.double = y[3]
+        if self._has_floor:
+            pa, pb = self._cavities()
+        self.p_A, self.p_B = pa, pb
+        self.stuck, self.direction = self._piston.stuck, self._piston.d
+        self.F_friction = self.friction._force(self.stuck, self._piston._drive(y), y[1], self.direction)
+        self.q_A = (cA - pa) * iza  # q = (c - p)/Zc with the new wave
+        self.q_B = (cB - pb) * izb
+        if not isfinite(self.q_A + self.q_B + self.F_friction) or pa < VACUUM_PA or pb < VACUUM_PA:
+            return KERNEL_CHECK
+        return KERNEL_DONE
 
-        Parameters
-        ----------
-        t : float
-            [s] time at the start of the step.
-        h : float
-            [s] the step, any length > 0 (the RK4 substeps follow the stiffness).
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _cavities(self) -> tuple[cython.double, cython.double]:
+        """The chamber pressures ``max(s, p_v)`` of the state now, and the cavity volumes
+        (:func:`models.cavitation.lumped_cavity`, at the chambers' volumes now)."""
+        floor: cython.double = self._piston.floor
+        ap: cython.double = self._piston.ap
+        pa: cython.double = floor if floor > self._s_A else self._s_A
+        pb: cython.double = floor if floor > self._s_B else self._s_B
+        self.cavity_volume_A = lumped_cavity(self._piston.va0 + ap * self.x, self._s_A, floor, self._cavity_stiffness)
+        self.cavity_volume_B = lumped_cavity(self._piston.vb0 - ap * self.x, self._s_B, floor, self._cavity_stiffness)
+        return pa, pb
+
+    def _after_kernel(self, code: int, t: float, h: float) -> None:
+        """Report what the kernel found (:class:`~models.interface.Model`).
 
         Raises
         ------
@@ -213,147 +274,34 @@ class Cylinder(Model):
             If an input is not finite, a port has no C-type component connected (``Zc <= 0``),
             the dynamics are too fast for the step, or the state overflows.
         """
-        cA, zA, cB, zB, F_ext = self.c_A, self.Zc_A, self.c_B, self.Zc_B, self.F_ext
-        if not math.isfinite(cA + zA + cB + zB + F_ext):
-            raise non_finite_inputs(self, t)
-        if not (zA > 0 and zB > 0):  # the call only where a port is unconnected (hot path)
-            require_connected(t, A=zA, B=zB)
-        wave_a = self._wave_A.over_step(cA, zA, h)
-        wave_b = self._wave_B.over_step(cB, zB, h)
-        rhs_for, margin, rate, drive = self._dynamics(wave_a, wave_b, F_ext)
-        y, stuck, d = self._integrate(rhs_for, margin, rate, drive, h)
-        if not all(math.isfinite(value) for value in y):
-            raise StepError(f"the cylinder state became non-finite at t = {t + h:.9g} s: x = {y[0]}, v = {y[1]}, "
-                            f"A.p = {y[2]}, B.p = {y[3]}")
-        self.x, self.v, self._s_A, self._s_B = y
-        if self._floor is None:
-            self.p_A, self.p_B = pa, pb = y[2], y[3]
-        else:
-            pa, pb = self._cavities(y)
-        self.stuck, self.direction = stuck, d
-        self.F_friction = self.friction.force(stuck, drive(y), y[1], d)
-        self.q_A = qa = (cA - pa) * wave_a[2]  # q = (c - p)/Zc with the new wave
-        self.q_B = qb = (cB - pb) * wave_b[2]
-        if not math.isfinite(qa + qb + self.F_friction):
-            raise non_finite_outputs(self, t, h)
-        if pa < VACUUM or pb < VACUUM:
+        if code == KERNEL_CHECK:
+            if not math.isfinite(self.q_A + self.q_B + self.F_friction):
+                raise non_finite_outputs(self, t, h)
             note_vacuum(self, t + h)
+            return
+        fault, piston = self._fault, self._piston
+        if fault == NON_FINITE_INPUT:
+            raise non_finite_inputs(self, t)
+        if fault == UNCONNECTED:
+            require_connected(t, A=self.Zc_A, B=self.Zc_B)
+        if fault == TOO_STIFF:
+            substeps(piston.fault_h, piston.fault_rate)
+        y = (piston.y0, piston.y1, piston.y2, piston.y3)
+        raise StepError(f"the cylinder state became non-finite at t = {t + h:.9g} s: x = {y[0]}, v = {y[1]}, "
+                        f"A.p = {y[2]}, B.p = {y[3]}")
 
-    def _cavities(self, y) -> tuple[float, float]:
-        """The chamber pressures ``max(s, p_v)`` of the state ``y``, and the cavity volumes
-        (:func:`models.cavitation.lumped_cavity`, at the chambers' volumes now)."""
-        ap, va0, vb0, floor, beta = self._mechanics[0], *self._mechanics[5:], self._floor, self._cavity_stiffness
-        self.p_A, self.p_B = max(y[2], floor), max(y[3], floor)
-        self.cavity_volume_A = lumped_cavity(va0 + ap * y[0], y[2], floor, beta)
-        self.cavity_volume_B = lumped_cavity(vb0 - ap * y[0], y[3], floor, beta)
-        return self.p_A, self.p_B
-
-    def _dynamics(self, wave_a: tuple[float, float, float], wave_b: tuple[float, float, float], F_ext: float):
-        """The equations of the step: ``(rhs_for, margin, rate, drive)`` as closures over plain
-        numbers, with the waves ``(c0, dc, 1/Zc)`` of each port and the external force held."""
-        ap, m, beta, ci, ce, va0, vb0 = self._mechanics
-        air, floor = self._air, self._floor
-        fs, b, sliding = self.friction.breakaway_force, self.friction.damping, self.friction.sliding
-        (ca0, dca, inv_za), (cb0, dcb, inv_zb) = wave_a, wave_b
-        x_min, x_max = self.x_min, self.x_max
-        inv_m = 1.0 / m
-
-        def rhs_for(moving, d):
-            """The state derivative while sliding in direction ``d``, or stuck (v = 0)."""
-            net = sliding(d) if moving else None
-
-            def rhs(s, y):
-                x, v, pa, pb = y
-                if floor is not None:  # the liquid states s -> the pressures (models.cavitation)
-                    pa, pb = max(pa, floor), max(pb, floor)
-                leak = ci * (pa - pb)
-                if air is None:
-                    ka = kb = beta
-                else:
-                    ka, kb = air(pa), air(pb)
-                dpa = ka / (va0 + ap * x) * ((ca0 + dca * s - pa) * inv_za - ap * v - leak - ce * pa)
-                dpb = kb / (vb0 - ap * x) * ((cb0 + dcb * s - pb) * inv_zb + ap * v + leak - ce * pb)
-                acc = net(ap * (pa - pb) + F_ext, v) * inv_m if moving else 0.0
-                return [v, acc, dpa, dpb]
-            return rhs
-
-        def margin(y):
-            """How far the driving force exceeds break-away (> 0: the piston moves)."""
-            drive = ap * (y[2] - y[3]) + F_ext if floor is None else ap * (max(y[2], floor) - max(y[3], floor)) + F_ext
-            if y[0] >= x_max:
-                return -drive - fs
-            if y[0] <= x_min:
-                return drive - fs
-            return abs(drive) - fs
-
-        def rate(y):  # beta bounds the modulus with air too (models.oil)
-            va, vb = va0 + ap * y[0], vb0 - ap * y[0]
-            hydraulic = beta / min(va, vb) * (max(inv_za, inv_zb) + 2 * ci + ce)
-            mechanical = math.sqrt(beta * ap * ap * (1 / va + 1 / vb) / m) + b / m
-            return max(hydraulic, mechanical)
-
-        def drive(y):
-            if floor is None:
-                return ap * (y[2] - y[3]) + F_ext
-            return ap * (max(y[2], floor) - max(y[3], floor)) + F_ext
-        return rhs_for, margin, rate, drive
-
-    def _integrate(self, rhs_for, margin, rate, drive, h: float):
-        """``(y, stuck, direction)`` at the end of the step: RK4 substeps from the state now,
-        restarted at each mode change (:meth:`_event`), at most ``MAX_EVENTS_PER_STEP`` of them."""
-        y = [self.x, self.v, self._s_A, self._s_B]
-        stuck, d = self.stuck, self.direction
-        elapsed, remaining = 0.0, h
-        events = 0
-        while remaining > 0.0:
-            if stuck and events < MAX_EVENTS_PER_STEP and margin(y) > 0.0:
-                stuck, d = False, math.copysign(1.0, drive(y))
-            f = rhs_for(not stuck, d)
-            n = substeps(remaining, rate(y))
-            tau = remaining if n == 1 else remaining / n
-            y1 = rk4_step(f, elapsed, y, tau)
-            if events < MAX_EVENTS_PER_STEP:
-                event = self._event(f, elapsed, y, y1, tau, stuck, d, margin)
-                if event is not None:
-                    s, y, stuck = event
-                    if not stuck:  # break-away: in the direction of the driving force
-                        d = math.copysign(1.0, drive(y))
-                    elapsed += s
-                    remaining = h - elapsed
-                    events += 1
-                    continue
-            y = y1
-            elapsed += tau
-            remaining = h - elapsed if n > 1 else 0.0
-        return y, stuck, d
-
-    def _event(self, f, s0, y, y1, tau, stuck, d, margin):
-        """``(s, state after the event, stuck)`` for the first mode change within the substep
-        ``y -> y1`` from ``s0`` of length ``tau``, or ``None`` if the mode holds throughout."""
-        tol = EVENT_TOLERANCE * tau
-
-        def at(s):
-            return rk4_step(f, s0, y, s)
-
-        if stuck:
-            g1 = margin(y1)
-            if g1 <= 0.0:
-                return None
-            s = locate_crossing(lambda s: margin(at(s)), 0.0, tau, margin(y), g1, tol)
-            return s, at(s), False       # break-away: slides from the next substep on
-
-        limit = self.x_max if d > 0 else self.x_min
-        candidates = []
-        if d * y1[1] <= 0.0:              # velocity reaches zero
-            candidates.append((locate_crossing(lambda s: d * at(s)[1], 0.0, tau, d * y[1], d * y1[1], tol), False))
-        if d * (limit - y1[0]) <= 0.0:    # end stop reached
-            candidates.append((locate_crossing(lambda s: d * (limit - at(s)[0]), 0.0, tau, d * (limit - y[0]),
-                                               d * (limit - y1[0]), tol), True))
-        if not candidates:
-            return None
-        s, at_stop = min(candidates)
-        state = at(s)
-        state[1] = 0.0
-        if at_stop:
-            state[0] = limit
-        return s, state, True
+    def _kernel_variables(self) -> dict[str, int]:
+        return {"c_A": cython.cast(cython.Py_ssize_t, cython.address(self.c_A)),
+                "Zc_A": cython.cast(cython.Py_ssize_t, cython.address(self.Zc_A)),
+                "c_B": cython.cast(cython.Py_ssize_t, cython.address(self.c_B)),
+                "Zc_B": cython.cast(cython.Py_ssize_t, cython.address(self.Zc_B)),
+                "F_ext": cython.cast(cython.Py_ssize_t, cython.address(self.F_ext)),
+                "p_A": cython.cast(cython.Py_ssize_t, cython.address(self.p_A)),
+                "q_A": cython.cast(cython.Py_ssize_t, cython.address(self.q_A)),
+                "p_B": cython.cast(cython.Py_ssize_t, cython.address(self.p_B)),
+                "q_B": cython.cast(cython.Py_ssize_t, cython.address(self.q_B)),
+                "x": cython.cast(cython.Py_ssize_t, cython.address(self.x)),
+                "v": cython.cast(cython.Py_ssize_t, cython.address(self.v)),
+                "F_friction": cython.cast(cython.Py_ssize_t, cython.address(self.F_friction)),
+                "cavity_volume_A": cython.cast(cython.Py_ssize_t, cython.address(self.cavity_volume_A)),
+                "cavity_volume_B": cython.cast(cython.Py_ssize_t, cython.address(self.cavity_volume_B))}

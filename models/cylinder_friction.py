@@ -46,10 +46,14 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Callable
 
+import cython
+from cython.cimports.libc.math import exp, fabs, pow
+
 if TYPE_CHECKING:  # pragma: no cover - types only
     from .cylinder import CylinderParameters
 
 
+@cython.cclass
 class PistonFriction:
     """What a friction law of the piston gives the cylinder (module docstring).
 
@@ -62,10 +66,9 @@ class PistonFriction:
         its magnitude (>= 0).
     """
 
-    breakaway_force: float
-    damping: float
+    # C fields (cylinder_friction.pxd): breakaway_force, damping
 
-    def sliding(self, direction: float) -> Callable[[float, float], float]:  # pragma: no cover - abstract
+    def sliding(self, direction: float) -> Callable[[float, float], float]:
         """The net force law while the piston slides in ``direction``.
 
         Parameters
@@ -80,9 +83,13 @@ class PistonFriction:
             ``v`` [m/s], in N. It is called at every stage of the integration, so it should be
             a closure over plain numbers.
         """
-        raise NotImplementedError
+        net = self._net
 
-    def force(self, stuck: bool, drive: float, v: float, direction: float) -> float:  # pragma: no cover
+        def law(drive: float, v: float) -> float:
+            return net(direction, drive, v)
+        return law
+
+    def force(self, stuck: bool, drive: float, v: float, direction: float) -> float:
         """The friction force on the piston, for the output ``F_friction``.
 
         Parameters
@@ -101,9 +108,34 @@ class PistonFriction:
         float
             [N] the friction force, positive towards chamber B (+x).
         """
-        raise NotImplementedError
+        return self._force(stuck, drive, v, direction)
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _net(self, direction: cython.double, drive: cython.double, v: cython.double) -> cython.double:
+        """:meth:`sliding`'s law, compiled: the driving force less the sliding friction [N]."""
+        return drive
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _force(self, stuck: cython.bint, drive: cython.double, v: cython.double,
+               direction: cython.double) -> cython.double:
+        """:meth:`force`, compiled."""
+        return 0.0
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _static(self, drive: cython.double) -> cython.double:
+        """[N] static friction, ``-clip(drive, -F_s, F_s)``."""
+        fs: cython.double = self.breakaway_force
+        held: cython.double = drive if drive < fs else fs  # min(fs, drive)
+        return -(held if held > -fs else -fs)
 
 
+@cython.cclass
 class CoulombStiction(PistonFriction):
     """Coulomb friction with stiction and viscous friction (thesis eq 58).
 
@@ -126,18 +158,22 @@ class CoulombStiction(PistonFriction):
         self.viscous = viscous
         self.damping = viscous
 
-    def sliding(self, direction: float) -> Callable[[float, float], float]:
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _net(self, direction: cython.double, drive: cython.double, v: cython.double) -> cython.double:
         """``net(drive, v) = drive - d F_c - b v`` (see :meth:`PistonFriction.sliding`)."""
-        friction, b = direction * self.coulomb_force, self.viscous
+        return drive - direction * self.coulomb_force - self.viscous * v
 
-        def net(drive: float, v: float) -> float:
-            return drive - friction - b * v
-        return net
-
-    def force(self, stuck: bool, drive: float, v: float, direction: float) -> float:
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _force(self, stuck: cython.bint, drive: cython.double, v: cython.double,
+               direction: cython.double) -> cython.double:
         """``-clip(drive, -F_s, F_s)`` at rest, ``-d F_c - b v`` sliding (see :meth:`PistonFriction.force`)."""
-        fs = self.breakaway_force
-        return -max(-fs, min(fs, drive)) if stuck else -direction * self.coulomb_force - self.viscous * v
+        if stuck:
+            return self._static(drive)
+        return -direction * self.coulomb_force - self.viscous * v
 
 
 def steepest_stribeck_slope(exponent: float) -> float:
@@ -158,6 +194,7 @@ def steepest_stribeck_slope(exponent: float) -> float:
     return exponent * w**w * math.exp(-w)
 
 
+@cython.cclass
 class StribeckFriction(PistonFriction):
     """Stribeck friction: static, Coulomb and viscous (Armstrong-Helouvry et al. 1994).
 
@@ -193,25 +230,42 @@ class StribeckFriction(PistonFriction):
 
     def stribeck(self, v: float) -> float:
         """[N] the Stribeck term ``(F_s - F_c) exp(-(|v|/v_s)^delta)`` at the velocity ``v`` [m/s]."""
-        return self.drop * math.exp(-min(abs(v) / self.velocity, self._u_max) ** self.exponent)
+        return self._stribeck(v)
 
-    def sliding(self, direction: float) -> Callable[[float, float], float]:
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _stribeck(self, v: cython.double) -> cython.double:
+        return self.drop * exp(-pow(self._ratio(v), self.exponent))
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _ratio(self, v: cython.double) -> cython.double:
+        """``min(|v|/v_s, u_max)``."""
+        u: cython.double = fabs(v) / self.velocity
+        return self._u_max if self._u_max < u else u
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _net(self, direction: cython.double, drive: cython.double, v: cython.double) -> cython.double:
         """``net(drive, v) = drive - d [F_c + (F_s - F_c) exp(-(|v|/v_s)^delta)] - b v``
         (see :meth:`PistonFriction.sliding`)."""
-        coulomb, drop = direction * self.coulomb_force, direction * self.drop
-        vs, delta, u_max, b, exp = self.velocity, self.exponent, self._u_max, self.viscous, math.exp
+        coulomb: cython.double = direction * self.coulomb_force
+        drop: cython.double = direction * self.drop
+        return drive - (coulomb + drop * exp(-pow(self._ratio(v), self.exponent))) - self.viscous * v
 
-        def net(drive: float, v: float) -> float:
-            return drive - (coulomb + drop * exp(-min(abs(v) / vs, u_max) ** delta)) - b * v
-        return net
-
-    def force(self, stuck: bool, drive: float, v: float, direction: float) -> float:
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _force(self, stuck: cython.bint, drive: cython.double, v: cython.double,
+               direction: cython.double) -> cython.double:
         """``-clip(drive, -F_s, F_s)`` at rest, ``-d [F_c + (F_s - F_c) exp(-(|v|/v_s)^delta)] - b v``
         sliding (see :meth:`PistonFriction.force`)."""
         if stuck:
-            fs = self.breakaway_force
-            return -max(-fs, min(fs, drive))
-        return -direction * (self.coulomb_force + self.stribeck(v)) - self.viscous * v
+            return self._static(drive)
+        return -direction * (self.coulomb_force + self._stribeck(v)) - self.viscous * v
 
 
 def piston_friction(params: CylinderParameters) -> PistonFriction:

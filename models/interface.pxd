@@ -7,6 +7,8 @@ cpdef enum:
     KERNEL_PYTHON = 1
     KERNEL_CHECK = 2
 
+cdef double VACUUM_PA
+
 cdef class Model:
     cdef dict __dict__
     cdef int _kernel(self, double t, double h) noexcept nogil

@@ -201,6 +201,7 @@ def _function_address(which: int) -> int:
 
 VACUUM = -ATMOSPHERIC_PRESSURE
 """[Pa] gauge: a port pressure below it is below absolute zero (the oil would cavitate first)."""
+VACUUM_PA = VACUUM  # the same, a C double compiled (interface.pxd), for the compiled steps
 
 
 def note_vacuum(model: Model, t: float) -> None:

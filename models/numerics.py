@@ -18,12 +18,18 @@ from __future__ import annotations
 import math
 from typing import Callable, Sequence
 
+import cython
+from cython.cimports.libc.math import ceil, sqrt
+
 from .interface import StepError
 
 Vector = list
 
 
-def orifice_flow(k: float, dp: float, dp_t: float) -> float:
+@cython.ccall
+@cython.nogil
+@cython.exceptval(check=False)
+def orifice_flow(k: cython.double, dp: cython.double, dp_t: cython.double) -> cython.double:
     """Regularised orifice flow (thesis eq 51-52; the regularisation in the module docstring).
 
     Parameters
@@ -40,10 +46,13 @@ def orifice_flow(k: float, dp: float, dp_t: float) -> float:
     float
         [m^3/s] ``k dp / (dp^2 + dp_t^2)^(1/4)``, with the sign of ``dp``.
     """
-    return k * dp / math.sqrt(math.sqrt(dp * dp + dp_t * dp_t))
+    return k * dp / sqrt(sqrt(dp * dp + dp_t * dp_t))
 
 
-def orifice_conductance(k: float, dp: float, dp_t: float) -> float:
+@cython.ccall
+@cython.nogil
+@cython.exceptval(check=False)
+def orifice_conductance(k: cython.double, dp: cython.double, dp_t: cython.double) -> cython.double:
     """The derivative of :func:`orifice_flow` over the pressure drop.
 
     Parameters
@@ -56,8 +65,8 @@ def orifice_conductance(k: float, dp: float, dp_t: float) -> float:
     float
         [m^3/(s*Pa)] ``d(orifice_flow)/d(dp)``, always > 0 for ``k > 0``.
     """
-    s = dp * dp + dp_t * dp_t
-    return k * (0.5 * dp * dp + dp_t * dp_t) / (s * math.sqrt(math.sqrt(s)))
+    s: cython.double = dp * dp + dp_t * dp_t
+    return k * (0.5 * dp * dp + dp_t * dp_t) / (s * sqrt(sqrt(s)))
 
 
 def rk4_step(f: Callable[[float, Sequence[float]], Sequence[float]], s: float, y: Sequence[float],
@@ -98,6 +107,7 @@ its one-step growth factor for the fastest mode is within 5e-4 of ``exp(-0.5)``.
 test, 0.5 and 0.25 differ from 0.02 by the same 2e-5 of the peak velocity."""
 
 
+_TARGET = RK4_STIFFNESS_TARGET  # the same, a C double compiled (numerics.pxd)
 MAX_SUBSTEPS = 1000
 """The most RK4 substeps one communication step may take. A component that needs more is far
 stiffer than any physical one at these steps (a mass of micrograms, a volume of a cubic
@@ -126,14 +136,27 @@ def substeps(h: float, rate: float, limit: int = MAX_SUBSTEPS) -> int:
     StepError
         If that is more than ``limit``; the message says why.
     """
-    if not rate > 0:
-        return 1
-    need = h * rate / RK4_STIFFNESS_TARGET
-    if not need <= limit:
+    n = substep_count(h, rate, limit)
+    if n < 0:
+        need = h * rate / RK4_STIFFNESS_TARGET
         raise StepError(f"its dynamics are too fast for the step: the fastest rate {rate:.3g} 1/s needs "
                         f"{need:.3g} RK4 substeps of the step {h:.3g} s (at most {limit}); a parameter (a mass, "
                         f"a volume, a leakage, a Stribeck velocity) is far outside its physical range")
-    return max(1, math.ceil(need))
+    return n
+
+
+@cython.ccall
+@cython.nogil
+@cython.exceptval(check=False)
+def substep_count(h: cython.double, rate: cython.double, limit: cython.int) -> cython.int:
+    """:func:`substeps` without the error: ``-1`` where it would raise (for compiled steps)."""
+    if not rate > 0:
+        return 1
+    need: cython.double = h * rate / _TARGET
+    if not need <= limit:
+        return -1
+    n: cython.int = cython.cast(cython.int, ceil(need))
+    return n if n > 1 else 1
 
 
 def integrate(f: Callable[[float, Sequence[float]], Sequence[float]], rate: Callable[[Sequence[float]], float],
@@ -185,7 +208,7 @@ def locate_crossing(g: Callable[[float], float], lo: float, hi: float, g_lo: flo
     ``g_lo = g(lo)`` is on the "before" side (it may be zero: an event that starts exactly at
     ``lo`` is not taken as having happened there); ``g_hi = g(hi)`` is on the "after" side or zero.
     Uses the Illinois variant of regula falsi, which converges superlinearly and never leaves the
-    bracket, to a bracket no wider than ``tol``.
+    bracket, to a bracket no wider than ``tol`` (:func:`crossing`, for a compiled :class:`Crossing`).
 
     Parameters
     ----------
@@ -203,17 +226,56 @@ def locate_crossing(g: Callable[[float], float], lo: float, hi: float, g_lo: flo
     float
         The bracket's far end, where the event has happened.
     """
+    return crossing(_Callable(g), lo, hi, g_lo, g_hi, tol)
+
+
+@cython.cclass
+class Crossing:
+    """An event function ``g(s)`` for :func:`crossing`: a compiled model's subclass implements
+    ``_g`` (without Python); :func:`locate_crossing` wraps a Python callable."""
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(-1.0, check=True)
+    def _g(self, s: cython.double) -> cython.double:
+        return 0.0
+
+
+@cython.cclass
+class _Callable(Crossing):
+    """A Python callable as a :class:`Crossing`."""
+
+    def __init__(self, g: Callable[[float], float]):
+        self.g = g
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(-1.0, check=True)
+    def _g(self, s: cython.double) -> cython.double:
+        with cython.gil:
+            return self.g(s)
+
+
+@cython.ccall
+@cython.nogil
+@cython.exceptval(-1.0, check=True)
+def crossing(event: Crossing, lo: cython.double, hi: cython.double, g_lo: cython.double, g_hi: cython.double,
+             tol: cython.double) -> cython.double:
+    """:func:`locate_crossing` of ``event._g``: the one implementation of the Illinois iteration."""
     if g_hi == 0.0:
         return hi
-    after_positive = g_hi > 0
-    side = 0
-    for _ in range(200):
+    after_positive: cython.bint = g_hi > 0
+    side: cython.int = 0
+    s: cython.double
+    gs: cython.double
+    i: cython.int
+    for i in range(200):
         if hi - lo <= tol:
             break
         s = (lo * g_hi - hi * g_lo) / (g_hi - g_lo) if g_hi != g_lo else 0.5 * (lo + hi)
         if not lo < s < hi:
             s = 0.5 * (lo + hi)
-        gs = g(s)
+        gs = event._g(s)
         if gs == 0.0:
             return s
         if (gs > 0) == after_positive:

@@ -32,9 +32,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable
 
+import cython
+from cython.cimports.libc.math import pow
+
 from .parameters import NONNEGATIVE, POSITIVE, Rule, param
 
 MINIMUM_PRESSURE = 1.0
+_MINIMUM = MINIMUM_PRESSURE  # the same, a C double compiled (oil.pxd)
 """[Pa] absolute: the pressure the law is evaluated at for any lower one."""
 
 POLYTROPIC_EXPONENT = 1.4
@@ -58,8 +62,11 @@ _AIR_FRACTION = Rule(lambda v: NONNEGATIVE(v) and v <= 1.0, "must be from 0 to 1
 _EXPONENT = Rule(lambda v: POSITIVE(v) and 1.0 <= v <= 2.0, "must be from 1 to 2", 1.0, 2.0)
 
 
-def effective_bulk_modulus(p: float, liquid: float, air_fraction: float, exponent: float,
-                           atmospheric: float) -> float:
+@cython.ccall
+@cython.nogil
+@cython.exceptval(check=False)
+def effective_bulk_modulus(p: cython.double, liquid: cython.double, air_fraction: cython.double,
+                           exponent: cython.double, atmospheric: cython.double) -> cython.double:
     """The bulk modulus of oil with entrained air at a gauge pressure (module docstring).
 
     Parameters
@@ -81,8 +88,10 @@ def effective_bulk_modulus(p: float, liquid: float, air_fraction: float, exponen
         [Pa] ``beta_L (1 + x) / (1 + x beta_L / (n p_abs))``, ``x = alpha (p_a/p_abs)^(1/n)``,
         ``p_abs = max(p + p_a, MINIMUM_PRESSURE)``.
     """
-    p_abs = max(p + atmospheric, MINIMUM_PRESSURE)
-    x = air_fraction * (atmospheric / p_abs) ** (1.0 / exponent)
+    p_abs: cython.double = p + atmospheric
+    if _MINIMUM > p_abs:  # max(p + atmospheric, MINIMUM_PRESSURE)
+        p_abs = _MINIMUM
+    x: cython.double = air_fraction * pow(atmospheric / p_abs, 1.0 / exponent)
     return liquid * (1.0 + x) / (1.0 + x * liquid / (exponent * p_abs))
 
 

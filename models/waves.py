@@ -11,6 +11,8 @@ communication point to the new one (:mod:`models.interface`, "Timing"); an
 
 from __future__ import annotations
 
+import cython
+
 
 def port_flow(c: float, p: float, z: float) -> float:
     """The flow into a Q-type port at pressure ``p``, from ``p = c - Zc q``.
@@ -49,6 +51,7 @@ def port_pressure(c: float, z: float, q: float) -> float:
     return c - z * q
 
 
+@cython.cclass
 class ArrivingWave:
     """The wave arriving at one Q-type port of a component that integrates over its step.
 
@@ -104,6 +107,14 @@ class ArrivingWave:
         inv_z : float
             [m^3/(Pa*s)] ``1/Zc``, with which the port flow is ``(c - p) inv_z``.
         """
-        c0 = self.previous
+        return self._over_step(c, z, h)
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _over_step(self, c: cython.double, z: cython.double,
+                   h: cython.double) -> tuple[cython.double, cython.double, cython.double]:
+        """:meth:`over_step`, for compiled steps."""
+        c0: cython.double = self.previous
         self.previous = c
         return c0, (c - c0) / h, 1.0 / z
