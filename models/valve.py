@@ -50,148 +50,31 @@ symmetric, so ``-i`` drives the piston the other way at the same speed.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
-from . import constants as k
-from .cavitation import (atmospheric_pressure_param, below_vapour, cavitation_param, cavity_pressure,
-                         vapour_pressure_param)
+import cython
+from cython.cimports.libc.math import fabs, isfinite
+
+from .cavitation import cavity_pressure
 from .interface import (VACUUM, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
                         require_connected)
-from .metering import P, T, Edges, MeteredPorts, solve_port
-from .numerics import integrate, orifice_conductance, orifice_flow
-from .oil import air_fraction_param, air_law, polytropic_exponent_param
-from .parameters import FINITE, GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, one_of, param
-from .spool import SPOOL_DYNAMICS, valve_spool
+from .metering import P, T, MeteredPorts, solve_port
+from .numerics import substeps
+from .oil import air_law
+from .spool import valve_spool
+from .valve_parameters import ServovalveParameters
+from .valve_ports import PortPressures
 from .waves import ArrivingWave
 
+__all__ = ["Servovalve", "ServovalveParameters"]
 
-@dataclass(frozen=True)
-class ServovalveParameters(Parameters):
-    """Parameters of the servovalve (defaults: the thesis's Table II and Appendix E)."""
-
-    component = "Servovalve"
-
-    supply_pressure: float = param(k.SUPPLY_PRESSURE, "Pa", "supply pressure Ps at port P (with a line connected "
-                                   "there: its pressure at the start)", GAUGE_PRESSURE)
-    tank_pressure: float = param(0.0, "Pa", "tank (return) pressure Pt at port T (with a line connected there: "
-                                 "its pressure at the start)", GAUGE_PRESSURE)
-    spool_gain: float = param(k.SPOOL_GAIN, "m/A", "spool displacement per unit current, Ki", POSITIVE)
-    rated_current: float = param(20 * k.MILLIAMPERE, "A", "current at which the spool stops (saturates)", POSITIVE)
-    spool_dynamics: str = param("static", "", "current to spool position: 'static' (at once, the thesis), "
-                                "'first_order' (spool_time_constant) or 'second_order' (spool_natural_frequency, "
-                                "spool_damping)", one_of(*SPOOL_DYNAMICS))
-    spool_time_constant: float = param(1.6e-3, "s", "time constant tau of a first-order spool", POSITIVE)
-    spool_natural_frequency: float = param(100.0, "Hz", "natural frequency of a second-order spool", POSITIVE)
-    spool_damping: float = param(0.7, "1", "damping ratio zeta of a second-order spool", POSITIVE)
-    spool_stroke: float = param(0.0, "m", "hard stop of the spool, |x_v| <= spool_stroke (0: spool_gain * "
-                                "rated_current, where the rated current puts it)", NONNEGATIVE)
-    null_bias: float = param(0.0, "A", "null bias: the current at which the spool is centred", FINITE)
-    hysteresis: float = param(0.0, "A", "full width in current of the spool's hysteresis loop, a play "
-                              "operator (0: none)", NONNEGATIVE)
-    orifice_width: float = param(k.ORIFICE_WIDTH, "m", "width w of each metering orifice", POSITIVE)
-    discharge_coefficient: float = param(k.DISCHARGE_COEFFICIENT, "1", "orifice discharge coefficient Cd", POSITIVE)
-    density: float = param(k.DENSITY, "kg/m3", "oil density rho", POSITIVE)
-    bulk_modulus: float = param(k.BULK_MODULUS, "Pa", "bulk modulus beta of the oil (of the liquid, with air)",
-                                POSITIVE)
-    air_fraction: float = air_fraction_param()
-    polytropic_exponent: float = polytropic_exponent_param()
-    atmospheric_pressure: float = atmospheric_pressure_param()
-    cavitation: str = cavitation_param("in each port volume")
-    vapour_pressure: float = vapour_pressure_param()
-    port_volume_A: float = param(k.PORT_VOLUME, "m3", "oil volume at port A (0: none, the pressure is algebraic)",
-                                 NONNEGATIVE)
-    port_volume_B: float = param(k.PORT_VOLUME, "m3", "oil volume at port B (0: none, the pressure is algebraic)",
-                                 NONNEGATIVE)
-    transition_pressure: float = param(1e4, "Pa", "pressure drop below which orifice flow turns linear "
-                                       "(regularisation of sqrt(dp))", POSITIVE)
-    initial_pressure_A: float = param(0.0, "Pa", "pressure at port A at the start", GAUGE_PRESSURE)
-    initial_pressure_B: float = param(0.0, "Pa", "pressure at port B at the start", GAUGE_PRESSURE)
-    underlap: float = param(0.0, "m", "signed lap u of the four metering edges: > 0 underlapped (each edge open by "
-                            "u at null), < 0 overlapped (no flow while |x_v| < -u), 0 critical centre", FINITE)
-    null_leakage: float = param(0.0, "m3/s", "leakage from P to T at null with A and B blocked, at supply_pressure "
-                                "and tank_pressure (a turbulent leakage opening at every edge; an underlap's own "
-                                "null flow adds to it)", NONNEGATIVE)
-    port_volume_P: float = param(k.PORT_VOLUME, "m3", "oil volume at port P, whose pressure is a state when a line "
-                                 "is connected there (unconnected: the ideal supply_pressure)", POSITIVE)
-    port_volume_T: float = param(k.PORT_VOLUME, "m3", "oil volume at port T, whose pressure is a state when a line "
-                                 "is connected there (unconnected: the ideal tank_pressure)", POSITIVE)
-
-    def flow_coefficient(self, x_v: float) -> float:
-        """The orifices' flow coefficient at a spool position (thesis eq 51-52).
-
-        Parameters
-        ----------
-        x_v : float
-            [m] the spool position.
-
-        Returns
-        -------
-        float
-            [m^3/(s*Pa^0.5)] ``K = Cd w |x_v| sqrt(2/rho)``.
-        """
-        return self.discharge_coefficient * self.orifice_width * abs(x_v) * math.sqrt(2 / self.density)
-
-    def thesis_flow_coefficient(self, current: float) -> float:
-        """:meth:`flow_coefficient` of the thesis's spool, ``x_v = Ki clip(i)``, multiplied in the
-        original order (``Cd w Ki |i|``; ``Cd w (Ki i)`` differs in the last bit), so that the
-        default valve gives today's results bit for bit.
-
-        Parameters
-        ----------
-        current : float
-            [A] the valve current; its magnitude is clipped at ``rated_current``.
-
-        Returns
-        -------
-        float
-            [m^3/(s*Pa^0.5)] ``K = Cd w Ki |i| sqrt(2/rho)``.
-        """
-        i = min(abs(current), self.rated_current)
-        return self.discharge_coefficient * self.orifice_width * self.spool_gain * i * math.sqrt(2 / self.density)
-
-    def edges(self) -> Edges:
-        """The four metering edges of the full metering (:mod:`models.metering`).
-
-        Returns
-        -------
-        Edges
-            ``Cd w sqrt(2/rho)`` per metre of opening, the ``underlap``, and the leakage opening
-            ``x_l`` [m] that passes ``null_leakage`` at null with A and B blocked at
-            ``supply_pressure`` and ``tank_pressure``: ``Q_n = 2 Cd w x_l sqrt((Ps - Pt)/rho)``,
-            solved with the regularised orifice law (linear in the opening), so exactly.
-        """
-        k = self.discharge_coefficient * self.orifice_width * math.sqrt(2 / self.density)
-        half = (self.supply_pressure - self.tank_pressure) / 2
-        x_l = self.null_leakage / (2 * orifice_flow(k, half, self.transition_pressure)) if self.null_leakage else 0.0
-        return Edges(k, self.underlap, x_l, self.transition_pressure)
-
-    def _cross_checks(self) -> list[Problem]:
-        found, full = [], self.spool_gain * self.rated_current
-        if self.supply_pressure <= self.tank_pressure:
-            found.append(Problem("supply_pressure", self.supply_pressure, "Pa",
-                                 f"must exceed tank_pressure = {self.tank_pressure:g} Pa"))
-        if 0 < self.spool_stroke < full:
-            found.append(Problem("spool_stroke", self.spool_stroke, "m", f"must be at least spool_gain * rated_current "
-                                 f"= {full:g} m, where the rated current puts the spool (0: exactly that); a shorter "
-                                 f"stroke would cut the flow below the rated current (lower rated_current instead)"))
-        if not abs(self.null_bias) < self.rated_current:
-            found.append(Problem("null_bias", self.null_bias, "A",
-                                 f"must lie within +-rated_current = +-{self.rated_current:g} A"))
-        if self.hysteresis > self.rated_current:
-            found.append(Problem("hysteresis", self.hysteresis, "A", f"must not exceed rated_current = "
-                                 f"{self.rated_current:g} A (a servovalve's is a few per cent of it)"))
-        if -self.underlap >= full:
-            found.append(Problem("underlap", self.underlap, "m", f"an overlap of {-self.underlap:g} m is at least the "
-                                 f"spool's stroke spool_gain * rated_current = {full:g} m, so the valve never opens; "
-                                 f"must be > {-full:g} m"))
-        if self.cavitation != "none":  # below_vapour is empty without cavitation
-            found += [Problem(name, 0.0, "m3", "must be > 0 with cavitation on: a cavity needs the port's volume")
-                      for name in ("port_volume_A", "port_volume_B") if getattr(self, name) == 0.0]
-        for name in ("initial_pressure_A", "initial_pressure_B", "tank_pressure"):
-            found += below_vapour(self, name, getattr(self, name))
-        return found
+# The faults of a step that the kernel leaves to Python (_after_kernel): NON_FINITE_INPUT,
+# UNCONNECTED, TOO_STIFF (compiled: the enum of valve.pxd).
+if not cython.compiled:  # compiled: cimported (valve.pxd)
+    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, VACUUM_PA
+    NON_FINITE_INPUT, UNCONNECTED, TOO_STIFF = 1, 2, 3
 
 
+@cython.cclass
 class Servovalve(Model):
     """Four-way servovalve (see the module docstring)."""
 
@@ -235,9 +118,16 @@ class Servovalve(Model):
         self.spool = valve_spool(p)
         """The spool (:mod:`models.spool`), which gives ``x_v``."""
         self._metering: MeteredPorts | None = None
+        self._metered = False
+        """Whether the full metering takes the steps (:meth:`_metered_step`), as :meth:`start` decides."""
         self._thesis = self.spool.thesis
         self._air = air_law(p)
         self.cavity_volume_A = self.cavity_volume_B = 0.0
+        self._ports = PortPressures(self._gain_A, self._gain_B, p.transition_pressure)
+        """The port pressures' equations of a step (:mod:`models.valve_ports`)."""
+        self._rated, self._ki, self._supply, self._tank = p.rated_current, p.spool_gain, p.supply_pressure, p.tank_pressure
+        self._cdw, self._root = p.discharge_coefficient * p.orifice_width, math.sqrt(2 / p.density)
+        self._fault = 0
 
     def start(self, t0: float) -> None:
         """Port flows (and pressures of ports without volume) from the waves at ``t0``; whether P
@@ -256,7 +146,7 @@ class Servovalve(Model):
             return
         if self._metering is not None:  # started before with the full metering
             del self.step
-            self._metering = None
+            self._metering, self._metered = None, False
         if self.spool.thesis:
             kv, forward = p.thesis_flow_coefficient(self.i), self.i >= 0
         else:
@@ -288,18 +178,103 @@ class Servovalve(Model):
             self.q_P = self._wave_P.start(self.c_P, self.Zc_P, self.p_P)
         if tank:
             self.q_T = self._wave_T.start(self.c_T, self.Zc_T, self.p_T)
-        self.step = self._metered_step
+        self.step = self._metered_step  # (a C caller of the kernel finds _metered and takes it too)
+        self._metered = True
 
-    def step(self, t: float, h: float) -> None:
-        """Move the spool, then integrate the port pressures (or solve them, without port volumes)
-        over the step.
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _kernel(self, t: cython.double, h: cython.double) -> cython.int:
+        """Set the spool, then integrate the port pressures (or solve them, without port volumes)
+        over the step, any ``h > 0``; the current is held over it. The full metering (a lap, a
+        null leakage, P or T connected, a moving spool, air, cavitation) is :meth:`_metered_step`'s;
+        a spool with a null bias or hysteresis and a port without volume take Python (the GIL)
+        for their part. A non-finite input, a port with no C-type component connected or orifices
+        too stiff for the step are left to :meth:`_after_kernel`, as is a non-finite output or a
+        port below vacuum."""
+        if self._metered:
+            return KERNEL_PYTHON
+        i: cython.double = self.i
+        cA: cython.double = self.c_A
+        zA: cython.double = self.Zc_A
+        cB: cython.double = self.c_B
+        zB: cython.double = self.Zc_B
+        if not isfinite(i + cA + zA + cB + zB):
+            self._fault = NON_FINITE_INPUT
+            return KERNEL_PYTHON
+        if not (zA > 0 and zB > 0):
+            self._fault = UNCONNECTED
+            return KERNEL_PYTHON
+        ca0, dca, iza = self._wave_A._over_step(cA, zA, h)
+        cb0, dcb, izb = self._wave_B._over_step(cB, zB, h)
+        kv: cython.double
+        forward: cython.bint
+        if self._thesis:  # x_v = Ki clip(i) in the valve's original arithmetic (thesis_flow_coefficient)
+            if self._rated < i:
+                i = self._rated
+            if -self._rated > i:
+                i = -self._rated
+            self.x_v = self._ki * i
+            kv = self._cdw * self._ki * (fabs(i) if fabs(i) < self._rated else self._rated) * self._root
+            forward = i >= 0
+        else:  # a static spool with a null bias or hysteresis
+            with cython.gil:
+                self.x_v = self.spool.advance(i, h)[1]
+            kv = self._cdw * fabs(self.x_v) * self._root  # flow_coefficient
+            forward = self.x_v >= 0
+        # The spool connects A to supply and B to tank for x_v >= 0, the other way round for x_v < 0.
+        sa: cython.double = self._supply if forward else self._tank
+        sb: cython.double = self._tank if forward else self._supply
+        self._ports._set(kv, sa, sb, ca0, dca, iza, cb0, dcb, izb)
+        if not self._port_pressures(kv, sa, sb, h):
+            self._fault = TOO_STIFF
+            return KERNEL_PYTHON
+        pa: cython.double = self.p_A
+        pb: cython.double = self.p_B
+        self.q_A = (cA - pa) * iza  # q = (c - p)/Zc with the new wave
+        self.q_B = (cB - pb) * izb
+        if not isfinite(pa + pb + self.q_A + self.q_B) or pa < VACUUM_PA or pb < VACUUM_PA:
+            return KERNEL_CHECK
+        return KERNEL_DONE
 
-        Parameters
-        ----------
-        t : float
-            [s] the step's start.
-        h : float
-            [s] the step, any length > 0; the current is held over it.
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _port_pressures(self, kv: cython.double, sa: cython.double, sb: cython.double,
+                        h: cython.double) -> cython.bint:
+        """``p_A``, ``p_B`` at the end of the step: integrated together where both have a volume,
+        else each on its own (:meth:`_port_pressure`); false where too stiff for the step."""
+        if self._gain_A and self._gain_B:
+            if self._ports._both(self.p_A, self.p_B, h) < 0:
+                return False
+            self.p_A, self.p_B = self._ports.p_A, self._ports.p_B
+            return True
+        ok: cython.bint
+        ok, self.p_A = self._port_pressure(self._gain_A, self.p_A, sa, self.c_A, self.Zc_A, self._ports.ca0,
+                                           self._ports.dca, self._ports.iza, kv, h)
+        if not ok:
+            return False
+        ok, self.p_B = self._port_pressure(self._gain_B, self.p_B, sb, self.c_B, self.Zc_B, self._ports.cb0,
+                                           self._ports.dcb, self._ports.izb, kv, h)
+        return ok
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _port_pressure(self, gain: cython.double, p0: cython.double, source: cython.double, c: cython.double,
+                       z: cython.double, c0: cython.double, dc: cython.double, inv_z: cython.double,
+                       kv: cython.double, h: cython.double) -> tuple[cython.bint, cython.double]:
+        """One port's pressure at the end of the step from ``p0``, the wave ``c0 + dc s`` going
+        to ``c``: integrated with its volume, or solved without (``gain`` 0, with the GIL)."""
+        if gain == 0.0:
+            with cython.gil:
+                return True, solve_port(c, z, kv, source, 0.0, source, self._ports.dp_t, p0)
+        if self._ports._one(gain, p0, source, c0, dc, inv_z, h) < 0:
+            return False, p0
+        return True, self._ports.p_A
+
+    def _after_kernel(self, code: int, t: float, h: float) -> None:
+        """The full metering's step, or report what the kernel found (:class:`~models.interface.Model`).
 
         Raises
         ------
@@ -307,47 +282,41 @@ class Servovalve(Model):
             If an input is not finite, a port has no C-type component connected, the orifices
             are too stiff for the step, or a pressure overflows.
         """
-        i, cA, zA, cB, zB = self.i, self.c_A, self.Zc_A, self.c_B, self.Zc_B
-        if not math.isfinite(i + cA + zA + cB + zB):
-            raise non_finite_inputs(self, t)
-        if not (zA > 0 and zB > 0):  # the call only where a port is unconnected (hot path)
-            require_connected(t, A=zA, B=zB)
-        p = self.params
-        wave_a = ca0, dca, iza = self._wave_A.over_step(cA, zA, h)
-        wave_b = cb0, dcb, izb = self._wave_B.over_step(cB, zB, h)
-        # a static spool, x_v set at the step's start (a moving one takes _metered_step)
-        if self._thesis:  # x_v = Ki clip(i) in the valve's original arithmetic
-            i = max(-p.rated_current, min(p.rated_current, i))
-            self.x_v = p.spool_gain * i
-            kv, forward = p.thesis_flow_coefficient(i), i >= 0
-        else:  # a static spool with a null bias or hysteresis
-            self.x_v = x = self.spool.advance(i, h)[1]
-            kv, forward = p.flow_coefficient(x), x >= 0
-        # The spool connects A to supply and B to tank for x_v >= 0, the other way round for x_v < 0.
-        sa, sb = (p.supply_pressure, p.tank_pressure) if forward else (p.tank_pressure, p.supply_pressure)
-        dp_t = p.transition_pressure
-        ga, gb = self._gain_A, self._gain_B
-        if ga and gb:
-            def rhs(s, y):
-                pa, pb = y
-                return [ga * (orifice_flow(kv, sa - pa, dp_t) + (ca0 + dca * s - pa) * iza),
-                        gb * (orifice_flow(kv, sb - pb, dp_t) + (cb0 + dcb * s - pb) * izb)]
-
-            def rate(y):
-                return max(ga * (orifice_conductance(kv, sa - y[0], dp_t) + iza),
-                           gb * (orifice_conductance(kv, sb - y[1], dp_t) + izb))
-
-            self.p_A, self.p_B = integrate(rhs, rate, [self.p_A, self.p_B], h)
-        else:
-            self.p_A = self._port_pressure(self.p_A, wave_a, cA, zA, sa, kv, ga, h)
-            self.p_B = self._port_pressure(self.p_B, wave_b, cB, zB, sb, kv, gb, h)
-        pa, pb = self.p_A, self.p_B
-        self.q_A = qa = (cA - pa) * iza  # q = (c - p)/Zc with the new wave
-        self.q_B = qb = (cB - pb) * izb
-        if not math.isfinite(pa + pb + qa + qb):
-            raise non_finite_outputs(self, t, h)
-        if pa < VACUUM or pb < VACUUM:
+        if self._metered:
+            self._metered_step(t, h)
+            return
+        if code == KERNEL_CHECK:
+            if not math.isfinite(self.p_A + self.p_B + self.q_A + self.q_B):
+                raise non_finite_outputs(self, t, h)
             note_vacuum(self, t + h)
+            return
+        if self._fault == NON_FINITE_INPUT:
+            raise non_finite_inputs(self, t)
+        if self._fault == UNCONNECTED:
+            require_connected(t, A=self.Zc_A, B=self.Zc_B)
+        substeps(self._ports.fault_h, self._ports.fault_rate)
+
+    def _kernel_variables(self) -> dict[str, int]:
+        return {"i": cython.cast(cython.Py_ssize_t, cython.address(self.i)),
+                "c_A": cython.cast(cython.Py_ssize_t, cython.address(self.c_A)),
+                "Zc_A": cython.cast(cython.Py_ssize_t, cython.address(self.Zc_A)),
+                "c_B": cython.cast(cython.Py_ssize_t, cython.address(self.c_B)),
+                "Zc_B": cython.cast(cython.Py_ssize_t, cython.address(self.Zc_B)),
+                "c_P": cython.cast(cython.Py_ssize_t, cython.address(self.c_P)),
+                "Zc_P": cython.cast(cython.Py_ssize_t, cython.address(self.Zc_P)),
+                "c_T": cython.cast(cython.Py_ssize_t, cython.address(self.c_T)),
+                "Zc_T": cython.cast(cython.Py_ssize_t, cython.address(self.Zc_T)),
+                "p_A": cython.cast(cython.Py_ssize_t, cython.address(self.p_A)),
+                "q_A": cython.cast(cython.Py_ssize_t, cython.address(self.q_A)),
+                "p_B": cython.cast(cython.Py_ssize_t, cython.address(self.p_B)),
+                "q_B": cython.cast(cython.Py_ssize_t, cython.address(self.q_B)),
+                "p_P": cython.cast(cython.Py_ssize_t, cython.address(self.p_P)),
+                "q_P": cython.cast(cython.Py_ssize_t, cython.address(self.q_P)),
+                "p_T": cython.cast(cython.Py_ssize_t, cython.address(self.p_T)),
+                "q_T": cython.cast(cython.Py_ssize_t, cython.address(self.q_T)),
+                "x_v": cython.cast(cython.Py_ssize_t, cython.address(self.x_v)),
+                "cavity_volume_A": cython.cast(cython.Py_ssize_t, cython.address(self.cavity_volume_A)),
+                "cavity_volume_B": cython.cast(cython.Py_ssize_t, cython.address(self.cavity_volume_B))}
 
     def _metered_step(self, t: float, h: float) -> None:
         """:meth:`step` with the full metering (a lap, a null leakage, P or T connected, a moving
@@ -379,21 +348,3 @@ class Servovalve(Model):
             self.cavity_volume_A, self.cavity_volume_B = m.cavity(0), m.cavity(1)
         if min(pa, pb, pp, pt) < VACUUM:
             note_vacuum(self, t + h)
-
-    def _port_pressure(self, p0: float, wave: tuple[float, float, float], c: float, z: float, source: float,
-                       kv: float, gain: float, h: float) -> float:
-        """One port's pressure at the end of the step, from ``p0``, the wave ``c0 + dc s`` going to
-        ``c`` (``wave`` is ``(c0, dc, 1/z)`` of :meth:`ArrivingWave.over_step`)."""
-        dp_t = self.params.transition_pressure
-        if gain == 0.0:
-            return solve_port(c, z, kv, source, 0.0, source, dp_t, p0)
-        c0, dc, inv_z = wave
-
-        def rhs(s, y):
-            return [gain * (orifice_flow(kv, source - y[0], dp_t) + (c0 + dc * s - y[0]) * inv_z)]
-
-        def rate(y):
-            return gain * (orifice_conductance(kv, source - y[0], dp_t) + inv_z)
-
-        return integrate(rhs, rate, [p0], h)[0]
-
