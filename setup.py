@@ -15,6 +15,8 @@ from setuptools.command.build_ext import build_ext
 
 HERE = Path(__file__).resolve().parent
 COMPILED = runpy.run_path(str(HERE / "models" / "_compiled.py"))
+LOOP = ("stepping",)
+"""The master's compiled loop (orchestrator/core/stepping.py), beside the models."""
 DIRECTIVES = {"language_level": 3, "boundscheck": False, "wraparound": False, "cdivision": True, "cpow": True,
               "initializedcheck": False}
 
@@ -27,6 +29,7 @@ def extensions():
         print("servo-line: Cython not found: the models run on the pure path (slower)", file=sys.stderr)
         return []
     modules = [Extension(f"models.{name}", [f"models/{name}.py"]) for name in COMPILED["MODULES"]]
+    modules += [Extension(f"orchestrator.core.{name}", [f"orchestrator/core/{name}.py"]) for name in LOOP]
     try:
         return cythonize(modules, compiler_directives=DIRECTIVES, quiet=True)
     except Exception as e:  # Cython's errors are printed above it
@@ -45,11 +48,12 @@ class OptionalBuildExt(build_ext):
             print(f"servo-line: the models could not be compiled ({e}); they run on the pure path (slower)",
                   file=sys.stderr)
             return
-        manifest = {name: hashlib.sha256((HERE / "models" / f"{name}.py").read_bytes()).hexdigest()
-                    for name in COMPILED["MODULES"]}
-        for folder in {HERE / "models", Path(self.build_lib) / "models"}:
-            if folder.is_dir():
-                (folder / COMPILED["MANIFEST"]).write_text(json.dumps(manifest, indent=1) + "\n")
+        for package, names in (("models", COMPILED["MODULES"]), ("orchestrator/core", LOOP)):
+            manifest = {name: hashlib.sha256((HERE / package / f"{name}.py").read_bytes()).hexdigest()
+                        for name in names}
+            for folder in {HERE / package, Path(self.build_lib) / package}:
+                if folder.is_dir():
+                    (folder / COMPILED["MANIFEST"]).write_text(json.dumps(manifest, indent=1) + "\n")
 
 
 setup(ext_modules=extensions(), cmdclass={"build_ext": OptionalBuildExt})

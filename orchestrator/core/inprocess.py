@@ -197,6 +197,24 @@ class InProcessInstance:
         except StepError as e:
             raise SimulationError(self.name, t, str(e)) from None
 
+    def kernel(self):
+        """The model's compiled kernel for the master's compiled loop, or ``None``
+        (:meth:`models.interface.Model.kernel`)."""
+        return self._model.kernel() if self._model is not None else None
+
+    def after_kernel(self, code: int, t: float, h: float) -> None:
+        """What the kernel left to Python at the step from ``t`` by ``h`` [s] (its ``code``).
+
+        Raises
+        ------
+        SimulationError
+            If the model raises ``StepError``, at time ``t``.
+        """
+        try:
+            self._model._after_kernel(code, t, h)
+        except StepError as e:
+            raise SimulationError(self.name, t, str(e)) from None
+
     @property
     def warnings(self) -> list[str]:
         """What the model noted (a pressure below vacuum), as the FMU logs it."""

@@ -23,7 +23,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import interrupt
+from . import interrupt, stepping
 from .backend import Backend, ComponentInstance
 from .courant import WAVE_SPEED_WARNING, LineSetup, check_work, choose_step
 from .errors import InitializationFailed, Problem, ScenarioError
@@ -267,10 +267,14 @@ def run(prepared: Prepared, progress: Callable[[float, float], None] | None = No
 def _steps(prepared: Prepared, plan, final_reads, width: int, recorder, progress) -> None:
     """The Jacobi loop: at each communication point the exchange stages in order, the recorded
     row, then every instance steps from the same values (DESIGN section 3)."""
+    compiled = stepping.compiled_plan(plan, final_reads, list(prepared.instances.values()))
+    if compiled is not None:
+        _compiled_steps(prepared, compiled, width, recorder, progress)
+        return
     system = prepared.system
     h, n_steps, t0 = prepared.step, prepared.n_steps, system.start_time
     every = prepared.output_every
-    stepping = list(prepared.instances.values())
+    instances = list(prepared.instances.values())
     total = n_steps * h
     pending = interrupt.state
     row = [0.0] * width
@@ -293,12 +297,39 @@ def _steps(prepared: Prepared, plan, final_reads, width: int, recorder, progress
             recorder.add(row)
         if n == n_steps:
             break
-        for i in stepping:
+        for i in instances:
             i.do_step(t, h)
         if pending.pending is not None:
             interrupt.check(t + h, system.stop_time)
         if progress is not None and n % REPORT_EVERY == 0:
             progress(n * h, total)
+
+
+def _compiled_steps(prepared: Prepared, plan: stepping.Plan, width: int, recorder, progress) -> None:
+    """:func:`_steps` by the compiled loop (:mod:`orchestrator.core.stepping`), in blocks that end
+    where the Python loop reports progress; between blocks interrupts and progress, and where a
+    kernel returns a code, that instance's ``after_kernel`` before the block resumes."""
+    system = prepared.system
+    h, n_steps, t0, every = prepared.step, prepared.n_steps, system.start_time, prepared.output_every
+    instances, total, pending = list(prepared.instances.values()), n_steps * h, interrupt.state
+    rows = np.empty((REPORT_EVERY + 1, width))
+    first, resume = 0, 0
+    while first <= n_steps:
+        last = first if first % REPORT_EVERY == 0 else min(n_steps, (first // REPORT_EVERY + 1) * REPORT_EVERY)
+        point, stopped, code, filled = stepping.run_block(plan, rows, t0, h, first, last, n_steps, every, resume)
+        if filled:
+            recorder.add_rows(rows[:filled])
+        if code:
+            instances[stopped].after_kernel(code, t0 + point * h, h)
+            first, resume = point, stopped + 1
+            continue
+        first, resume = point, 0
+        if point > n_steps:
+            break
+        if pending.pending is not None:
+            interrupt.check(t0 + point * h, system.stop_time)
+        if progress is not None and last % REPORT_EVERY == 0:
+            progress(last * h, total)
 
 
 __all__ = ["LineSetup", "Prepared", "Result", "prepare", "run"]

@@ -156,6 +156,11 @@ class MemoryRecorder:
         self.data[self.rows] = row
         self.rows += 1
 
+    def add_rows(self, block: np.ndarray) -> None:
+        """Keep the rows of ``block`` (``(rows, columns)``), as :meth:`add` each (copied)."""
+        self.data[self.rows:self.rows + len(block)] = block
+        self.rows += len(block)
+
     def finish(self) -> np.ndarray:
         """The record.
 
@@ -224,6 +229,18 @@ class CsvRecorder:
         self._filled += 1
         if self._filled == len(self._chunk):
             self._flush()
+
+    def add_rows(self, block: np.ndarray) -> None:
+        """Add the rows of ``block`` (``(rows, columns)``), as :meth:`add` each: the same chunks
+        are written (copied)."""
+        done = 0
+        while done < len(block):
+            take = min(len(block) - done, len(self._chunk) - self._filled)
+            self._chunk[self._filled:self._filled + take] = block[done:done + take]
+            self._filled += take
+            done += take
+            if self._filled == len(self._chunk):
+                self._flush()
 
     def _flush(self) -> None:
         block = self._chunk[:self._filled]
