@@ -226,7 +226,8 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
     with _locked(dest), _stage(dest) as stage:
         # Hashed before anything is read: sources edited during the build leave the manifest stale.
         sources = sources_hash()
-        ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
+        # the sources only: the extension modules setup.py compiles beside them are the install's
+        ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.so", "*.c", "_compiled.json")
         shutil.copytree(ROOT / "models", stage / "models", ignore=ignore)
         (stage / "fmus").mkdir()
         for name in ("__init__.py", "_component.py", "_model_description.py"):
