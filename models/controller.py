@@ -67,11 +67,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cython
 import numpy as np
+from cython.cimports.libc.math import fabs, isfinite
 
 from . import constants as k
 from .interface import Model, StepError, Var, non_finite_outputs
 from .parameters import FINITE, NONNEGATIVE, POSITIVE, Parameters, Problem, Rule, one_of, param
+
+if not cython.compiled:  # compiled: cimported (controller.pxd)
+    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON
 
 FORMS = ("incremental", "positional")
 ACTIONS = ("measurement", "error")
@@ -80,6 +85,7 @@ ORDERS = (2, 3)
 SAMPLE_TOLERANCE = 1e-9
 """A sample instant within this fraction of the sample time after a step's end still belongs to
 the next step (round-off in ``k * T`` against the master's ``t``)."""
+_TOLERANCE = SAMPLE_TOLERANCE  # the same, a C double compiled (controller.pxd)
 
 _SEED = Rule(lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 0, "must be a whole number >= 0")
 
@@ -98,6 +104,7 @@ class ControllerParameters(Parameters):
     noise_seed: int = param(0, "", "seed of the measurement noise", _SEED)
 
 
+@cython.cclass
 class SampledController(Model):
     """Sampling, hold, saturation, offset and noise; subclasses implement ``law(r, c)``."""
 
@@ -122,6 +129,8 @@ class SampledController(Model):
         self._t0 = t0
         self._next = 0  # index of the next sample instant t0 + k T
         self._rng = np.random.default_rng(p.noise_seed) if p.noise_std > 0 else None
+        self._noisy, self._noise_std = p.noise_std > 0, p.noise_std
+        self._T, self._offset, self._saturation = p.sample_time, p.offset, p.saturation
         self._first = True
         self.control = 0.0  # the clamped control, without the offset
         self.current = p.offset
@@ -131,44 +140,60 @@ class SampledController(Model):
     def reset(self) -> None:
         """Clear the law's memory (called by ``start``)."""
 
-    def step(self, t: float, h: float) -> None:
-        """Take every sample due within ``[t, t + h)`` from the inputs held at ``t``.
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _kernel(self, t: cython.double, h: cython.double) -> cython.int:
+        """Take every sample due within ``[t, t + h)`` from the inputs held at ``t`` (any step: it
+        may hold no sample or several). A non-finite input of a sample is :meth:`_after_kernel`'s
+        (nothing sampled then), as is a non-finite output; noise takes Python (the GIL)."""
+        T: cython.double = self._T
+        end: cython.double = t + h
+        while self._t0 + self._next * T < end - _TOLERANCE * T:
+            if not (isfinite(self.reference) and isfinite(self.measurement)):
+                return KERNEL_PYTHON
+            self._sample(t)
+            self._next += 1
+        self.current = self.control + self._offset
+        return KERNEL_DONE if isfinite(self.current) else KERNEL_CHECK
 
-        Parameters
-        ----------
-        t : float
-            [s] the step's start, when the inputs were measured.
-        h : float
-            [s] the step, any length; a step may hold no sample or several.
+    def _after_kernel(self, code: int, t: float, h: float) -> None:
+        """A sample's non-finite input, or a non-finite output (:class:`~models.interface.Model`).
 
         Raises
         ------
         StepError
-            If an input of a sample is not finite, or the output is not.
+            Always: which input or output, and its value.
         """
-        p = self.params
-        T = p.sample_time
-        end = t + h
-        while self._t0 + self._next * T < end - SAMPLE_TOLERANCE * T:
-            self._sample(t)
-            self._next += 1
-        self.current = self.control + p.offset
-        if not math.isfinite(self.current):
+        if code == KERNEL_CHECK:
             raise non_finite_outputs(self, t, h)
-
-    def _sample(self, t: float) -> None:
-        """One sample with the inputs held since ``t`` (when the measurement was taken)."""
         r, c = self.reference, self.measurement
-        if not (math.isfinite(r) and math.isfinite(c)):
-            raise StepError(f"non-finite input at t = {t:.9g} s: reference = {r!r}, measurement = {c!r}")
-        if self._rng is not None:
-            c = c + self.params.noise_std * float(self._rng.standard_normal())
+        raise StepError(f"non-finite input at t = {t:.9g} s: reference = {r!r}, measurement = {c!r}")
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _sample(self, t: cython.double) -> cython.void:
+        """One sample with the inputs held since ``t`` (when the measurement was taken)."""
+        r: cython.double = self.reference
+        c: cython.double = self.measurement
+        if self._noisy:
+            with cython.gil:
+                c = c + self._noise_std * float(self._rng.standard_normal())
         self.error = r - c
         if self._first:
-            self._tau = t - self.params.sample_time  # as if sampled one period before
-        dt, self._tau = t - self._tau, t
-        self.control = self.law(r, c, dt)
+            self._tau = t - self._T  # as if sampled one period before
+        dt: cython.double = t - self._tau
+        self._tau = t
+        self.control = self._law(r, c, dt)
         self._first = False
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _clamp(self, u: cython.double) -> cython.double:
+        s: cython.double = self._saturation
+        return s if u > s else -s if u < -s else u
 
     def clamp(self, u: float) -> float:
         """Saturate a control.
@@ -183,10 +208,22 @@ class SampledController(Model):
         float
             [A] ``u`` clipped to ``+-saturation``.
         """
-        s = self.params.saturation
-        return s if u > s else -s if u < -s else u
+        return self._clamp(u)
 
-    def law(self, r: float, c: float, dt: float) -> float:  # pragma: no cover - abstract
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _law(self, r: cython.double, c: cython.double, dt: cython.double) -> cython.double:
+        """:meth:`law`, compiled (the subclasses')."""
+        return 0.0
+
+    def _kernel_variables(self) -> dict[str, int]:
+        return {"reference": cython.cast(cython.Py_ssize_t, cython.address(self.reference)),
+                "measurement": cython.cast(cython.Py_ssize_t, cython.address(self.measurement)),
+                "current": cython.cast(cython.Py_ssize_t, cython.address(self.current)),
+                "error": cython.cast(cython.Py_ssize_t, cython.address(self.error))}
+
+    def law(self, r: float, c: float, dt: float) -> float:
         """The control law of one sample.
 
         Parameters
@@ -204,7 +241,7 @@ class SampledController(Model):
         float
             [A] the clamped control, without the offset.
         """
-        raise NotImplementedError
+        return self._law(r, c, dt)
 
 
 @dataclass(frozen=True)
@@ -222,6 +259,7 @@ class PIDControllerParameters(ControllerParameters):
                                  "on the error (eq 81)", one_of(*ACTIONS))
 
 
+@cython.cclass
 class PIDController(SampledController):
     """The thesis's discrete PID, incremental (eq 85) or positional (see the module docstring)."""
 
@@ -232,22 +270,28 @@ class PIDController(SampledController):
         """Clear the past measurements, derivative and integral."""
         self._s1 = self._s0 = self._d1 = 0.0
         self._integral = 0.0
-
-    def law(self, r: float, c: float, dt: float) -> float:
-        """Eq 85 (incremental) or its sum (positional), see :meth:`SampledController.law`."""
         p = self.params
-        e = r - c
-        s = -c if p.proportional_on == "measurement" else e  # what P and D act on
+        self._Kp, self._Ki, self._Kd = p.Kp, p.Ki, p.Kd
+        self._incremental, self._on_measurement = p.form == "incremental", p.proportional_on == "measurement"
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _law(self, r: cython.double, c: cython.double, dt: cython.double) -> cython.double:
+        """Eq 85 (incremental) or its sum (positional), see :meth:`SampledController.law`."""
+        e: cython.double = r - c
+        s: cython.double = -c if self._on_measurement else e  # what P and D act on
         if self._first:  # the past: the first measurement held (no kick), or no error before the start
-            self._s0 = self._s1 = s if p.proportional_on == "measurement" else 0.0
-        d = (s - self._s1) / dt if dt > 0 else self._d1  # the derivative of s; kd (s - 2 s1 + s2) = Kd (d - d1)
-        if p.form == "incremental":
-            dm = p.Kp * (s - self._s1) + p.Ki * p.sample_time * e + p.Kd * (d - self._d1)
-            u = self.clamp(self.control + dm)
+            self._s0 = self._s1 = s if self._on_measurement else 0.0
+        d: cython.double = (s - self._s1) / dt if dt > 0 else self._d1  # kd (s - 2 s1 + s2) = Kd (d - d1)
+        u: cython.double
+        if self._incremental:
+            dm: cython.double = self._Kp * (s - self._s1) + self._Ki * self._T * e + self._Kd * (d - self._d1)
+            u = self._clamp(self.control + dm)
         else:
-            integral = self._integral + e
-            raw = p.Kp * (s - self._s0) + p.Ki * p.sample_time * integral + p.Kd * d
-            u = self.clamp(raw)
+            integral: cython.double = self._integral + e
+            raw: cython.double = self._Kp * (s - self._s0) + self._Ki * self._T * integral + self._Kd * d
+            u = self._clamp(raw)
             if u == raw:
                 self._integral = integral
         self._s1, self._d1 = s, d
@@ -279,6 +323,7 @@ class VSSControllerParameters(ControllerParameters):
         return []
 
 
+@cython.cclass
 class VSSController(SampledController):
     """The thesis's variable-structure controller (see the module docstring)."""
 
@@ -295,11 +340,18 @@ class VSSController(SampledController):
         self._x1 = self._x2 = 0.0
         self._dt = self.params.sample_time
         self.x2 = self.x3 = self.sigma = 0.0
-
-    def law(self, r: float, c: float, dt: float) -> float:
-        """Eq 86-88 with the optional boundary layer, see :meth:`SampledController.law`."""
         p = self.params
-        x1 = r - c
+        self._order, self._c1, self._c2, self._delta0, self._layer = p.order, p.c1, p.c2, p.delta0, p.boundary_layer
+        self._alpha1, self._beta1, self._alpha2, self._beta2 = p.alpha1, p.beta1, p.alpha2, p.beta2
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _law(self, r: cython.double, c: cython.double, dt: cython.double) -> cython.double:
+        """Eq 86-88 with the optional boundary layer, see :meth:`SampledController.law`."""
+        x1: cython.double = r - c
+        x2: cython.double
+        x3: cython.double
         if self._first:  # no past yet: derivatives start at 0 (Appendix R: X2 := 0; X3 := 0)
             x2 = x3 = 0.0
         elif dt > 0:  # backward differences over the time between the measurements
@@ -309,12 +361,22 @@ class VSSController(SampledController):
         else:  # a second sample from the same communication point: nothing new
             x2, x3 = self._x2, self.x3
         self._x1, self._x2 = x1, x2
-        sigma = p.c1 * x1 + (x2 if p.order == 2 else p.c2 * x2 + x3)
-        self.x2, self.x3, self.sigma = x2, (x3 if p.order == 3 else 0.0), sigma / p.c1
-        if p.boundary_layer > 0:
-            s = max(-1.0, min(1.0, self.sigma / p.boundary_layer))
+        sigma: cython.double = self._c1 * x1 + (x2 if self._order == 2 else self._c2 * x2 + x3)
+        self.x2, self.x3, self.sigma = x2, (x3 if self._order == 3 else 0.0), sigma / self._c1
+        s: cython.double
+        if self._layer > 0:  # max(-1, min(1, sigma/Phi))
+            s = self.sigma / self._layer
+            s = s if s < 1.0 else 1.0  # min(1.0, s), as Python's for a NaN too
+            s = s if s > -1.0 else -1.0
         else:
             s = 1.0 if sigma > 0 else -1.0 if sigma < 0 else 0.0
-        mean = 0.5 * ((p.alpha1 + p.beta1) * x1 + (p.alpha2 + p.beta2) * x2)
-        half = 0.5 * ((p.alpha1 - p.beta1) * abs(x1) + (p.alpha2 - p.beta2) * abs(x2))
-        return self.clamp(mean + (half + p.delta0) * s)
+        mean: cython.double = 0.5 * ((self._alpha1 + self._beta1) * x1 + (self._alpha2 + self._beta2) * x2)
+        half: cython.double = 0.5 * ((self._alpha1 - self._beta1) * fabs(x1) + (self._alpha2 - self._beta2) * fabs(x2))
+        return self._clamp(mean + (half + self._delta0) * s)
+
+    def _kernel_variables(self) -> dict[str, int]:
+        variables = SampledController._kernel_variables(self)
+        variables.update({"x2": cython.cast(cython.Py_ssize_t, cython.address(self.x2)),
+                          "x3": cython.cast(cython.Py_ssize_t, cython.address(self.x3)),
+                          "sigma": cython.cast(cython.Py_ssize_t, cython.address(self.sigma))})
+        return variables

@@ -230,10 +230,10 @@ class SteadyFriction(LineFriction):
             if i > 0:
                 w[i - 1] = ui - d
         w[m - 1] = pb - bm * qb
-        u0: cython.double = u[0]
-        w0: cython.double = w[0]
-        un: cython.double = u[m - 1]
-        wn: cython.double = w[m - 1]
+        u0: cython.double = float(u[0])  # (float: on the pure path a numpy scalar otherwise)
+        w0: cython.double = float(w[0])
+        un: cython.double = float(u[m - 1])
+        wn: cython.double = float(w[m - 1])
         self.wave_a = u0 - alpha * (u0 - w0)
         self.wave_b = wn + alpha * (un - wn)
 
@@ -241,7 +241,7 @@ class SteadyFriction(LineFriction):
     @cython.nogil
     @cython.exceptval(check=False)
     def _node_pressure(self, i: cython.Py_ssize_t) -> cython.double:
-        return 0.5 * (self._u[i - 1] + self._w[i - 1])
+        return float(0.5 * (self._u[i - 1] + self._w[i - 1]))
 
     def node_pressure(self, i: int) -> float:
         """``P_i = (u + w)/2`` at interior node ``i`` (see :meth:`LineFriction.node_pressure`)."""

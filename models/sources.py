@@ -25,31 +25,94 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cython
+from cython.cimports.libc.math import isfinite
+
 from . import constants as k
 from .cavitation import (PortCavity, atmospheric_pressure_param, cavitation_param, vapour_pressure_gauge,
                          vapour_pressure_param)
 from .interface import (VACUUM, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
                         require_connected)
 from .parameters import FINITE, GAUGE_PRESSURE, Parameters, param
-from .waves import port_flow, port_pressure
+
+if not cython.compiled:  # compiled: cimported (sources.pxd)
+    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, VACUUM_PA
+    from .waves import port_flow, port_pressure
 
 
-def _check_port(model: Model, t: float) -> tuple[float, float]:
-    """The port's ``c``, ``Zc``, checked finite and connected (StepError otherwise)."""
-    c, z = model.c_port, model.Zc_port
-    if not math.isfinite(c + z):
-        raise non_finite_inputs(model, t)
-    if not z > 0:
-        require_connected(t, port=z)
-    return c, z
+@cython.cfunc
+@cython.nogil
+@cython.exceptval(check=False)
+def stepped(t: cython.double, start: cython.double, after: cython.double, before: cython.double) -> cython.double:
+    """``after`` from ``start`` on, ``before`` until then: a source's value at ``t``."""
+    return after if t >= start else before
 
 
-def _check_result(model: Model, t: float, h: float) -> None:
-    """StepError for a non-finite output; a warning for a pressure below vacuum."""
-    if not math.isfinite(model.p_port + model.q_port):
-        raise non_finite_outputs(model, t, h)
-    if model.p_port < VACUUM:
-        note_vacuum(model, t + h)
+_PORT = ports(q_port("port", "the source"))
+"""The sources' one Q-type port's inputs and outputs (made out here: in the compiled classes the
+name ``q_port`` is their attribute)."""
+
+
+@cython.cclass
+class Source(Model):
+    """The common part of the ideal sources: the one Q-type port, its checks and the kernel's
+    protocol; a subclass's ``_impose`` sets the port from the wave at the end of the step."""
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _kernel(self, t: cython.double, h: cython.double) -> cython.int:
+        """Impose the value of ``t + h`` at the port, with the new wave (any step). A non-finite
+        input or no C-type component connected is :meth:`_after_kernel`'s, as is a non-finite
+        output or a pressure below vacuum; a source with a cavity takes its step in Python."""
+        if self._python:
+            return KERNEL_PYTHON
+        if not isfinite(self.c_port + self.Zc_port) or not self.Zc_port > 0:
+            return KERNEL_PYTHON
+        self._impose(t + h)
+        if not isfinite(self.p_port + self.q_port) or self.p_port < VACUUM_PA:
+            return KERNEL_CHECK
+        return KERNEL_DONE
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _impose(self, t: cython.double) -> cython.void:
+        """Set ``p_port``, ``q_port`` at ``t`` from the wave held (the subclasses')."""
+
+    def _after_kernel(self, code: int, t: float, h: float) -> None:
+        """Report what the kernel found, or take a cavity's step (:class:`~models.interface.Model`).
+
+        Raises
+        ------
+        StepError
+            If the wave or impedance is not finite, no C-type component is connected, or the
+            port's flow or pressure overflows.
+        """
+        if code == KERNEL_PYTHON and self._python:
+            self._python_step(t, h)
+            return
+        if code == KERNEL_PYTHON:
+            self._check_port(t)
+        if not math.isfinite(self.p_port + self.q_port):
+            raise non_finite_outputs(self, t, h)
+        note_vacuum(self, t + h)
+
+    def _check_port(self, t: float) -> tuple[float, float]:
+        """The port's ``c``, ``Zc``, checked finite and connected (StepError otherwise)."""
+        c, z = self.c_port, self.Zc_port
+        if not math.isfinite(c + z):
+            raise non_finite_inputs(self, t)
+        if not z > 0:
+            require_connected(t, port=z)
+        return c, z
+
+    def _kernel_variables(self) -> dict[str, int]:
+        return {"c_port": cython.cast(cython.Py_ssize_t, cython.address(self.c_port)),
+                "Zc_port": cython.cast(cython.Py_ssize_t, cython.address(self.Zc_port)),
+                "p_port": cython.cast(cython.Py_ssize_t, cython.address(self.p_port)),
+                "q_port": cython.cast(cython.Py_ssize_t, cython.address(self.q_port)),
+                "cavity_volume": cython.cast(cython.Py_ssize_t, cython.address(self.cavity_volume))}
 
 
 @dataclass(frozen=True)
@@ -75,41 +138,36 @@ class PressureSourceParameters(Parameters):
         float
             [Pa] ``pressure`` from ``start_time`` on, ``initial_pressure`` before.
         """
-        return self.pressure if t >= self.start_time else self.initial_pressure
+        return float(stepped(t, self.start_time, self.pressure, self.initial_pressure))
 
 
-class PressureSource(Model):
+@cython.cclass
+class PressureSource(Source):
     """Ideal pressure source (see the module docstring)."""
 
     Parameters = PressureSourceParameters
     DESCRIPTION = "Ideal pressure source (Q-type TLM port 'port')"
-    INPUTS, OUTPUTS = ports(q_port("port", "the source"))
+    INPUTS, OUTPUTS = _PORT
+
+    def __init__(self, params: PressureSourceParameters):
+        super().__init__(params)
+        p = self.params
+        self._start, self._after, self._before = p.start_time, p.pressure, p.initial_pressure
+        self._python = False
+        self.p_port = self.q_port = self.cavity_volume = 0.0
 
     def start(self, t0: float) -> None:
         """Impose the pressure of ``t0`` [s]; the flow follows from the wave then."""
         self.p_port = self.params.value(t0)
         self.q_port = port_flow(self.c_port, self.p_port, self.Zc_port)
 
-    def step(self, t: float, h: float) -> None:
-        """Impose the pressure of ``t + h``; the flow follows from the new wave.
-
-        Parameters
-        ----------
-        t : float
-            [s] the step's start.
-        h : float
-            [s] the step, any length.
-
-        Raises
-        ------
-        StepError
-            If the wave or impedance is not finite, no C-type component is connected, or the
-            flow overflows.
-        """
-        c, z = _check_port(self, t)
-        self.p_port = self.params.value(t + h)
-        self.q_port = port_flow(c, self.p_port, z)
-        _check_result(self, t, h)
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _impose(self, t: cython.double) -> cython.void:
+        """The pressure of ``t``; the flow follows from the new wave."""
+        self.p_port = stepped(t, self._start, self._after, self._before)
+        self.q_port = port_flow(self.c_port, self.p_port, self.Zc_port)
 
 
 @dataclass(frozen=True)
@@ -138,15 +196,16 @@ class FlowSourceParameters(Parameters):
         float
             [m^3/s] ``flow`` from ``start_time`` on, ``initial_flow`` before.
         """
-        return self.flow if t >= self.start_time else self.initial_flow
+        return float(stepped(t, self.start_time, self.flow, self.initial_flow))
 
 
-class FlowSource(Model):
+@cython.cclass
+class FlowSource(Source):
     """Ideal flow source; with zero flow a blocked end (see the module docstring)."""
 
     Parameters = FlowSourceParameters
     DESCRIPTION = "Ideal flow source, a blocked end at zero flow (Q-type TLM port 'port')"
-    INPUTS, OUTPUTS = ports(q_port("port", "the source"))
+    INPUTS, OUTPUTS = _PORT
     OUTPUTS = OUTPUTS + (Var("cavity_volume", "m3", "volume of the vapour cavity at the port (cavitation "
                              "'dvcm'; 0 without)"),)
 
@@ -165,8 +224,11 @@ class FlowSource(Model):
         """
         super().__init__(params)
         self.cavity_volume = 0.0
+        self.p_port = self.q_port = 0.0
         p = self.params
-        if p.cavitation != "none":  # chosen once: without cavitation start and step are the class's
+        self._start, self._after, self._before = p.start_time, p.flow, p.initial_flow
+        self._python = p.cavitation != "none"
+        if self._python:  # chosen once: without cavitation start and step are the class's
             self._cavity = PortCavity(vapour_pressure_gauge(p.vapour_pressure, p.atmospheric_pressure))
             self.start, self.step = self._start_with_cavity, self._step_with_cavity
 
@@ -175,25 +237,16 @@ class FlowSource(Model):
         self.q_port = -self.params.value(t0)
         self.p_port = port_pressure(self.c_port, self.Zc_port, self.q_port)
 
-    def step(self, t: float, h: float) -> None:
-        """Deliver the flow of ``t + h``: the port pressure is ``p = c - Zc q`` with ``q = -Q``.
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _impose(self, t: cython.double) -> cython.void:
+        """The flow of ``t``: the port pressure is ``p = c - Zc q`` with ``q = -Q``."""
+        self.q_port = -stepped(t, self._start, self._after, self._before)
+        self.p_port = port_pressure(self.c_port, self.Zc_port, self.q_port)
 
-        Parameters
-        ----------
-        t : float
-            [s] when the step starts.
-        h : float
-            [s] its length, any.
-
-        Raises
-        ------
-        StepError
-            If an input is not finite, nothing is connected, or the pressure overflows.
-        """
-        c, z = _check_port(self, t)
-        self.q_port = -self.params.value(t + h)
-        self.p_port = port_pressure(c, z, self.q_port)
-        _check_result(self, t, h)
+    def _python_step(self, t: float, h: float) -> None:
+        self._step_with_cavity(t, h)
 
     def _start_with_cavity(self, t0: float) -> None:
         """:meth:`start` with the port held at ``p_v`` if the wave would take it below."""
@@ -201,7 +254,10 @@ class FlowSource(Model):
 
     def _step_with_cavity(self, t: float, h: float) -> None:
         """:meth:`step` with the port's vapour cavity (:meth:`models.cavitation.PortCavity.step`)."""
-        c, z = _check_port(self, t)
+        c, z = self._check_port(t)
         self.p_port, self.q_port = self._cavity.step(c, z, -self.params.value(t + h), h)
         self.cavity_volume = self._cavity.volume
-        _check_result(self, t, h)
+        if not math.isfinite(self.p_port + self.q_port):
+            raise non_finite_outputs(self, t, h)
+        if self.p_port < VACUUM:
+            note_vacuum(self, t + h)

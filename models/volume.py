@@ -27,12 +27,19 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cython
+from cython.cimports.libc.math import isfinite
+
 from . import constants as k
 from .cavitation import atmospheric_pressure_param
 from .interface import Model, Var, c_port, non_finite_inputs, ports, require_step
 from .line import LineParameters
 from .oil import air_fraction_param, air_law, polytropic_exponent_param
 from .parameters import GAUGE_PRESSURE, POSITIVE, Parameters, param
+
+if not cython.compiled:  # compiled: cimported (volume.pxd)
+    from .interface import KERNEL_DONE, KERNEL_PYTHON
+    from .oil import effective_bulk_modulus
 
 DEFAULT_STEP = LineParameters().natural_step
 """[s] the natural step of the default line (10 in, 4 sections): 57.0 us."""
@@ -65,6 +72,7 @@ class VolumeParameters(Parameters):
         return self.time_step
 
 
+@cython.cclass
 class Volume(Model):
     """Two-port lumped volume (see the module docstring)."""
 
@@ -94,26 +102,48 @@ class Volume(Model):
         self._step_per_volume = p.time_step / p.volume  # Zc = beta h/V
         self.Zc_a = self.Zc_b = (p.impedance if self._air is None else
                                  self._air(p.initial_pressure) * self._step_per_volume)
+        self._has_air = self._air is not None
+        if self._air is not None:
+            self._liquid, self._fraction = self._air.liquid, self._air.air_fraction
+            self._exponent, self._atmospheric = self._air.exponent, self._air.atmospheric
 
     @property
     def c_a(self) -> float:
         """[Pa] the wave published at port ``a``: ``p_b - Zc q_b``."""
-        return self.p_b - self.Zc_b * self.q_b
+        self._refresh()
+        return self._c_a
 
     @property
     def c_b(self) -> float:
         """[Pa] the wave published at port ``b``: ``p_a - Zc q_a``."""
-        return self.p_a - self.Zc_a * self.q_a
+        self._refresh()
+        return self._c_b
 
-    def step(self, t: float, h: float) -> None:
-        """Check the step and the inputs: the waves follow from the inputs (``c_a``, ``c_b``).
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _refresh(self) -> cython.void:
+        """The waves from the other port's inputs of the same instant."""
+        self._c_a = self.p_b - self.Zc_b * self.q_b
+        self._c_b = self.p_a - self.Zc_a * self.q_a
 
-        Parameters
-        ----------
-        t : float
-            [s] the step's start.
-        h : float
-            [s] the step; it must be the volume's ``time_step``.
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _kernel(self, t: cython.double, h: cython.double) -> cython.int:
+        """At the volume's own step with finite inputs: with entrained air, the stiffness at this
+        communication point's pressure for the next step (the waves follow from the inputs,
+        :meth:`_refresh`); anything else is :meth:`_after_kernel`'s."""
+        if h != self.h or not isfinite(self.p_a + self.q_a + self.p_b + self.q_b):
+            return KERNEL_PYTHON
+        if self._has_air:
+            self.Zc_a = self.Zc_b = effective_bulk_modulus(0.5 * (self.p_a + self.p_b), self._liquid, self._fraction,
+                                                           self._exponent, self._atmospheric) * self._step_per_volume
+        return KERNEL_DONE
+
+    def _after_kernel(self, code: int, t: float, h: float) -> None:
+        """A step of another size (within the tolerance, or a rounding leftover: a no-op), or a
+        non-finite input (:class:`~models.interface.Model`).
 
         Raises
         ------
@@ -127,3 +157,13 @@ class Volume(Model):
             raise non_finite_inputs(self, t)
         if self._air is not None:  # the stiffness at this communication point's pressure, for the next step
             self.Zc_a = self.Zc_b = self._air(0.5 * (self.p_a + self.p_b)) * self._step_per_volume
+
+    def _kernel_variables(self) -> dict[str, int]:
+        return {"p_a": cython.cast(cython.Py_ssize_t, cython.address(self.p_a)),
+                "q_a": cython.cast(cython.Py_ssize_t, cython.address(self.q_a)),
+                "p_b": cython.cast(cython.Py_ssize_t, cython.address(self.p_b)),
+                "q_b": cython.cast(cython.Py_ssize_t, cython.address(self.q_b)),
+                "c_a": cython.cast(cython.Py_ssize_t, cython.address(self._c_a)),
+                "Zc_a": cython.cast(cython.Py_ssize_t, cython.address(self.Zc_a)),
+                "c_b": cython.cast(cython.Py_ssize_t, cython.address(self._c_b)),
+                "Zc_b": cython.cast(cython.Py_ssize_t, cython.address(self.Zc_b))}

@@ -14,7 +14,10 @@ from __future__ import annotations
 import cython
 
 
-def port_flow(c: float, p: float, z: float) -> float:
+@cython.ccall
+@cython.nogil
+@cython.exceptval(check=False)
+def port_flow(c: cython.double, p: cython.double, z: cython.double) -> cython.double:
     """The flow into a Q-type port at pressure ``p``, from ``p = c - Zc q``.
 
     Parameters
@@ -32,7 +35,10 @@ def port_flow(c: float, p: float, z: float) -> float:
     return (c - p) / z
 
 
-def port_pressure(c: float, z: float, q: float) -> float:
+@cython.ccall
+@cython.nogil
+@cython.exceptval(check=False)
+def port_pressure(c: cython.double, z: cython.double, q: cython.double) -> cython.double:
     """The pressure of a Q-type port that takes the flow ``q``: ``p = c - Zc q``.
 
     Parameters
