@@ -7,6 +7,15 @@ Each FMU packs its slave module, the shared slave base (``fmus/_component.py`` a
 ``models`` package into its resources, and a page, ``documentation/index.html``, generated from
 the declarations its model description comes from (``fmus/_documentation.py``).
 
+The project's binary imports them as one package of the build, ``resources/servo_line_<hash>``
+(:func:`stage_package`): ``models``, ``fmus`` (every slave) and ``pythonfmu`` as its subpackages,
+their imports of each other renamed here, once, named by the first digits of the sources' hash,
+with their bytecode for this Python. The FMUs of one build hold the same package, so a process
+imports it once for all of them, with Python's own import and nothing to compile; another
+build's FMUs and a host's own ``models``, ``fmus`` or ``pythonfmu`` are other names.
+``resources/servo-line-slave.txt`` names the FMU's slave module in it. pythonfmu's own binary
+(Windows, or a build without a C compiler) imports the files beside it, as pythonfmu lays them out.
+
 Its Linux binary is the project's own (``fmus/native/servo_fmi2.c``, C99, compiled here with the
 system's C compiler, ``$CC`` or ``cc``): it loads a Python itself, the one recorded in
 ``resources/servo-line-python.txt`` (this interpreter: its libpython, home and the site-packages
@@ -26,12 +35,16 @@ user's folder of FMUs among them, is refused; the orchestrator uses such a folde
 from __future__ import annotations
 
 import argparse
+import ast
 import contextlib
 import fcntl
 import hashlib
 import importlib
+import importlib.util
 import json
 import os
+import py_compile
+import re
 import shutil
 import subprocess
 import sys
@@ -56,6 +69,19 @@ PYTHON_CONFIG = "servo-line-python.txt"
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Wno-format-truncation")
 LINK = ("-Wl,--no-as-needed", "-l:libdl.so.2")
 """libdl by its file (Debian has no libdl.so link): glibc before 2.34 has dlopen there."""
+PACKAGE_PREFIX = "servo_line_"
+"""The build's package is this and the first :data:`PACKAGE_DIGITS` hex digits of :func:`sources_hash`."""
+PACKAGE_DIGITS = 12
+PACKAGED = ("models", "fmus", "pythonfmu")
+"""The top-level packages the FMU's code imports that become subpackages of the build's package."""
+SLAVE_FILE = "servo-line-slave.txt"
+"""``resources/servo-line-slave.txt``: the slave module the project's binary imports, by its full name."""
+SLAVE_BASE = ("__init__.py", "_component.py", "_model_description.py")
+"""The modules of ``fmus`` every FMU holds besides the slaves (``_documentation.py`` is the build's)."""
+BYTECODE = "pycache"
+"""Beside each of the package's modules, in this folder, its bytecode for this Python (hash-checked
+against the source); the project's binary renames the folder ``__pycache__`` where it unzipped
+the FMU, so that Python's import uses it there and no host compiles the package again."""
 
 
 def source_files() -> list[Path]:
@@ -64,14 +90,96 @@ def source_files() -> list[Path]:
     return files + [NATIVE_SOURCE, Path(__file__).resolve()]
 
 
+def pythonfmu_folder() -> Path:
+    """Where pythonfmu is installed, found without importing it (its ``__init__`` imports its builder)."""
+    spec = importlib.util.find_spec("pythonfmu")
+    if spec is None or spec.origin is None:
+        raise ImportError("pythonfmu is not installed (pip install pythonfmu==0.7.0)")
+    return Path(spec.origin).parent
+
+
 def sources_hash() -> str:
     """SHA-256 over the source files' paths and contents and the pythonfmu version."""
-    import pythonfmu
-
-    digest = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\n".encode())
+    text = (pythonfmu_folder() / "_version.py").read_text()
+    version = re.search(r"""__version__\s*=\s*['"]([^'"]+)['"]""", text)
+    digest = hashlib.sha256(f"pythonfmu {version.group(1) if version else text}\n".encode())
     for path in source_files():
         digest.update(str(path.relative_to(ROOT)).encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()
+
+
+def package_name(sources: str) -> str:
+    """The Python package of the FMUs built from the sources of hash ``sources`` (:func:`sources_hash`)."""
+    return PACKAGE_PREFIX + sources[:PACKAGE_DIGITS]
+
+
+def renamed_imports(source: str, package: str, path: str = "<source>") -> str:
+    """``source`` with its absolute imports of :data:`PACKAGED` made imports from ``package``,
+    line for line (``from models.x import y`` -> ``from <package>.models.x import y``, ``import
+    models`` -> ``import <package>.models as models``); relative imports are left as they are.
+
+    Raises
+    ------
+    ValueError
+        For an import this cannot rename in place (``import models.x`` without ``as``, one over
+        several lines), naming ``path`` and the line.
+    """
+    data = source.encode()
+    starts = [0]
+    for line in data.splitlines(keepends=True):
+        starts.append(starts[-1] + len(line))
+    edits = []
+    for node in ast.walk(ast.parse(data, path)):
+        if not isinstance(node, (ast.Import, ast.ImportFrom)):
+            continue
+        start = starts[node.lineno - 1] + node.col_offset
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module.split(".")[0] in PACKAGED:
+            found = re.compile(rb"from\s+(" + re.escape(node.module.encode()) + rb")\b").match(data, start)
+            if found is None:
+                raise ValueError(f"{path}:{node.lineno}: cannot rename the import of {node.module}")
+            edits.append((found.start(1), found.end(1), f"{package}.{node.module}"))
+        elif isinstance(node, ast.Import) and any(a.name.split(".")[0] in PACKAGED for a in node.names):
+            if node.end_lineno != node.lineno or any("." in a.name and not a.asname for a in node.names):
+                raise ValueError(f"{path}:{node.lineno}: write 'import a.b as b' on one line, for the FMU's package")
+            names = [f"{package}.{a.name} as {a.asname or a.name}" if a.name.split(".")[0] in PACKAGED
+                     else a.name + (f" as {a.asname}" if a.asname else "") for a in node.names]
+            edits.append((start, starts[node.end_lineno - 1] + node.end_col_offset, "import " + ", ".join(names)))
+    for begin, end, text in sorted(edits, reverse=True):
+        data = data[:begin] + text.encode() + data[end:]
+    return data.decode()
+
+
+def stage_package(stage: Path, package: str) -> Path:
+    """Write the build's package into ``stage/package``: ``models``, ``fmus`` (the slave base and
+    every slave) and pythonfmu's modules as its subpackages, their imports renamed
+    (:func:`renamed_imports`). Only sources: compiled files of the tree are not copied (a module's
+    full name is part of its compiled form; the package's own are built inside it).
+
+    Returns
+    -------
+    Path
+        The package's folder.
+    """
+    from fmus import SLAVES
+
+    root = stage / package
+    sources = {Path("models") / p.relative_to(ROOT / "models") for p in (ROOT / "models").rglob("*.py")
+               if "__pycache__" not in p.parts}
+    sources |= {Path("fmus") / name for name in SLAVE_BASE} | {Path("fmus") / f"{m}.py" for m in SLAVES.values()}
+    files = {root / s: ROOT / s for s in sources}
+    files |= {root / "pythonfmu" / p.name: p for p in pythonfmu_folder().glob("*.py")}  # as pythonfmu's builder packs it
+    files[root / "__init__.py"] = None
+    for target, source in sorted(files.items()):
+        target.parent.mkdir(parents=True, exist_ok=True)
+        text = (f'"""servo-line\'s FMU code of one build ({", ".join(PACKAGED)}) under a name of its own: see '
+                f'build_fmus.py."""\n') if source is None else source.read_text(encoding="utf-8")
+        if target == root / "pythonfmu" / "__init__.py":  # the FMU never builds FMUs: no builder (nor its imports)
+            text = text.replace("from .builder import FmuBuilder\n", "")
+        target.write_text(renamed_imports(text, package, str(source)), encoding="utf-8")
+        cached = Path(importlib.util.cache_from_source(str(target)))
+        py_compile.compile(str(target), cfile=str(target.parent / BYTECODE / cached.name), doraise=True,
+                           invalidation_mode=py_compile.PycInvalidationMode.CHECKED_HASH)
+    return root
 
 
 def expected_fmus(dest: Path = DEFAULT_DEST) -> list[Path]:
@@ -123,9 +231,10 @@ def python_config() -> str:
     return "\n".join(lines) + "\n"
 
 
-def install_binary(fmu: Path, binary: Path, identifier: str, config: str) -> None:
-    """Put the project's binary in place of pythonfmu's Linux one and the Python it loads into
-    the FMU's resources (whose presence says, to the orchestrator too, that the binary is ours)."""
+def install_binary(fmu: Path, binary: Path, identifier: str, config: str, slave: str) -> None:
+    """Put the project's binary in place of pythonfmu's Linux one, the Python it loads and the
+    slave module it imports (``slave``, in the build's package) into the FMU's resources (whose
+    Python file says, to the orchestrator too, that the binary is ours)."""
     rebuilt = fmu.with_suffix(".rebuilt")
     ours = f"binaries/linux64/{identifier}.so"
     with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as target:
@@ -134,6 +243,7 @@ def install_binary(fmu: Path, binary: Path, identifier: str, config: str) -> Non
                 target.writestr(item, source.read(item))
         target.write(binary, ours)
         target.writestr(f"resources/{PYTHON_CONFIG}", config)
+        target.writestr(f"resources/{SLAVE_FILE}", slave + "\n")
     rebuilt.replace(fmu)
 
 
@@ -236,17 +346,18 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
             sys.path.insert(0, str(ROOT))
         binary = compile_binary(stage, say) if native else None
         config = python_config() if binary is not None else ""
+        package = package_name(sources)
+        packed = [stage / "models", stage / "fmus"] + ([stage_package(stage, package)] if binary is not None else [])
         built = []
         for name, module in SLAVES.items():
             documentation = stage / "documentation" / name
             documentation.mkdir(parents=True)
             slave_class = getattr(importlib.import_module(f"fmus.{module}"), name)
             (documentation / "index.html").write_text(index_html(slave_class), encoding="utf-8")
-            fmu = FmuBuilder.build_FMU(ROOT / "fmus" / f"{module}.py", dest=stage / "out",
-                                       project_files=[stage / "models", stage / "fmus"],
+            fmu = FmuBuilder.build_FMU(ROOT / "fmus" / f"{module}.py", dest=stage / "out", project_files=packed,
                                        documentation_folder=documentation)
             if binary is not None:
-                install_binary(Path(fmu), binary, name, config)
+                install_binary(Path(fmu), binary, name, config, f"{package}.fmus.{module}")
             target = dest / f"{name}.fmu"
             shutil.move(str(fmu), target)
             built.append(target)

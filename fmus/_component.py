@@ -66,13 +66,18 @@ VERSION = "0.1.0"
 def keep_module_alive(namespace: dict) -> None:
     """Work around pythonfmu 0.7.0 releasing one reference too many to the slave module's globals.
 
-    When it instantiates a slave, pythonfmu's ``findClass`` re-executes the slave module's code
-    in the module's globals and then ``Py_DECREF``s that dictionary, which it only borrowed. A
-    module whose dictionary is referenced by nothing else (a slave that only subclasses this
-    base) is freed after the first instance, and the second ``fmi2Instantiate`` fails with
-    "module has no attribute". Called at the top level of each slave module, this runs on the
-    import and again inside every ``findClass``, just before the faulty decrement, and adds the
-    reference it takes away.
+    When it instantiates a slave, pythonfmu's binary (``findClass``) re-executes the slave
+    module's code in the module's globals and then ``Py_DECREF``s that dictionary, which it only
+    borrowed. A module whose dictionary is referenced by nothing else (a slave that only
+    subclasses this base) is freed after the first instance, and the second ``fmi2Instantiate``
+    fails with "module has no attribute". Called at the top level of each slave module, this runs
+    on the import and again inside every ``findClass``, just before the faulty decrement, and adds
+    the reference it takes away.
+
+    Only pythonfmu's binary needs it (the Windows one, a build without a C compiler, the
+    benchmark's stock FMUs): the project's binary imports the slave module once per process, as
+    any import, and never executes it again, so there this adds one reference, once, to a module
+    that ``sys.modules`` keeps anyway.
     """
     ctypes.pythonapi.Py_IncRef(ctypes.py_object(namespace))
 
@@ -80,8 +85,12 @@ def keep_module_alive(namespace: dict) -> None:
 _PYTHON_TYPES = {"float": float, "int": int, "str": str, "bool": bool}
 
 STATE_TAG = "servo-line FMU state"
-"""Opens a state's header line, ``"<tag> <model> <version>\\n"``, which is checked before the
-state is unpickled."""
+"""Opens a state's header line, ``"<tag> <model> <version> <package>\\n"``, which is checked before
+the state is unpickled."""
+PACKAGE = __name__.partition(".")[0]
+"""The package this module was imported from: inside an FMU its build's (``servo_line_<hash>``,
+``build_fmus.stage_package``), ``fmus`` in the source tree. A state names it, since its pickle
+names the model's classes by their modules in it: another build's state is refused, not unpickled."""
 
 
 class ComponentSlave(Fmi2Slave):
@@ -331,7 +340,7 @@ class ComponentSlave(Fmi2Slave):
 
     @classmethod
     def _state_header(cls) -> bytes:
-        return f"{STATE_TAG} {cls.model_class.__name__} {VERSION}\n".encode()
+        return f"{STATE_TAG} {cls.model_class.__name__} {VERSION} {PACKAGE}\n".encode()
 
     @classmethod
     def _checked_header(cls, state: bytes) -> bytes:

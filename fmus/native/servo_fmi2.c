@@ -18,10 +18,17 @@
  * used, resolved by name, so any CPython 3.8 or newer will do. When no Python can be loaded,
  * fmi2Instantiate returns NULL and says why and what to set, through the logger and on stderr.
  *
- * Isolation. Each FMU's Python packages are imported under a name of their own,
- * _servo_line_<modelIdentifier>_<digest of the GUID>, with their absolute imports of each other
- * rewritten to it (loader.py, below): a host that has its own `models`, `fmus` or `pythonfmu`
- * loads every FMU, and two FMUs never share a module.
+ * Isolation. build_fmus.py packs the FMU's Python code as one package of its build,
+ * resources/servo_line_<digits of the sources' hash>/ with models, fmus and pythonfmu as its
+ * subpackages (their imports of each other renamed at build time), and names the slave module in
+ * resources/servo-line-slave.txt. The loader (below) imports that package by its folder, without
+ * touching sys.path, and the slave module in it with Python's own import: the FMUs of one build
+ * share one copy in a process, another build's FMUs and a host that has its own `models`, `fmus`
+ * or `pythonfmu` keep theirs. The package's bytecode for the building Python comes with it (each
+ * folder's pycache/, renamed __pycache__ where the FMU was unzipped, hash-checked against the
+ * sources): no host compiles it again. Each FMU's folder is added to the package's search path,
+ * so that it still imports when the folder of the first FMU is gone (a host that unzips into a
+ * temporary folder and removes it).
  *
  * Status. A refused step is fmi2Discard (the slave's do_step returned False); a Python exception
  * (a parameter rejected when initialisation ends, with the slave's message naming parameter,
@@ -122,70 +129,52 @@ static const char *REQUIRED[] = {
 };
 static const char *OPTIONAL[] = {"Py_SetPythonHome", "Py_DecodeLocale"};
 
-/* The loader (run once per process): imports an FMU's resources under a name of its own. */
+/* The loader (run once per process): imports an FMU's slave from the build's package in its resources. */
 static const char LOADER[] =
-    "import ast, hashlib, importlib, importlib.abc, importlib.machinery, importlib.util, os, sys\n"
-    "class _Rewrite(ast.NodeTransformer):\n"
-    "    def __init__(self, prefix, roots):\n"
-    "        self.prefix, self.roots = prefix, roots\n"
-    "    def _name(self, name):\n"
-    "        return f'{self.prefix}.{name}' if name.split('.')[0] in self.roots else name\n"
-    "    def visit_Import(self, node):\n"
-    "        for alias in node.names:\n"
-    "            top = alias.name.split('.')[0]\n"
-    "            if top in self.roots:\n"
-    "                if alias.asname is None and '.' in alias.name:\n"
-    "                    raise ImportError(f'import {alias.name} without as: not supported in an FMU')\n"
-    "                alias.asname = alias.asname or alias.name\n"
-    "                alias.name = self._name(alias.name)\n"
-    "        return node\n"
-    "    def visit_ImportFrom(self, node):\n"
-    "        if node.level == 0 and node.module:\n"
-    "            node.module = self._name(node.module)\n"
-    "        return node\n"
-    "class _Loader(importlib.abc.Loader):\n"
-    "    def __init__(self, path, prefix, roots):\n"
-    "        self.path, self.prefix, self.roots = path, prefix, roots\n"
-    "    def create_module(self, spec):\n"
-    "        return None\n"
-    "    def exec_module(self, module):\n"
-    "        with open(self.path, 'rb') as f:\n"
-    "            tree = ast.parse(f.read(), self.path)\n"
-    "        tree = ast.fix_missing_locations(_Rewrite(self.prefix, self.roots).visit(tree))\n"
-    "        exec(compile(tree, self.path, 'exec', dont_inherit=True), module.__dict__)\n"
-    "class _Finder(importlib.abc.MetaPathFinder):\n"
-    "    roots = {}\n"
-    "    def find_spec(self, fullname, path=None, target=None):\n"
-    "        prefix = fullname.split('.')[0]\n"
-    "        if prefix not in self.roots:\n"
-    "            return None\n"
-    "        folder, names = self.roots[prefix]\n"
-    "        parts = fullname.split('.')[1:]\n"
-    "        if not parts:\n"
-    "            return _package(fullname, folder)\n"
-    "        base = os.path.join(folder, *parts)\n"
-    "        if os.path.isfile(os.path.join(base, '__init__.py')):\n"
-    "            file, search = os.path.join(base, '__init__.py'), [base]\n"
-    "        elif os.path.isfile(base + '.py'):\n"
-    "            file, search = base + '.py', None\n"
-    "        else:\n"
-    "            return None\n"
-    "        return importlib.util.spec_from_file_location(fullname, file, loader=_Loader(file, prefix, names),\n"
-    "                                                      submodule_search_locations=search)\n"
-    "def _package(name, folder):\n"
-    "    spec = importlib.machinery.ModuleSpec(name, None, is_package=True)\n"
-    "    spec.submodule_search_locations = [folder]\n"
-    "    return spec\n"
-    "_finder = _Finder()\n"
-    "sys.meta_path.insert(0, _finder)\n"
-    "def load(resources, identifier, guid):\n"
-    "    prefix = '_servo_line_' + identifier + '_' + hashlib.sha256(guid.encode()).hexdigest()[:12]\n"
-    "    names = {n[:-3] if n.endswith('.py') else n for n in os.listdir(resources)\n"
-    "             if n.endswith('.py') or os.path.isfile(os.path.join(resources, n, '__init__.py'))}\n"
-    "    _Finder.roots[prefix] = (resources, names)\n"
-    "    with open(os.path.join(resources, 'slavemodule.txt')) as f:\n"
-    "        module = importlib.import_module(prefix + '.' + f.readline().strip())\n"
-    "    base = importlib.import_module(prefix + '.pythonfmu').Fmi2Slave\n"
+    "import importlib, importlib.util, os, sys\n"
+    "_seen = set()\n"
+    "def _package(name, resources):\n"
+    "    module = sys.modules.get(name)\n"
+    "    if module is None:\n"
+    "        folder = os.path.join(resources, name)\n"
+    "        spec = importlib.util.spec_from_file_location(name, os.path.join(folder, '__init__.py'),\n"
+    "                                                      submodule_search_locations=[folder])\n"
+    "        if spec is None:\n"
+    "            raise ImportError(f'no package {name} in {resources}')\n"
+    "        module = importlib.util.module_from_spec(spec)\n"
+    "        sys.modules[name] = module\n"
+    "        try:\n"
+    "            spec.loader.exec_module(module)\n"
+    "        except BaseException:\n"
+    "            del sys.modules[name]\n"
+    "            raise\n"
+    "    return module\n"
+    "def _search_here_too(name, resources):\n"
+    "    for qualified, module in list(sys.modules.items()):\n"
+    "        path = getattr(module, '__path__', None)\n"
+    "        if (qualified == name or qualified.startswith(name + '.')) and isinstance(path, list):\n"
+    "            folder = os.path.join(resources, *qualified.split('.'))\n"
+    "            if folder not in path and os.path.isdir(folder):\n"
+    "                path.append(folder)\n"
+    "def _bytecode(folder):\n"
+    "    for where, folders, _ in os.walk(folder):\n"
+    "        if 'pycache' in folders:\n"
+    "            folders.remove('pycache')\n"
+    "            try:\n"
+    "                os.rename(os.path.join(where, 'pycache'), os.path.join(where, '__pycache__'))\n"
+    "            except OSError:\n"
+    "                pass\n"
+    "def load(resources, identifier):\n"
+    "    with open(os.path.join(resources, 'servo-line-slave.txt')) as f:\n"
+    "        qualified = f.readline().strip()\n"
+    "    name = qualified.split('.')[0]\n"
+    "    if (name, resources) not in _seen:\n"
+    "        _bytecode(os.path.join(resources, name))\n"
+    "        _package(name, resources)\n"
+    "        _search_here_too(name, resources)\n"
+    "        _seen.add((name, resources))\n"
+    "    module = importlib.import_module(qualified)\n"
+    "    base = importlib.import_module(name + '.pythonfmu').Fmi2Slave\n"
     "    found = [c for c in vars(module).values() if isinstance(c, type) and issubclass(c, base)\n"
     "             and c.__module__ == module.__name__]\n"
     "    named = [c for c in found if c.__name__ == identifier]\n"
@@ -397,7 +386,6 @@ typedef struct {
 typedef struct {
     char *name;
     char *identifier;
-    char *guid;
     char *resources;
     fmi2CallbackFunctions callbacks;
     int logging_on;
@@ -563,7 +551,7 @@ static int make_slave(Component *c) {
     return 0;
 }
 
-/* The slave class of this FMU, loaded once per process and FMU (by GUID). */
+/* The slave class of this FMU (its module imported once per process and build). */
 static PyObject *slave_class(Component *c, char *why, size_t n) {
     PyObject *load, *args, *cls;
     if (loader_globals == NULL) {
@@ -584,10 +572,9 @@ static PyObject *slave_class(Component *c, char *why, size_t n) {
         py.Py_DecRef(done);
     }
     load = py.PyDict_GetItemString(loader_globals, "load"); /* borrowed */
-    args = py.PyTuple_New(3);
+    args = py.PyTuple_New(2);
     py.PyTuple_SetItem(args, 0, py.PyUnicode_FromString(c->resources));
     py.PyTuple_SetItem(args, 1, py.PyUnicode_FromString(c->identifier));
-    py.PyTuple_SetItem(args, 2, py.PyUnicode_FromString(c->guid));
     cls = py.PyObject_CallObject(load, args);
     py.Py_DecRef(args);
     if (cls == NULL) exception_text(why, n);
@@ -650,7 +637,6 @@ static void free_component(Component *c) {
     free(c->strings);
     free(c->name);
     free(c->identifier);
-    free(c->guid);
     free(c->resources);
     free(c);
 }
@@ -680,12 +666,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     identifier_of(identifier, sizeof identifier);
     c->name = copy(name);
     c->identifier = copy(identifier);
-    c->guid = copy(fmuGUID);
     c->resources = uri_path(fmuResourceLocation);
     c->visible = visible;
     c->logging_on = loggingOn;
     if (functions != NULL) c->callbacks = *functions;
-    if (c->name == NULL || c->identifier == NULL || c->guid == NULL || c->resources == NULL) {
+    if (c->name == NULL || c->identifier == NULL || c->resources == NULL) {
         free_component(c);
         return NULL;
     }

@@ -300,6 +300,21 @@ class Catalog:
         return self.types[name]
 
 
+_DESCRIPTIONS: dict[tuple[str, int, int], object] = {}
+
+
+def model_description(fmu: Path):
+    """FMPy's model description of the ``.fmu`` file ``fmu``, read once per process and version
+    of the file (the catalog reads it, the FMU backend instantiates from it): not to be changed."""
+    from fmpy import read_model_description
+
+    stat = Path(fmu).stat()
+    key = (str(Path(fmu).resolve()), stat.st_mtime_ns, stat.st_size)
+    if key not in _DESCRIPTIONS:
+        _DESCRIPTIONS[key] = read_model_description(str(fmu))
+    return _DESCRIPTIONS[key]
+
+
 def read_component_type(fmu: Path) -> ComponentType:
     """Read one FMU's model description into a :class:`ComponentType`.
 
@@ -315,9 +330,7 @@ def read_component_type(fmu: Path) -> ComponentType:
     -------
     ComponentType
     """
-    from fmpy import read_model_description
-
-    md = read_model_description(str(fmu))
+    md = model_description(fmu)
     units = {}
     for u in md.unitDefinitions:
         b = u.baseUnit

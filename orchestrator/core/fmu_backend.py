@@ -17,16 +17,23 @@ from __future__ import annotations
 import atexit
 import ctypes
 import json
+import re
 import shutil
+import zipfile
 from pathlib import Path
 from typing import Any
 
+from .catalog import model_description
 from .errors import InitializationFailed, SimulationError
+from .output import temporary_folder
 from .system import Instance
 
 _TRUE = ctypes.c_int(1)
 OWN_BINARY_MARK = "resources/servo-line-python.txt"
 """An FMU whose binary is this project's (build_fmus.PYTHON_CONFIG); without it, pythonfmu's."""
+OWN_PACKAGE_MARK = "resources/servo-line-slave.txt"  # its Linux binary imports its build's package, named there
+NOT_UNZIPPED = re.compile(r"documentation/|binaries/(?!linux64/)|resources/(?!servo)")
+"""What that binary does not read on Linux (in the resources: the Python laid out for pythonfmu's)."""
 LOG_LINES_KEPT = 200
 WARNINGS_KEPT = 50
 STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
@@ -95,20 +102,31 @@ _UNZIP_ROOT: list[Path] = []
 
 
 def _unzipped(fmu: Path) -> tuple[Any, Path]:
-    from fmpy import extract, read_model_description
+    from fmpy import extract
 
     stat = fmu.stat()
     key = (str(fmu.resolve()), stat.st_mtime_ns, stat.st_size)
     if key not in _UNZIPPED:
         if not _UNZIP_ROOT:
-            from .output import temporary_folder
-
             _UNZIP_ROOT.append(temporary_folder("fmus"))
             atexit.register(shutil.rmtree, _UNZIP_ROOT[0], True)
-        md = read_model_description(str(fmu))
-        folder = extract(str(fmu), unzipdir=str(_UNZIP_ROOT[0] / f"{fmu.stem}-{len(_UNZIPPED)}"))
-        _UNZIPPED[key] = (md, Path(folder))
+        folder = extract(str(fmu), unzipdir=str(_UNZIP_ROOT[0] / f"{fmu.stem}-{len(_UNZIPPED)}"),
+                         include=_unzip_filter(fmu))
+        _UNZIPPED[key] = (model_description(fmu), Path(folder))
     return _UNZIPPED[key]
+
+
+def _unzip_filter(fmu: Path):
+    """None (all of ``fmu``), or for an FMU of :data:`OWN_PACKAGE_MARK` on Linux all but
+    :data:`NOT_UNZIPPED`, its build's package only with the first FMU of the build (they share it)."""
+    from fmpy import platform
+
+    with zipfile.ZipFile(fmu) as archive:
+        if platform != "linux64" or OWN_PACKAGE_MARK not in archive.namelist():
+            return None
+        package = archive.read(OWN_PACKAGE_MARK).decode("utf-8", "replace").strip().split(".")[0]
+    shared = package.isidentifier() and any(_UNZIP_ROOT[0].glob(f"*/resources/{package}/"))
+    return lambda name: not (NOT_UNZIPPED.match(name) or shared and name.startswith(f"resources/{package}/"))
 
 
 def _per_step_functions(fmu):

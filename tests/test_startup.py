@@ -1,0 +1,127 @@
+"""Start-up (issue 20): what a command imports, how an FMU's Python code is packed and loaded, and
+the units converted without pint. Nothing here is timed (the benchmark measures the start-up):
+each test checks a cause of a slow start that must not come back."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+from conftest import ROOT
+
+import build_fmus
+
+
+def _packed(fmu: Path) -> tuple[str, dict[str, bytes]]:
+    with zipfile.ZipFile(fmu) as z:
+        names = z.namelist()
+        slave = z.read(f"resources/{build_fmus.SLAVE_FILE}").decode().strip()
+        package = slave.split(".")[0]
+        return slave, {n: z.read(n) for n in names if n.startswith(f"resources/{package}/")}
+
+
+def test_an_fmu_holds_its_builds_package_with_the_imports_renamed(fmu_dir):
+    slave, files = _packed(fmu_dir / "Line.fmu")
+    package = build_fmus.package_name(json.loads((fmu_dir / build_fmus.MANIFEST).read_text())["sources"])
+    assert slave == f"{package}.fmus.line_slave"
+    for sub in ("models/line.py", "fmus/_component.py", "fmus/cylinder_slave.py", "pythonfmu/fmi2slave.py"):
+        assert f"resources/{package}/{sub}" in files
+    assert f"resources/{package}/models/{build_fmus.BYTECODE}/line.{sys.implementation.cache_tag}.pyc" in files
+    for name, data in files.items():
+        if name.endswith(".py"):
+            tops = _absolute_imports(data.decode())
+            assert not tops & set(build_fmus.PACKAGED), (name, tops)
+    assert _packed(fmu_dir / "Cylinder.fmu")[1].keys() == files.keys()  # one package for the build
+
+
+def _absolute_imports(source: str) -> set[str]:
+    import ast
+
+    found = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            found |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0:
+            found.add(node.module.split(".")[0])
+    return found
+
+
+def test_renamed_imports_keep_the_lines_and_refuse_what_they_cannot_rename():
+    source = ("import models\nimport numpy as np, models.line as line\nfrom models.interface import (Model,\n"
+              "    Var)\nfrom .x import y\nfrom pythonfmu import Fmi2Slave  # the base\n\n"
+              "def f():\n    from fmus import SLAVES\n    return SLAVES\n")
+    renamed = build_fmus.renamed_imports(source, "servo_line_0123456789ab")
+    assert renamed.count("\n") == source.count("\n")
+    assert renamed.splitlines()[:3] == ["import servo_line_0123456789ab.models as models",
+                                        "import numpy as np, servo_line_0123456789ab.models.line as line",
+                                        "from servo_line_0123456789ab.models.interface import (Model,"]
+    assert "from .x import y" in renamed and "from servo_line_0123456789ab.pythonfmu import Fmi2Slave  # the base" in renamed
+    assert "    from servo_line_0123456789ab.fmus import SLAVES" in renamed
+    with pytest.raises(ValueError, match=r"<source>:2: write 'import a.b as b'"):
+        build_fmus.renamed_imports("\nimport models.line\n", "servo_line_0123456789ab")
+
+
+LOADS = """
+import builtins, json, os, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
+compiled = []
+real_compile = builtins.compile
+def counting(source, filename, *args, **kwargs):
+    compiled.append(str(filename))
+    return real_compile(source, filename, *args, **kwargs)
+builtins.compile = counting
+import ast
+real_parse = ast.parse
+ast.parse = lambda *a, **k: compiled.append("ast.parse") or real_parse(*a, **k)
+def instance(fmu, name):
+    folder = extract(fmu, unzipdir=os.path.join(sys.argv[1], name))
+    md = read_model_description(fmu)
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName=name)
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    return slave
+line, cylinder, other = (instance(f, n) for f, n in zip(sys.argv[2:5], ("line", "cylinder", "other")))
+state = cylinder.serializeFMUstate(cylinder.getFMUstate())
+try:
+    other.deSerializeFMUstate(state)
+    refused = False
+except FMICallException:
+    refused = True
+packages = {m: [p for p in sys.modules[m].__path__] for m in sys.modules if m.startswith("servo_line_")
+            and m.endswith(".models")}
+print(json.dumps({"compiled": [f for f in compiled if sys.argv[1] in f or f == "ast.parse"], "refused": refused,
+                  "packages": packages, "host_models": sys.modules["models"].__file__ if "models" in sys.modules
+                  else None}))
+"""
+
+
+def test_fmus_of_a_build_share_its_package_and_another_build_keeps_its_own(fmu_dir, tmp_path):
+    """In one process: a Line and a Cylinder of one build import one copy of the build's package,
+    from its bytecode (nothing compiled, no syntax tree rewritten); a Cylinder of another build
+    (its sources' hash another) imports its own and refuses the first Cylinder's state as
+    another build's (its pickle names the first build's classes)."""
+    other = tmp_path / "other"
+    build = (f"import build_fmus; build_fmus.sources_hash = lambda: 'f' * 64; "
+             f"build_fmus.build_all(build_fmus.Path({str(other)!r}), say=lambda m: None)")
+    done = subprocess.run([sys.executable, "-c", build], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    unzipped = tmp_path / "unzipped"
+    done = subprocess.run([sys.executable, "-c", LOADS, str(unzipped), str(fmu_dir / "Line.fmu"),
+                           str(fmu_dir / "Cylinder.fmu"), str(other / "Cylinder.fmu")], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    found = json.loads(done.stdout.splitlines()[-1])
+    ours = _packed(fmu_dir / "Line.fmu")[0].split(".")[0]
+    assert found["compiled"] == []
+    assert sorted(found["packages"]) == sorted([f"{ours}.models", "servo_line_ffffffffffff.models"])
+    assert [Path(p).parts[-4] for p in found["packages"][f"{ours}.models"]] == ["line", "cylinder"]
+    assert found["refused"] and found["host_models"] is None
