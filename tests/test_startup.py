@@ -5,15 +5,56 @@ each test checks a cause of a slow start that must not come back."""
 from __future__ import annotations
 
 import json
+import random
+import re
 import subprocess
 import sys
 import zipfile
 from pathlib import Path
 
 import pytest
-from conftest import ROOT
+from conftest import ROOT, SCENARIOS
 
 import build_fmus
+from orchestrator.core import units
+from orchestrator.core.units import KNOWN_UNITS, Unit
+
+HEAVY = ("matplotlib", "dask", "distributed", "scipy", "pint")
+
+IMPORTED_BY = """
+import io, contextlib, json, sys
+from orchestrator.cli import main
+with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+    try:
+        code = main(sys.argv[1:])
+    except SystemExit as e:
+        code = e.code
+print(json.dumps({"code": code, "modules": sorted({m.split(".")[0] for m in sys.modules})}))
+"""
+
+
+def imported_by(*args) -> tuple[int, set[str]]:
+    """The exit code of ``orchestrate ARGS`` run in a fresh Python, and the top-level packages it imported."""
+    done = subprocess.run([sys.executable, "-c", IMPORTED_BY, *map(str, args)], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    found = json.loads(done.stdout.splitlines()[-1])
+    return found["code"], set(found["modules"])
+
+
+def test_help_imports_no_numerics_plotting_or_fmi():
+    code, modules = imported_by("--help")
+    assert code == 0
+    assert not modules & {*HEAVY, "numpy", "fmpy", "yaml", "models"}
+
+
+@pytest.mark.parametrize("scenario", ["pulse_test.yaml", "step_response.yaml", "rig_position.yaml"])
+def test_validate_imports_no_plotting_cluster_scipy_or_pint(fmu_dir, scenario):
+    """validate sets up the FMUs (FMPy, numpy) and nothing else: every quantity of the shipped
+    scenarios is converted without pint, and nothing is plotted or distributed."""
+    code, modules = imported_by("validate", SCENARIOS / scenario)
+    assert code == 0
+    assert {"fmpy", "numpy"} <= modules and not modules & set(HEAVY)
 
 
 def _packed(fmu: Path) -> tuple[str, dict[str, bytes]]:
@@ -125,3 +166,75 @@ def test_fmus_of_a_build_share_its_package_and_another_build_keeps_its_own(fmu_d
     assert sorted(found["packages"]) == sorted([f"{ours}.models", "servo_line_ffffffffffff.models"])
     assert [Path(p).parts[-4] for p in found["packages"][f"{ours}.models"]] == ["line", "cylinder"]
     assert found["refused"] and found["host_models"] is None
+
+
+def test_every_known_unit_is_pints():
+    """Each factor is the float pint gives, and a known unit holds no number but its exponents (so
+    that a number in it is the number times the factor in pint too)."""
+    ureg = units.registry()
+    for text, (exponents, factor) in KNOWN_UNITS.items():
+        assert not re.search(r"\d", re.sub(r"\^\d+", "", text)), text
+        quantity = ureg.Quantity("1 " + text)
+        unit = _si(exponents)
+        assert {units._DIMENSIONS[d]: int(p) for d, p in quantity.dimensionality.items()} == exponents, text
+        assert float(quantity.to(unit.pint_unit()).magnitude) == factor, text
+
+
+def _si(exponents: dict[str, int], name: str = "si") -> Unit:
+    return Unit(name, tuple((b, exponents[b]) for b in units.BASE_UNITS if exponents.get(b)))
+
+
+NUMBERS = ["0", "-0", "+0", "0.0", "-0.0", "10", "-3", "2.5", "1e-3", "-1E3", "5.", ".5", "3.8467", "1e15", "1e16",
+           "5/32", "-5/32", "7/2.5", "1 / 3", "0/3", "3/0", "05", "- 4", "99999999999999999999"]
+
+
+def test_known_units_convert_to_the_same_floats_as_pint():
+    """Every number form, in every known unit, with and without a space, in an SI unit and in a
+    unit of another factor: the same float as pint, or the same problem; a number alone too."""
+    rng = random.Random(20)
+    fast = 0
+    for text, (exponents, _) in KNOWN_UNITS.items():
+        for unit in (_si(exponents), Unit("scaled", _si(exponents).exponents, 1e-3)):
+            for number in NUMBERS + [f"{rng.uniform(-1e3, 1e3):.6g}" for _ in range(10)]:
+                for value in (f"{number} {text}", f"{number}{text}"):
+                    known = _outcome(units._known_to_si, value, unit)
+                    if known is not None:
+                        fast += 1
+                        assert repr(known) == repr(_outcome(units._pint_to_si, value, unit)), value
+    for number in NUMBERS:
+        known = _outcome(units._known_to_si, number, Unit("1"))
+        assert known is None or repr(known) == repr(_outcome(units._pint_to_si, number, Unit("1"))), number
+    assert fast > 20 * len(KNOWN_UNITS)
+
+
+def _outcome(convert, value: str, unit: Unit):
+    try:
+        return convert(value, unit)
+    except units.UnitProblem as e:
+        return f"problem: {e}"
+
+
+def test_a_unit_outside_the_known_ones_is_still_converted_and_checked():
+    metre = Unit("m", (("m", 1),))
+    assert units._known_to_si("3 yd", metre) is None
+    assert units.to_si("3 yd", metre) == pytest.approx(2.7432, rel=1e-15)
+    with pytest.raises(units.UnitProblem, match="has the dimension"):
+        units.to_si("3 psi", metre)  # a known unit of another dimension: pint says what is wrong
+
+
+SIGNALS = [Unit("A", (("A", 1),)), Unit("m", (("m", 1),)), Unit("m/s", (("m", 1), ("s", -1))),
+           Unit("Pa", (("kg", 1), ("m", -1), ("s", -2))), Unit("1"), Unit("m3/s", (("m", 3), ("s", -1))),
+           Unit("N", (("kg", 1), ("m", 1), ("s", -2)))]
+TEMPLATES = ["A/M", "A*s/M", "A/(M*s)", "M", "M/s", "M/s^2", "1/M", "M^2", "A/M/s", "s*M/s", "A/(M/s)"]
+
+
+@pytest.mark.parametrize("template", TEMPLATES)
+def test_unit_templates_are_worked_out_as_pint_does(template):
+    for signal in SIGNALS:
+        exponents = units._base_template(template, signal)
+        assert exponents is not None, (template, signal)
+        by_pint, factor = units._pint_template(template, signal)
+        assert dict(exponents) == dict(by_pint) and factor == 1.0, (template, signal)
+    odd = Unit("mm", (("m", 1),), 1e-3)
+    assert units._base_template(template, odd) is None  # another factor: pint's
+    assert units.templated("A/M", odd) == Unit("A/mm", (("m", -1), ("A", 1)), 1e3)

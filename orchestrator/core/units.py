@@ -5,10 +5,16 @@ An FMU declares each variable's unit by name and defines the name by SI base-uni
 so any FMU that defines its units is understood, whatever it calls them.
 
 pint evaluates what it is given as an expression, so a value is first checked against a small
-grammar (:func:`check_quantity`): an optional number, then unit names, numbers, ``*``, ``/``,
-``^`` or ``**`` with a small exponent, and balanced parentheses, at most :data:`MAX_TEXT`
-characters. Numbers are finite, exponents at most :data:`MAX_EXPONENT`, and a value in SI at
-most :data:`MAX_MAGNITUDE` in size: anything else gets a clear error and never reaches pint.
+grammar (:func:`~orchestrator.core.quantity_text.check_quantity`, here too): an optional number,
+then unit names, numbers, ``*``, ``/``, ``^`` or ``**`` with a small exponent, and balanced
+parentheses, at most :data:`MAX_TEXT` characters. Numbers are finite, exponents at most
+:data:`MAX_EXPONENT`, and a value in SI at most :data:`MAX_MAGNITUDE` in size: anything else gets
+a clear error and never reaches pint.
+
+pint takes most of a second to import and load its units, so it is loaded only for a text that
+needs it: a number and one of the units of :data:`KNOWN_UNITS` (every unit the shipped scenarios
+write) is the number times pint's own factor, the same float pint gives; a unit template of SI
+base units (:func:`templated`) is worked out here, as pint would.
 """
 
 from __future__ import annotations
@@ -20,22 +26,55 @@ import reprlib
 from dataclasses import dataclass
 from typing import Any
 
-MAX_TEXT = 200
-MAX_EXPONENT = 12
-MAX_PARENTHESES = 8
+from .quantity_text import MAX_EXPONENT, MAX_PARENTHESES, MAX_TEXT, UnitProblem, check_quantity
+from .quantity_text import tokens as _tokens
+
 MAX_MAGNITUDE = 1e15
 """Largest size of a value in SI: beyond it no quantity of a servo system lies, and the
 physics (``dp**2`` in the orifice law, say) would overflow or lose every digit."""
-_TOKEN = re.compile(r"\s*(?:(?P<number>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[^\W\d]\w*|%)"
-                    r"|(?P<op>\*\*|[*/^()+-]))")
 
 BASE_UNITS = {"kg": "kilogram", "m": "meter", "s": "second", "A": "ampere", "K": "kelvin", "mol": "mole",
               "cd": "candela", "rad": "radian"}
+_DECIMAL = r"(?:0|[1-9]\d*)(?:\.\d*)?(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?"
+_NUMBER = re.compile(rf"\s*(?P<sign>[-+]?)\s*(?P<number>{_DECIMAL})(?:\s*/\s*(?P<over>{_DECIMAL}))?")
+"""A number as :func:`_known_to_si` reads it: signed, a fraction too (``5/32 in``)."""
+_KNOWN_BY_DIMENSION = {
+    (("m", 1),): {"in": 0.0254, "mm": 0.001, "cm": 0.01, "um": 1e-06, "m": 1.0, "ft": 0.30479999999999996},
+    (("m", 2),): {"in^2": 0.00064516, "mm^2": 1e-06, "cm^2": 0.0001, "m^2": 1.0},
+    (("m", 3),): {"in^3": 1.6387063999999996e-05, "cm^3": 1.0000000000000002e-06, "mm^3": 1e-09, "m^3": 1.0,
+                  "L": 0.0010000000000000002, "mL": 1.0000000000000002e-06},
+    (("kg", 1),): {"lb": 0.4535923700000001, "kg": 1.0, "g": 0.001},
+    (("kg", 1), ("m", 1), ("s", -2)): {"lbf": 4.4482216152605005, "N": 1.0, "kN": 1000.0},
+    (("kg", 1), ("m", -1), ("s", -2)): {"psi": 6894.7572931683635, "Pa": 1.0, "kPa": 1000.0, "MPa": 1000000.0,
+                                        "bar": 100000.0},
+    (("s", 1),): {"s": 1.0, "ms": 0.001, "us": 1e-06, "min": 60.0, "h": 3600.0},
+    (("s", -1),): {"Hz": 1.0, "kHz": 1000.0},
+    (("A", 1),): {"A": 1.0, "mA": 0.001, "uA": 1e-06},
+    (("m", 1), ("s", -1)): {"in/s": 0.0254, "mm/s": 0.001, "m/s": 1.0},
+    (("m", 1), ("s", -2)): {"m/s^2": 1.0, "in/s^2": 0.0254},
+    (("m", 3), ("s", -1)): {"L/min": 1.666666666666667e-05, "m^3/s": 1.0, "in^3/s": 1.6387063999999996e-05,
+                            "cm^3/s": 1.0000000000000002e-06},
+    (("kg", 1), ("m", -1), ("s", -1)): {"Pa*s": 1.0, "lbf*s/in^2": 6894.7572931683635},
+    (("kg", 1), ("m", -3)): {"lbf*s^2/in^4": 10686895.178201323, "kg/m^3": 1.0},
+    (("kg", 1), ("s", -2)): {"N/m": 1.0, "lbf/in": 175.12683524647645},
+    (("kg", 1), ("s", -1)): {"N*s/m": 1.0, "lbf*s/in": 175.12683524647645},
+    (("m", -1), ("A", 1)): {"A/m": 1.0, "mA/in": 0.03937007874015749, "mA/(in/s)/s": 0.03937007874015749},
+    (("m", -1), ("s", 1), ("A", 1)): {"A*s/m": 1.0, "A/(m/s)": 1.0, "mA*s/in": 0.03937007874015749,
+                                      "mA/(in/s)": 0.03937007874015749},
+    (("m", -1), ("s", 2), ("A", 1)): {"A*s/(m/s)": 1.0, "mA*s/(in/s)": 0.03937007874015749},
+    (("m", -1), ("s", -1), ("A", 1)): {"A/m/s": 1.0},
+    (("s", -1), ("A", 1)): {"A/s": 1.0, "mA/s": 0.001},
+}
+KNOWN_UNITS = {name: (dict(dimension), factor) for dimension, units in _KNOWN_BY_DIMENSION.items()
+               for name, factor in units.items()}
+"""Units as scenarios write them (no number in them but exponents) -> their SI base-unit exponents
+and the factor to those that pint computes (``Quantity("1 <unit>").to(<SI>).magnitude``); a number
+in such a unit is the number times the factor, as in pint (``tests/test_startup.py`` checks each)."""
 
 
 @functools.lru_cache(maxsize=1)
 def registry():
-    """The pint unit registry (built once: it takes about half a second).
+    """The pint unit registry (built once, when a text needs pint: it takes most of a second).
 
     Returns
     -------
@@ -103,6 +142,8 @@ class Unit:
 
 _DIMENSIONS = {"[mass]": "kg", "[length]": "m", "[time]": "s", "[current]": "A", "[temperature]": "K",
                "[substance]": "mol", "[luminosity]": "cd"}
+_ORDER = list(BASE_UNITS)
+"""A templated unit's exponents in this order (a model description's ``BaseUnit`` attributes)."""
 
 
 def templated(template: str, signal: Unit) -> Unit:
@@ -121,114 +162,58 @@ def templated(template: str, signal: Unit) -> Unit:
     Unit
         Named as ``template`` with ``M`` replaced, with the exponents and factor it comes to.
     """
-    ureg = registry()
     name = signal.name if template == "M" or re.fullmatch(r"\w+", signal.name) else f"({signal.name})"
+    exponents = _base_template(template, signal)
+    exponents, factor = (exponents, 1.0) if exponents is not None else _pint_template(template, signal)
+    return Unit(re.sub(r"\bM\b", name, template), tuple(sorted(exponents, key=lambda e: _ORDER.index(e[0]))), factor)
+
+
+def _pint_template(template: str, signal: Unit) -> tuple[tuple[tuple[str, int], ...], float]:
+    """:func:`templated`'s exponents and factor, by pint."""
+    ureg = registry()
     quantity = (ureg.parse_expression(template, M=signal.factor * ureg.Quantity(1, signal.pint_unit()))
                 * ureg.dimensionless).to_base_units()
-    exponents = tuple((_DIMENSIONS[d], int(p)) for d, p in quantity.dimensionality.items())
-    return Unit(re.sub(r"\bM\b", name, template), exponents, float(quantity.magnitude))
+    return tuple((_DIMENSIONS[d], int(p)) for d, p in quantity.dimensionality.items()), float(quantity.magnitude)
 
 
-class UnitProblem(ValueError):
-    """A value that is not a quantity of the expected dimension; the message says why."""
+def _base_template(template: str, signal: Unit) -> tuple[tuple[str, int], ...] | None:
+    """The exponents of ``template`` (SI base units, ``M`` and ``1``, ``*``, ``/``, ``^``
+    integers, parentheses) with ``M`` an SI ``signal`` (factor 1, no radian, kg at most to the
+    first power: pint's factor is then 1); None for another template, which pint works out."""
+    if signal.factor != 1.0 or any(b == "rad" or (b == "kg" and abs(p) > 1) for b, p in signal.exponents if p):
+        return None
+    try:
+        tokens, at = _tokens(template) + [("end", "")], 0
+    except UnitProblem:
+        return None
 
+    def factor() -> dict | None:  # a unit, M or a bracket, to an integer power
+        nonlocal at
+        (kind, value), at = tokens[at], at + 1
+        found = (product() if value == "(" else {b: p for b, p in signal.exponents if p} if value == "M" else
+                 {value: 1} if kind == "name" and value in _ORDER[:-1] else {} if value == "1" else None)
+        if value == "(":
+            found, at = (found if tokens[at] == ("op", ")") else None), at + 1
+        if found is not None and tokens[at][1] in ("^", "**"):
+            power, at = tokens[at + 1][1], at + 2
+            found = {b: p * int(power) for b, p in found.items()} if power.isdigit() and int(power) else None
+        return found
 
-def _tokens(text: str) -> list[tuple[str, str]]:
-    tokens, at = [], 0
-    while at < len(text):
-        m = _TOKEN.match(text, at)
-        if not m or m.end() == at:
-            if text[at:].strip() == "":
-                break
-            where = at + len(text[at:]) - len(text[at:].lstrip())
-            raise UnitProblem(f"{text!r} is not a quantity: unexpected {text[where]!r} at character {where + 1} "
-                              f"(a value is a number and a unit such as '10 in' or '0.5 in^3')")
-        kind = m.lastgroup
-        tokens.append((kind, m.group(kind)))
-        at = m.end()
-    return tokens
+    def product() -> dict | None:  # factors multiplied and divided, left to right
+        nonlocal at
+        found = factor()
+        while found is not None and tokens[at][1] in ("*", "/"):
+            sign, at = (1 if tokens[at][1] == "*" else -1), at + 1
+            other = factor()
+            for base, power in (other or {}).items():
+                found[base] = found.get(base, 0) + sign * power
+                if found[base] == 0:
+                    del found[base]
+            found = found if other is not None else None
+        return found
 
-
-def check_quantity(text: str) -> None:
-    """Check ``text`` against the grammar of the module docstring, before pint sees it.
-
-    Parameters
-    ----------
-    text : str
-        A value as written (``"10 in"``, ``"0.5 in^3"``, ``"-3 mA"``).
-
-    Raises
-    ------
-    UnitProblem
-        Unless ``text`` is ``[sign] [number] [unit expression]`` in that grammar, saying what is
-        wrong (and where, for an unexpected character).
-    """
-    if len(text) > MAX_TEXT:
-        raise UnitProblem(f"a value is at most {MAX_TEXT} characters; this one is {len(text)}")
-    tokens = _tokens(text)
-    if not tokens:
-        raise UnitProblem("the value is empty: give a number or a quantity such as '10 in'")
-    at = 0
-    if at < len(tokens) and tokens[at] in (("op", "-"), ("op", "+")):
-        at += 1
-    depth, expect_term, after_power = 0, True, False
-    while at < len(tokens):
-        kind, value = tokens[at]
-        if kind in ("number", "name"):
-            if kind == "number" and not math.isfinite(float(value)):
-                raise UnitProblem(f"{text!r}: the number {value} is not finite")
-            after_power = False
-            expect_term = False
-        elif value == "(":
-            depth += 1
-            if depth > MAX_PARENTHESES:
-                raise UnitProblem(f"{text!r}: parentheses nested more than {MAX_PARENTHESES} deep")
-            expect_term = True
-        elif value == ")":
-            if depth == 0 or expect_term:
-                raise UnitProblem(f"{text!r} is not a quantity: unbalanced or empty parentheses")
-            depth -= 1
-            after_power = False
-        elif value in ("^", "**"):
-            if expect_term or after_power:
-                raise UnitProblem(f"{text!r} is not a quantity: {value!r} must follow a unit, once")
-            at = _exponent(text, tokens, at + 1)
-            after_power = True
-            continue
-        elif value in ("*", "/"):
-            if expect_term:
-                raise UnitProblem(f"{text!r} is not a quantity: {value!r} must stand between two units")
-            expect_term = True
-        else:  # a sign inside the expression
-            raise UnitProblem(f"{text!r} is not a quantity: {value!r} is allowed only before the number")
-        at += 1
-    if depth:
-        raise UnitProblem(f"{text!r} is not a quantity: unbalanced parentheses")
-    if expect_term and len(tokens) > 1:
-        raise UnitProblem(f"{text!r} is not a quantity: it ends in an operator")
-
-
-def _exponent(text: str, tokens: list[tuple[str, str]], at: int) -> int:
-    """Check the exponent after ``^``/``**`` (a number, signed, or ``(a/b)``); return the index after it."""
-    closing = False
-    if at < len(tokens) and tokens[at] == ("op", "("):
-        closing, at = True, at + 1
-    if at < len(tokens) and tokens[at] in (("op", "-"), ("op", "+")):
-        at += 1
-    if at >= len(tokens) or tokens[at][0] != "number":
-        raise UnitProblem(f"{text!r} is not a quantity: an exponent must be a number, e.g. 'in^3'")
-    if abs(float(tokens[at][1])) > MAX_EXPONENT:
-        raise UnitProblem(f"{text!r}: the exponent {tokens[at][1]} is larger than {MAX_EXPONENT}")
-    at += 1
-    if closing:
-        if at + 1 < len(tokens) and tokens[at] == ("op", "/") and tokens[at + 1][0] == "number":
-            if float(tokens[at + 1][1]) == 0:
-                raise UnitProblem(f"{text!r}: an exponent divides by zero")
-            at += 2
-        if at >= len(tokens) or tokens[at] != ("op", ")"):
-            raise UnitProblem(f"{text!r} is not a quantity: unbalanced parentheses in an exponent")
-        at += 1
-    return at
+    found = product()
+    return tuple(found.items()) if found is not None and tokens[at][0] == "end" else None
 
 
 def bounded(value: float, text: object) -> float:
@@ -300,6 +285,38 @@ def _text_to_si(value: str, unit: Unit) -> float:
     :meth:`~orchestrator.core.system.System.with_parameters` converts its texts again (a
     :class:`UnitProblem` is raised each time, not remembered)."""
     check_quantity(value.strip())
+    known = _known_to_si(value, unit)
+    return known if known is not None else _pint_to_si(value, unit)
+
+
+def _known_to_si(value: str, unit: Unit) -> float | None:
+    """A number (or a fraction of two) alone, or in one of :data:`KNOWN_UNITS` of ``unit``'s
+    dimension, in SI as pint gives it (an integer stays one until it is divided or multiplied,
+    as in pint); None for anything else, which pint converts (or explains)."""
+    text = value.strip()
+    found = _NUMBER.match(text)
+    if found is None:
+        return None
+    number, over = (None if w is None else int(w) if w.isdigit() else float(w) for w in found.group("number", "over"))
+    if over is not None:
+        if not over:
+            return None
+        number = number / over
+    number = -number if found["sign"] == "-" else number
+    rest = text[found.end():].strip()
+    if not rest:
+        return bounded(float(number), value)
+    if rest not in KNOWN_UNITS or KNOWN_UNITS[rest][0] != {b: p for b, p in unit.exponents if p}:
+        return None
+    try:
+        si = float(f"{float(number * KNOWN_UNITS[rest][1]) / unit.factor:.15g}")
+    except (OverflowError, ArithmeticError):
+        return None
+    return bounded(si, value)
+
+
+def _pint_to_si(value: str, unit: Unit) -> float:
+    """:func:`to_si` of a checked text, by pint."""
     import pint
 
     ureg = registry()
