@@ -17,6 +17,9 @@ HERE = Path(__file__).resolve().parent
 COMPILED = runpy.run_path(str(HERE / "models" / "_compiled.py"))
 LOOP = ("stepping",)
 """The master's compiled loop (orchestrator/core/stepping.py), beside the models."""
+OPENMP = ["-fopenmp"]
+"""The loop steps a large system's instances on several threads (OpenMP); a compiler without it
+builds the loop without, serial."""
 DIRECTIVES = {"language_level": 3, "boundscheck": False, "wraparound": False, "cdivision": True, "cpow": True,
               "initializedcheck": False}
 
@@ -29,7 +32,8 @@ def extensions():
         print("servo-line: Cython not found: the models run on the pure path (slower)", file=sys.stderr)
         return []
     modules = [Extension(f"models.{name}", [f"models/{name}.py"]) for name in COMPILED["MODULES"]]
-    modules += [Extension(f"orchestrator.core.{name}", [f"orchestrator/core/{name}.py"]) for name in LOOP]
+    modules += [Extension(f"orchestrator.core.{name}", [f"orchestrator/core/{name}.py"], extra_compile_args=OPENMP,
+                          extra_link_args=OPENMP) for name in LOOP]
     try:
         return cythonize(modules, compiler_directives=DIRECTIVES, quiet=True)
     except Exception as e:  # Cython's errors are printed above it
@@ -40,6 +44,16 @@ def extensions():
 
 class OptionalBuildExt(build_ext):
     """Builds the extensions if it can; without a compiler the models run on the pure path."""
+
+    def build_extension(self, ext):
+        try:
+            super().build_extension(ext)
+        except Exception:
+            if ext.extra_compile_args != OPENMP:
+                raise
+            print(f"servo-line: {ext.name} without OpenMP: it steps every instance on one thread", file=sys.stderr)
+            ext.extra_compile_args, ext.extra_link_args = [], []
+            super().build_extension(ext)
 
     def run(self):
         try:

@@ -63,7 +63,6 @@ step includes the cavity's last volume (the pressure spike ``p_free - V/C`` is l
 
 from __future__ import annotations
 
-import math
 
 import cython
 import numpy as np

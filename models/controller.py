@@ -64,7 +64,6 @@ have. With Phi = 0 the law is the thesis's pure switching; at sigma = 0 exactly,
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import cython

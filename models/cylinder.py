@@ -247,7 +247,7 @@ class Cylinder(Model):
         self.F_friction = self.friction._force(self.stuck, self._piston._drive(y), y[1], self.direction)
         self.q_A = (cA - pa) * iza  # q = (c - p)/Zc with the new wave
         self.q_B = (cB - pb) * izb
-        if not isfinite(self.q_A + self.q_B + self.F_friction) or pa < VACUUM_PA or pb < VACUUM_PA:
+        if not isfinite(self.q_A + self.q_B + self.F_friction) or (self._newly_below_vacuum(pa, 0) | self._newly_below_vacuum(pb, 1)):
             return KERNEL_CHECK
         return KERNEL_DONE
 

@@ -11,5 +11,7 @@ cdef double VACUUM_PA
 
 cdef class Model:
     cdef dict __dict__
+    cdef public int _noted
+    cdef bint _newly_below_vacuum(self, double p, int port) noexcept nogil
     cdef int _kernel(self, double t, double h) noexcept nogil
     cdef void _refresh(self) noexcept nogil

@@ -87,6 +87,7 @@ class Model:
         self.warnings: list[str] = []
         """What the component saw that its physics does not cover (a pressure below vacuum)."""
         self._below_vacuum: set[str] = set()
+        self._noted = 0  # the ports the kernel has flagged below vacuum, a bit each
 
     def start(self, t0: float) -> None:
         """Set the outputs for the start time from the inputs held then.
@@ -133,6 +134,17 @@ class Model:
     @cython.exceptval(check=False)
     def _refresh(self) -> cython.void:
         """Bring the outputs that feed through from the inputs up to date (``FEEDTHROUGH``)."""
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _newly_below_vacuum(self, p: cython.double, port: cython.int) -> cython.bint:
+        """Whether the pressure ``p`` of the Q-type port numbered ``port`` is below vacuum for the
+        first time (:func:`note_vacuum` notes a port once: a kernel flags it once)."""
+        if p < VACUUM_PA and not (self._noted & (1 << port)):
+            self._noted |= 1 << port
+            return True
+        return False
 
     def _after_kernel(self, code: int, t: float, h: float) -> None:  # pragma: no cover - abstract
         """Do in Python what ``_kernel`` returned ``code`` for (:data:`KERNEL_PYTHON`,

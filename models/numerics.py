@@ -15,7 +15,6 @@ is linear with conductance ``K/sqrt(dp_t)`` near zero, smooth, odd and strictly 
 
 from __future__ import annotations
 
-import math
 from typing import Callable, Sequence
 
 import cython

@@ -70,7 +70,7 @@ class Source(Model):
         if not isfinite(self.c_port + self.Zc_port) or not self.Zc_port > 0:
             return KERNEL_PYTHON
         self._impose(t + h)
-        if not isfinite(self.p_port + self.q_port) or self.p_port < VACUUM_PA:
+        if not isfinite(self.p_port + self.q_port) or self._newly_below_vacuum(self.p_port, 0):
             return KERNEL_CHECK
         return KERNEL_DONE
 

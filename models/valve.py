@@ -233,7 +233,7 @@ class Servovalve(Model):
         pb: cython.double = self.p_B
         self.q_A = (cA - pa) * iza  # q = (c - p)/Zc with the new wave
         self.q_B = (cB - pb) * izb
-        if not isfinite(pa + pb + self.q_A + self.q_B) or pa < VACUUM_PA or pb < VACUUM_PA:
+        if not isfinite(pa + pb + self.q_A + self.q_B) or (self._newly_below_vacuum(pa, 0) | self._newly_below_vacuum(pb, 1)):
             return KERNEL_CHECK
         return KERNEL_DONE
 

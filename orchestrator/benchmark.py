@@ -4,6 +4,7 @@
     python -m orchestrator.benchmark --sweep [--workers 2]
     python -m orchestrator.benchmark --tune [--workers 2]
     python -m orchestrator.benchmark --binaries [SCENARIO ...] [--repeat N]
+    python -m orchestrator.benchmark --parallel [--repeat N]
 
 The first (default: the pulse test) takes the best of ``N`` runs of each measurement, interleaved
 so that a busy moment favours none: (1) the microseconds per step through the FMUs and in-process
@@ -20,7 +21,9 @@ workers, and whether every point's ``results.csv`` is the same. ``--tune``: tune
 evaluations (``--seed-grid`` on pid_velocity.yaml) here and on ``--workers`` Dask workers, and
 whether the ISEs agree. ``--binaries``: each scenario through the project's binary, through
 pythonfmu 0.7.0's (the FMUs built again into a temporary folder) and in-process, the ratios to
-in-process, the real-time factor, and whether the records are the same.
+in-process, the real-time factor, and whether the records are the same. ``--parallel``: a large
+system (eight pulse-test circuits side by side) stepped in-process on one thread and on two, and
+whether the records are the same bit for bit.
 """
 
 from __future__ import annotations
@@ -46,14 +49,13 @@ STICK = Path("bench") / "compiled_limit.c"
 HOST_SOURCE = ROOT / "tests" / "c_host" / "fmi2_host.c"
 TARGETS = {"fmu_over_stick": 5.0, "in_process_over_stick": 3.0, "run_s": 2.0, "validate_s": 0.5,
            "fmu_instantiation_ms": 50.0, "c_host_over_reference": 2.0}
-"""Issue 20's aims, by the figure's key: a step through the FMUs at most 5 times the stick's,
-in-process 3 times; ``orchestrate run`` 2 s, ``validate`` 0.5 s; an FMU instantiation 50 ms; the C
-host's step within 2 times the compiled step's own cost."""
+"""Issue 20's aims by key: a step through the FMUs at most 5 times the stick's, in-process 3 times;
+run 2 s, validate 0.5 s; an FMU instantiation 50 ms; the C host's step 2 times the compiled step's."""
 LINE = {"length": 0.254, "sections": 4, "friction": "steady"}
 """The Line FMU the C host steps (the 10-inch line in 4 sections), its inputs and outputs."""
 LINE_INPUTS = {"a.p": 1.0e6, "a.q": 2.0e-5, "b.p": 5.0e5, "b.q": 0.0}
 LINE_OUTPUTS = ["a.c", "a.Zc", "b.c", "b.Zc"]
-REFERENCE = "in-process models.Line(...).step(t, h) in a Python loop (until the compiled kernel's own loop)"
+REFERENCE = "the Line's compiled kernel stepped from C, its inputs written and outputs read each step"
 
 
 def _note(text: str) -> None:
@@ -170,18 +172,21 @@ def startup(path: Path, repeat: int, folder: Path, line: Path) -> dict:
 
 
 def compiled_step_reference_us(n: int) -> float:
-    """[us] the compiled step's own cost per call, the C host's reference (:data:`REFERENCE`).
-
-    For now ``models.Line(...).step(t, h)`` called ``n`` times in a Python loop, the line and its
-    inputs the C host's; the compiled kernel's own loop is to replace this function."""
+    """[us] the compiled step's own cost per call, the C host's reference (:data:`REFERENCE`; the
+    line and its inputs the C host's), or ``Line.step`` in a Python loop on the pure path."""
     from models import Line, LineParameters
 
+    from .core import stepping
+
     line = Line(LineParameters(**LINE))
-    line.p_a, line.q_a, line.p_b, line.q_b = (LINE_INPUTS[name] for name in ("a.p", "a.q", "b.p", "b.q"))
-    h, step = line.h, line.step
+    inputs = {name.split(".")[1] + "_" + name.split(".")[0]: value for name, value in LINE_INPUTS.items()}
+    for attr, value in inputs.items():
+        setattr(line, attr, value)
+    if line.kernel() is not None and stepping.COMPILED:
+        return stepping.kernel_loop(line.kernel(), inputs, [v.attr for v in Line.OUTPUTS], n, line.h) / n * 1e6
     started = time.perf_counter()
     for k in range(n):
-        step(k * h, h)
+        line.step(k * line.h, line.h)
     return (time.perf_counter() - started) / n * 1e6
 
 
@@ -277,58 +282,6 @@ def report(f: dict) -> None:
         print(f"not measured: the {name}: {why}")
 
 
-def sweep_ratio(workers: int) -> int:
-    import tempfile
-
-    from .analyses.grid_sweep import Sweep, parse_grid, run_sweep
-
-    sweep = Sweep(DEFAULT[0].resolve(), parse_grid(["signal.amplitude=" + ",".join(f"{i} mA" for i in range(3, 11))]))
-    times, outs = {}, {}
-    with tempfile.TemporaryDirectory(prefix="servo_bench_") as tmp:
-        for n in (1, workers):
-            outs[n] = Path(tmp) / f"w{n}"
-            started = time.perf_counter()
-            run_sweep(sweep, outs[n], workers=n, say=lambda message: None)
-            times[n] = time.perf_counter() - started
-        same = all((outs[1] / f"point-{k:03d}" / "results.csv").read_bytes()
-                   == (outs[workers] / f"point-{k:03d}" / "results.csv").read_bytes() for k in range(8))
-    print(f"8-point sweep of {sweep.scenario.name}: 1 worker {times[1]:.1f} s, {workers} workers "
-          f"{times[workers]:.1f} s, ratio {times[workers] / times[1]:.2f} (cluster start-up included); "
-          f"per-point results identical: {same}")
-    return 0 if same else 1
-
-
-def tune_ratio(workers: int) -> int:
-    from .analyses import control_design as control
-    from .core.parallel import dask_client
-
-    path = Path("scenarios/pid_velocity.yaml").resolve()
-    system = runner.load(path, say=lambda message: print(message, file=sys.stderr))
-    loop = control.find_loop(system)
-    times, ises = {}, {}
-    for n in (1, workers):
-        started = time.perf_counter()
-        if n == 1:
-            found = control.tune(system, loop, "powell", 5e-3, None, max_evaluations=1, params=("Kp", "Ki"),
-                                 seed_grid=True)
-        else:
-            with dask_client(n) as client:
-                task = control.EvaluationTask(system, loop.controller)
-
-                def batch(gain_sets):
-                    return client.gather(client.map(task, gain_sets, pure=False))
-
-                found = control.tune(system, loop, "powell", 5e-3, None, max_evaluations=1, params=("Kp", "Ki"),
-                                     seed_grid=True, batch=batch)
-        times[n] = time.perf_counter() - started
-        ises[n] = [e.figures["ise"] for e in list(found.ziegler_nichols.values()) + found.seeds]
-    same = ises[1] == ises[workers]
-    print(f"tune --seed-grid on {path.name} (3 Ziegler-Nichols + 9 seed runs, 1 Powell run): here "
-          f"{times[1]:.1f} s, {workers} Dask workers {times[workers]:.1f} s, ratio {times[workers] / times[1]:.2f} "
-          f"(cluster start-up included); ISEs identical: {same}")
-    return 0 if same else 1
-
-
 def binaries_ratio(paths: list[Path], repeat: int) -> int:
     import build_fmus
 
@@ -375,17 +328,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sweep", action="store_true", help="measure the sweep's parallel speed-up instead")
     parser.add_argument("--tune", action="store_true", help="measure tune's parallel evaluations instead")
     parser.add_argument("--workers", type=int, default=2, help="workers of the parallel runs (default: 2)")
+    parser.add_argument("--parallel", action="store_true",
+                        help="measure the parallel stepping of a large system (16 lines, 40 instances) instead")
     parser.add_argument("--binaries", action="store_true",
                         help="the project's FMI binary against pythonfmu's and in-process, side by side")
     args = parser.parse_args(argv)
     if args.repeat < 1 or args.host_steps < 1:
         parser.error("--repeat and --host-steps must be at least 1")
-    if args.binaries:
-        return binaries_ratio(args.scenarios or DEFAULT, args.repeat)
-    if args.sweep:
-        return sweep_ratio(args.workers)
-    if args.tune:
-        return tune_ratio(args.workers)
+    if args.binaries or args.sweep or args.tune or args.parallel:
+        from . import benchmark_modes
+
+        if args.parallel:
+            return benchmark_modes.parallel_ratio(args.repeat)
+        if args.binaries:
+            return binaries_ratio(args.scenarios or DEFAULT, args.repeat)
+        return benchmark_modes.sweep_ratio(args.workers) if args.sweep else benchmark_modes.tune_ratio(args.workers)
     figures = measure(args.scenarios or DEFAULT[:1], args.repeat, shared_folder(args.shared), args.host_steps)
     report(figures)
     if args.json is not None:

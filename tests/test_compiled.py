@@ -126,3 +126,21 @@ def test_a_changed_source_runs_from_its_source_and_says_so(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "pure (line changed since compiled) True" in done.stdout
     assert "line changed since compiled" in done.stderr and "pip install -e ." in done.stderr
+
+
+def test_the_compiled_loop_on_two_threads_gives_the_serial_results_bit_for_bit(monkeypatch):
+    """The pulse test in-process stepped serially and on two threads (SERVO_LINE_THREADS): the same
+    record, bit for bit, and the same warnings (the valve's port A goes below vacuum: a kernel code
+    handed back from the parallel step)."""
+    from orchestrator.core import runner, stepping
+
+    if not stepping.COMPILED:
+        pytest.skip("the master's loop is not compiled here")
+    system = runner.load(ROOT / "scenarios" / "pulse_test.yaml", say=lambda message: None)
+    runs = {}
+    for threads in ("1", "2"):
+        monkeypatch.setenv(stepping.THREADS_VARIABLE, threads)
+        _, result = runner.simulate(system, "in-process")
+        runs[threads] = result
+    assert runs["1"].data.tobytes() == runs["2"].data.tobytes()
+    assert runs["1"].warnings == runs["2"].warnings and any("below vacuum" in w for w in runs["1"].warnings)

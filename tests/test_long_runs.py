@@ -129,14 +129,17 @@ def test_progress_shows_simulated_time_real_time_factor_and_time_left():
 
 
 def test_a_long_run_on_a_terminal_shows_progress(tmp_path, fmu_dir):
-    """The real command in a pseudo-terminal: a bar appears once the run takes a few seconds (10 min
-    of pulse test, 10.5 million steps, every 10 ms recorded: about 6 s compiled)."""
+    """The real command in a pseudo-terminal: a bar appears once the run takes a few seconds (with the
+    compiled loop 10 min of pulse test, 10.5 million steps, every 10 ms recorded: about 6 s; on the
+    pure path 8 s of it)."""
+    from orchestrator.core import stepping
+
+    span = ["stop_time=600 s", "output_interval=10 ms", "max_steps=11000000"] if stepping.COMPILED else ["stop_time=8 s"]
     pid, fd = pty.fork()
     if pid == 0:  # the child: the command on the terminal
         os.chdir(ROOT)
         os.execv(sys.executable, [sys.executable, "-m", "orchestrator.cli", "run", str(SCENARIOS / "pulse_test.yaml"),
-                                  "--set", "stop_time=600 s", "--set", "output_interval=10 ms",
-                                  "--set", "max_steps=11000000", "--backend", "in-process",
+                                  *(a for s in span for a in ("--set", s)), "--backend", "in-process",
                                   "--out", str(tmp_path / "out")])
     seen, deadline = b"", time.time() + 300
     while time.time() < deadline:

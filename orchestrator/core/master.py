@@ -269,6 +269,7 @@ def _steps(prepared: Prepared, plan, final_reads, width: int, recorder, progress
     row, then every instance steps from the same values (DESIGN section 3)."""
     compiled = stepping.compiled_plan(plan, final_reads, list(prepared.instances.values()))
     if compiled is not None:
+        compiled.threads = stepping.threads_for(sum(s.sections for s in prepared.lines.values()))
         _compiled_steps(prepared, compiled, width, recorder, progress)
         return
     system = prepared.system
@@ -319,7 +320,12 @@ def _compiled_steps(prepared: Prepared, plan: stepping.Plan, width: int, recorde
         point, stopped, code, filled = stepping.run_block(plan, rows, t0, h, first, last, n_steps, every, resume)
         if filled:
             recorder.add_rows(rows[:filled])
-        if code:
+        if code == -1:  # stepped on several threads: every instance's code, in order
+            for i, c in enumerate(plan.codes):
+                if c:
+                    instances[i].after_kernel(int(c), t0 + point * h, h)
+            code, point, last = 0, point + 1, point
+        elif code:
             instances[stopped].after_kernel(code, t0 + point * h, h)
             first, resume = point, stopped + 1
             continue

@@ -24,8 +24,12 @@ import warnings
 
 import cython
 import numpy as np
+from cython.parallel import prange
 
 from models._compiled import source_hash
+
+if not cython.compiled:  # compiled: the kernels' pointer types (stepping.pxd); uncompiled the loop never runs
+    StepFunction = RefreshFunction = None
 
 MANIFEST = os.path.join(os.path.dirname(os.path.abspath(__file__)), "_compiled.json")
 """``setup.py`` lists this module's source hash here when it compiles it."""
@@ -50,6 +54,26 @@ def _current() -> bool:
 
 COMPILED = _current()
 """Whether the compiled loop runs (only then can :func:`run_block` follow addresses)."""
+
+
+THREADS_VARIABLE = "SERVO_LINE_THREADS"
+"""Set to a number: the instances step on that many threads; unset (or 1), serially. The results
+are the same bit for bit. Worth it only for a system whose step takes tens of microseconds (a
+few thousand MOC sections), and only with the cores free: the threads meet at every step, and
+where another process holds the second core each meeting waits for the scheduler (a millisecond),
+so it is not on by default (a sweep's workers take the cores already)."""
+
+
+def threads_for(sections: int) -> int:
+    """The threads a system steps on: ``$SERVO_LINE_THREADS`` if it is a whole number > 0, else 1.
+
+    Parameters
+    ----------
+    sections : int
+        The system's MOC sections in all (for the choice; today only the variable decides).
+    """
+    given = os.environ.get(THREADS_VARIABLE, "").strip()
+    return int(given) if given.isdigit() and int(given) > 0 else 1
 
 
 def compiled_plan(stages, final_reads, instances) -> Plan | None:
@@ -120,6 +144,10 @@ class Plan:
         self.final_reads = flat(list(final[2]), 2)
         self.kernels = flat(kernels, 3)
         self.values = np.zeros(max(1, len(self.reads)))
+        self.codes = np.zeros(len(self.kernels), dtype=np.intc)
+        """After a parallel step (``threads > 1``), each instance's kernel code."""
+        self.threads = 1
+        """The threads the instances step on (:func:`threads_for`); results are the same on any."""
 
 
 @cython.cfunc
@@ -154,7 +182,8 @@ def run_block(plan: Plan, rows: np.ndarray, t0: float, h: float, first: int, las
     -------
     point, instance, code, filled : int
         Where it stopped: the point and the instance whose kernel returned ``code`` (``code`` 0:
-        the block is done, ``point`` the next one), and the rows filled.
+        the block is done, ``point`` the next one), and the rows filled. On several threads
+        every instance has stepped, and ``code`` -1 says to look at ``plan.codes``.
     """
     return _run(plan, rows, t0, h, first, last, n_steps, every, resume)
 
@@ -172,6 +201,8 @@ def _run(plan: Plan, rows: cython.double[:, ::1], t0: cython.double, h: cython.d
     final_reads: cython.Py_ssize_t[:, ::1] = plan.final_reads
     kernels: cython.Py_ssize_t[:, ::1] = plan.kernels
     values: cython.double[::1] = plan.values
+    codes: cython.int[::1] = plan.codes
+    threads: cython.int = plan.threads
     filled: cython.Py_ssize_t = 0
     point: cython.Py_ssize_t = last + 1
     stopped: cython.Py_ssize_t = 0
@@ -192,6 +223,15 @@ def _run(plan: Plan, rows: cython.double[:, ::1], t0: cython.double, h: cython.d
                 if n == n_steps:
                     point = n + 1
                     break
+            if threads > 1 and start == 0:  # Jacobi: every instance from the values set, in any order
+                for i in prange(kernels.shape[0], num_threads=threads, schedule="static"):
+                    codes[i] = _step(kernels[i, 0], kernels[i, 2], t, h)
+                for i in range(kernels.shape[0]):
+                    if codes[i] != 0:
+                        point, code = n, -1
+                if code != 0:
+                    break
+                continue
             for i in range(start, kernels.shape[0]):
                 code = _step(kernels[i, 0], kernels[i, 2], t, h)
                 if code != 0:
@@ -256,3 +296,50 @@ def _step(function: cython.Py_ssize_t, model: cython.Py_ssize_t, t: cython.doubl
 @cython.exceptval(check=False)
 def _refresh(function: cython.Py_ssize_t, model: cython.Py_ssize_t) -> cython.void:
     cython.cast(RefreshFunction, cython.cast(cython.p_void, function))(cython.cast(cython.p_void, model))
+
+
+def kernel_loop(kernel, inputs: dict[str, float], outputs: list[str], n: int, h: float) -> float:
+    """Step one model's kernel ``n`` times from C, as a host would (its inputs written, the step,
+    its outputs read, each step), and return the wall time [s]; for the benchmark's reference of a
+    host's cost (compiled only).
+
+    Parameters
+    ----------
+    kernel : tuple
+        :meth:`models.interface.Model.kernel` of the model.
+    inputs : dict of str to float
+        Model attribute -> the value written before each step.
+    outputs : list of str
+        Model attributes read after each step.
+    n : int
+        Steps.
+    h : float
+        [s] the step.
+    """
+    import time
+
+    step, refresh, model, variables = kernel
+    written = np.array([variables[a] for a in inputs], dtype=np.intp)
+    values = np.array(list(inputs.values()), dtype=float)
+    read = np.array([variables[a] for a in outputs], dtype=np.intp)
+    started = time.perf_counter()
+    _kernel_loop(step, refresh, model, written, values, read, n, h)
+    return time.perf_counter() - started
+
+
+@cython.cfunc
+def _kernel_loop(step: cython.Py_ssize_t, refresh: cython.Py_ssize_t, model: cython.Py_ssize_t,
+                 written: cython.Py_ssize_t[::1], values: cython.double[::1], read: cython.Py_ssize_t[::1],
+                 n: cython.Py_ssize_t, h: cython.double) -> cython.double:
+    total: cython.double = 0.0
+    k: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    with cython.nogil:
+        for k in range(n):
+            for j in range(written.shape[0]):
+                _double(written[j])[0] = values[j]
+            _step(step, model, k * h, h)
+            _refresh(refresh, model)
+            for j in range(read.shape[0]):
+                total += _double(read[j])[0]
+    return total
