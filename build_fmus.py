@@ -86,7 +86,7 @@ the FMU, so that Python's import uses it there and no host compiles the package 
 
 def source_files() -> list[Path]:
     """The files the FMUs are built from, in a fixed order."""
-    files = sorted((ROOT / "models").rglob("*.py")) + sorted((ROOT / "fmus").rglob("*.py"))
+    files = [p for pattern in ("models/**/*.py", "models/*.pxd", "fmus/**/*.py") for p in sorted(ROOT.glob(pattern))]
     return files + [NATIVE_SOURCE, Path(__file__).resolve()]
 
 
@@ -331,6 +331,7 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
 
     from fmus import SLAVES
     from fmus._documentation import index_html
+    from models._compiled import compile_package
 
     dest = Path(dest)
     with _locked(dest), _stage(dest) as stage:
@@ -348,6 +349,8 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
         config = python_config() if binary is not None else ""
         package = package_name(sources)
         packed = [stage / "models", stage / "fmus"] + ([stage_package(stage, package)] if binary is not None else [])
+        if binary is not None:  # the package's models compiled under its name (models/_compiled.py)
+            compile_package(str(packed[-1] / "models"), f"{package}.models", say)
         built = []
         for name, module in SLAVES.items():
             documentation = stage / "documentation" / name

@@ -15,13 +15,12 @@ from setuptools.command.build_ext import build_ext
 
 HERE = Path(__file__).resolve().parent
 COMPILED = runpy.run_path(str(HERE / "models" / "_compiled.py"))
-LOOP = ("stepping",)
+LOOP = ("stepping", "fmi_stepping")
 """The master's compiled loop (orchestrator/core/stepping.py), beside the models."""
 OPENMP = ["-fopenmp"]
 """The loop steps a large system's instances on several threads (OpenMP); a compiler without it
 builds the loop without, serial."""
-DIRECTIVES = {"language_level": 3, "boundscheck": False, "wraparound": False, "cdivision": True, "cpow": True,
-              "initializedcheck": False}
+DIRECTIVES = COMPILED["DIRECTIVES"]
 
 
 def extensions():

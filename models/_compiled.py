@@ -31,6 +31,9 @@ MODULES = ("interface", "numerics", "waves", "oil", "cavitation", "cylinder_fric
 """The modules compiled, in the order they are compiled (``setup.py`` reads this tuple)."""
 MANIFEST = "_compiled.json"
 """The file beside this one that lists the compiled modules' source hashes."""
+DIRECTIVES = {"language_level": 3, "boundscheck": False, "wraparound": False, "cdivision": True, "cpow": True,
+              "initializedcheck": False}
+"""Cython's directives for the compiled modules (setup.py and the FMUs' build use these)."""
 PURE_ENVIRONMENT = "SERVO_LINE_PURE"
 """Set to ``1``: every module runs on the pure path."""
 
@@ -45,11 +48,7 @@ def source_hash(path: str) -> str:
 
 
 def _compiled_file(name: str) -> str | None:
-    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
-        path = os.path.join(_here, name + suffix)
-        if os.path.isfile(path):
-            return path
-    return None
+    return _compiled_file_in(_here, name)
 
 
 def use_current(package: str) -> None:
@@ -97,6 +96,61 @@ def use_current(package: str) -> None:
 def status() -> dict[str, str]:
     """How each module of :data:`MODULES` runs: ``compiled`` or ``pure (why)``."""
     return dict(_status)
+
+
+
+def compile_package(folder: str, package: str, say=print) -> bool:
+    """Compile the modules of :data:`MODULES` of a copy of this package under another name.
+
+    For the FMUs (``build_fmus.py``): ``folder`` is the copy, imported as ``package`` (its imports
+    of ``models`` renamed already); the augmenting ``.pxd`` files are written beside it with their
+    ``cimport``\\ s renamed the same way, the modules compiled in place (by Cython, then the C
+    compiler, without debugging information), the manifest written and the C files removed.
+
+    Returns
+    -------
+    bool
+        Whether they were compiled; ``False`` (said) where Cython or a compiler is missing, and
+        the copy runs on the pure path.
+    """
+    import re
+    import subprocess
+    import tempfile
+
+    for name in sorted(os.listdir(_here)):
+        if name.endswith(".pxd"):
+            with open(os.path.join(_here, name)) as f:
+                text = re.sub(r"^(from\s+)models\.", rf"\1{package}.", f.read(), flags=re.M)
+            with open(os.path.join(folder, name), "w") as f:
+                f.write(text)
+    root = os.path.dirname(os.path.dirname(folder)) if package.count(".") else os.path.dirname(folder)
+    paths = [os.path.join(*package.split("."), f"{name}.py") for name in MODULES]
+    script = ("import sys\nfrom setuptools import Extension, setup\nfrom Cython.Build import cythonize\n"
+              f"directives = {DIRECTIVES!r}\n"
+              f"modules = [Extension(p[:-3].replace('/', '.'), [p], extra_compile_args=['-g0'], "
+              f"extra_link_args=['-s']) for p in {paths!r}]\n"
+              "setup(ext_modules=cythonize(modules, compiler_directives=directives, quiet=True), "
+              "script_args=['build_ext', '--inplace', '-j', '2', '-t', sys.argv[1]])\n")
+    with tempfile.TemporaryDirectory(prefix="servo-line-compile-") as temporary:
+        done = subprocess.run([sys.executable, "-c", script, temporary], cwd=root, capture_output=True, text=True)
+    for name in MODULES:
+        c_file = os.path.join(folder, f"{name}.c")
+        if os.path.exists(c_file):
+            os.remove(c_file)
+    if done.returncode != 0 or not all(_compiled_file_in(folder, name) for name in MODULES):
+        say(f"the FMUs' models could not be compiled; they run on the pure path (slower): "
+            f"{(done.stderr or done.stdout).strip().splitlines()[-1:] or ['no output']}")
+        return False
+    with open(os.path.join(folder, MANIFEST), "w") as f:
+        json.dump({name: source_hash(os.path.join(folder, f"{name}.py")) for name in MODULES}, f, indent=1)
+    return True
+
+
+def _compiled_file_in(folder: str, name: str) -> str | None:
+    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+        if os.path.isfile(os.path.join(folder, name + suffix)):
+            return os.path.join(folder, name + suffix)
+    return None
 
 
 if __package__:  # imported as part of the package (setup.py reads this file on its own)
