@@ -282,9 +282,39 @@ class ComponentSlave(Fmi2Slave):
         self._warned = 0
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        return self._reported(self._model.step, current_time, step_size)
+
+    def _after_kernel_step(self, code: int, current_time: float, step_size: float) -> bool:
+        """:meth:`do_step` after the project's binary stepped the model's kernel (:meth:`_kernel_table`)
+        and it returned ``code``: what the kernel left to Python, reported as ``do_step`` would."""
+        model = self._model
+        return self._reported(lambda t, h: model._after_kernel(code, t, h), current_time, step_size)
+
+    def _kernel_table(self):
+        """The model's compiled step for the project's binary, once initialisation has ended.
+
+        Returns
+        -------
+        tuple or None
+            ``(step, refresh, model, size, table)``: the addresses of the kernel's C functions
+            (:meth:`models.interface.Model.kernel`), the model (which the binary holds while it
+            uses the addresses), and ``table`` = ``[vr, address, ...]`` of every input and output,
+            ``size`` one more than the largest value reference; ``None`` where there is no kernel
+            (the pure path) or initialisation has not ended. After ``fmi2SetFMUstate`` the model
+            is another: the binary asks again.
+        """
+        kernel = self._model.kernel() if self._started else None
+        if kernel is None:
+            return None
+        step, refresh, _, variables = kernel
+        table = [item for vr, attr in sorted(self._attrs.items()) if attr in variables for item in (vr, variables[attr])]
+        return step, refresh, self._model, max(self._attrs) + 1, table
+
+    def _reported(self, step, current_time: float, step_size: float) -> bool:
+        """``step(t, h)`` of the model, with what it says logged (a refused step: False)."""
         model = self._model
         try:
-            model.step(current_time, step_size)
+            step(current_time, step_size)
             if len(model.warnings) > self._warned:  # once each, at warning level
                 for warning in model.warnings[self._warned:]:
                     self.log(f"{self.instance_name}: {warning}".replace("%", "%%"), Fmi2Status.warning)

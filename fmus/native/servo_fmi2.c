@@ -377,6 +377,20 @@ static int ensure_python(const char *resources, char *why, size_t n) {
 
 #define CACHE 16
 
+/* The model's compiled step (the slave's _kernel_table(), models/interface.py Model.kernel), once
+ * initialisation has ended: fmi2DoStep calls it, and fmi2SetReal/fmi2GetReal of the model's inputs
+ * and outputs read and write its variables, without Python and without the GIL. A code other than 0
+ * from the step hands it to the slave's _after_kernel_step (with the GIL), which reports it as
+ * do_step does. owner holds the model while the addresses are in use (NULL: Python answers all). */
+typedef struct {
+    PyObject *owner;
+    int (*step)(void *model, double t, double h);
+    void (*refresh)(void *model);
+    void *model;
+    double **address; /* by value reference; NULL where Python answers */
+    size_t size;
+} Kernel;
+
 typedef struct {
     fmi2ValueReference *vr;
     size_t n;
@@ -399,6 +413,7 @@ typedef struct {
     int next;
     char **strings;
     size_t nstrings;
+    Kernel kernel;
 } Component;
 
 static void say(const fmi2CallbackFunctions *cb, const char *name, fmi2Status status, const char *category,
@@ -499,8 +514,72 @@ static PyObject *method(Component *c, const char *name) {
     return m;
 }
 
+static void release_kernel(Component *c) {
+    if (c->kernel.owner != NULL) py.Py_DecRef(c->kernel.owner);
+    free(c->kernel.address);
+    memset(&c->kernel, 0, sizeof c->kernel);
+}
+
+/* Take the slave's kernel (with the GIL held), after initialisation ends or a state is set;
+ * without one (the pure path, or a slave of pythonfmu's layout) Python answers every call. */
+static void bind_kernel(Component *c) {
+    PyObject *fn, *table, *item, *list;
+    Py_ssize_t k, n;
+    release_kernel(c);
+    fn = method(c, "_kernel_table");
+    table = fn ? py.PyObject_CallObject(fn, NULL) : NULL;
+    if (fn) py.Py_DecRef(fn);
+    if (table == NULL || table == py.None || py.PySequence_Size(table) != 5) {
+        py.PyErr_Clear();
+        if (table) py.Py_DecRef(table);
+        return;
+    }
+    item = py.PySequence_GetItem(table, 3);
+    c->kernel.size = item ? (size_t)py.PyLong_AsLong(item) : 0;
+    if (item) py.Py_DecRef(item);
+    list = py.PySequence_GetItem(table, 4);
+    n = list ? py.PySequence_Size(list) : -1;
+    c->kernel.address = n >= 0 && c->kernel.size > 0 ? calloc(c->kernel.size, sizeof(double *)) : NULL;
+    for (k = 0; c->kernel.address != NULL && k + 1 < n; k += 2) {
+        PyObject *vr = py.PySequence_GetItem(list, k), *at = py.PySequence_GetItem(list, k + 1);
+        long index = vr ? py.PyLong_AsLong(vr) : -1;
+        if (index >= 0 && (size_t)index < c->kernel.size && at) c->kernel.address[index] = (double *)py.PyLong_AsLong(at);
+        if (vr) py.Py_DecRef(vr);
+        if (at) py.Py_DecRef(at);
+    }
+    if (list) py.Py_DecRef(list);
+    item = py.PySequence_GetItem(table, 0);
+    c->kernel.step = item ? (int (*)(void *, double, double))py.PyLong_AsLong(item) : NULL;
+    if (item) py.Py_DecRef(item);
+    item = py.PySequence_GetItem(table, 1);
+    c->kernel.refresh = item ? (void (*)(void *))py.PyLong_AsLong(item) : NULL;
+    if (item) py.Py_DecRef(item);
+    item = py.PySequence_GetItem(table, 2);
+    c->kernel.model = item;
+    if (item) py.Py_DecRef(item); /* the table holds it */
+    if (py.PyErr_Occurred() || c->kernel.address == NULL || !c->kernel.step || !c->kernel.refresh || !item) {
+        py.PyErr_Clear();
+        py.Py_DecRef(table);
+        free(c->kernel.address);
+        memset(&c->kernel, 0, sizeof c->kernel);
+        return;
+    }
+    c->kernel.owner = table;
+}
+
+/* The variables of vr[] in the kernel, or NULL if Python must answer (one of them is not). */
+static int kernel_has(const Component *c, const fmi2ValueReference vr[], size_t n) {
+    size_t k;
+    if (c == NULL || c->kernel.owner == NULL) return 0;
+    for (k = 0; k < n; k++) {
+        if (vr[k] >= c->kernel.size || c->kernel.address[vr[k]] == NULL) return 0;
+    }
+    return 1;
+}
+
 static void release_slave(Component *c) {
     int i;
+    release_kernel(c);
     PyObject **held[] = {&c->slave, &c->queue, &c->get_real, &c->set_real, &c->get_integer, &c->set_integer,
                          &c->get_boolean, &c->set_boolean, &c->get_string, &c->set_string, &c->do_step};
     for (i = 0; i < (int)(sizeof held / sizeof held[0]); i++) {
@@ -784,8 +863,17 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     return call_method((Component *)c, "enter_initialization_mode", NULL);
 }
 
+static fmi2Status with_kernel(Component *c, fmi2Status status) {
+    PyGILState_STATE gil;
+    if (status != fmi2OK || c == NULL || c->slave == NULL) return status;
+    gil = py.PyGILState_Ensure();
+    bind_kernel(c);
+    py.PyGILState_Release(gil);
+    return status;
+}
+
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    return call_method((Component *)c, "exit_initialization_mode", NULL);
+    return with_kernel((Component *)c, call_method((Component *)c, "exit_initialization_mode", NULL));
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) { return call_method((Component *)c, "terminate", NULL); }
@@ -911,6 +999,12 @@ static fmi2Status set_values(Component *c, PyObject *fn, const char *what, const
 
 fmi2Status fmi2GetReal(fmi2Component component, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
     Component *c = (Component *)component;
+    if (kernel_has(c, vr, n)) {
+        size_t k;
+        c->kernel.refresh(c->kernel.model);
+        for (k = 0; k < n; k++) value[k] = *c->kernel.address[vr[k]];
+        return fmi2OK;
+    }
     return get_values(c, c ? c->get_real : NULL, "fmi2GetReal", vr, n, value, REAL);
 }
 
@@ -926,6 +1020,11 @@ fmi2Status fmi2GetBoolean(fmi2Component component, const fmi2ValueReference vr[]
 
 fmi2Status fmi2SetReal(fmi2Component component, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
     Component *c = (Component *)component;
+    if (kernel_has(c, vr, n)) {
+        size_t k;
+        for (k = 0; k < n; k++) *c->kernel.address[vr[k]] = value[k];
+        return fmi2OK;
+    }
     return set_values(c, c ? c->set_real : NULL, "fmi2SetReal", vr, n, value, REAL);
 }
 
@@ -1003,13 +1102,25 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
     PyGILState_STATE gil;
     PyObject *args, *result;
     int accepted;
+    int code = 0;
     (void)noSetFMUStatePriorToCurrentPoint;
     if (c == NULL || c->slave == NULL) return fmi2Error;
+    if (c->kernel.owner != NULL) {
+        code = c->kernel.step(c->kernel.model, currentCommunicationPoint, communicationStepSize);
+        if (code == 0) return fmi2OK;
+    }
     gil = py.PyGILState_Ensure();
-    args = py.PyTuple_New(2);
-    py.PyTuple_SetItem(args, 0, py.PyFloat_FromDouble(currentCommunicationPoint));
-    py.PyTuple_SetItem(args, 1, py.PyFloat_FromDouble(communicationStepSize));
-    result = call(c, "fmi2DoStep", c->do_step, args);
+    args = py.PyTuple_New(code ? 3 : 2);
+    if (code) py.PyTuple_SetItem(args, 0, py.PyLong_FromLong(code));
+    py.PyTuple_SetItem(args, code ? 1 : 0, py.PyFloat_FromDouble(currentCommunicationPoint));
+    py.PyTuple_SetItem(args, code ? 2 : 1, py.PyFloat_FromDouble(communicationStepSize));
+    if (code) {
+        PyObject *after = method(c, "_after_kernel_step");
+        result = call(c, "fmi2DoStep", after, args);
+        if (after) py.Py_DecRef(after);
+    } else {
+        result = call(c, "fmi2DoStep", c->do_step, args);
+    }
     if (result == NULL) {
         py.PyGILState_Release(gil);
         return fmi2Error;
@@ -1105,7 +1216,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component component, fmi2FMUstate state) {
     py.Py_IncRef((PyObject *)state);
     py.PyTuple_SetItem(args, 0, (PyObject *)state);
     py.PyGILState_Release(gil);
-    return call_method(c, "_set_fmu_state", args);
+    return with_kernel(c, call_method(c, "_set_fmu_state", args));
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component component, fmi2FMUstate *state) {

@@ -25,6 +25,7 @@ from typing import Any
 
 from .catalog import model_description
 from .errors import InitializationFailed, SimulationError
+from .fmu_state import FmuStateCalls
 from .output import temporary_folder
 from .system import Instance
 
@@ -172,7 +173,7 @@ class FmuBackend:
         """Nothing to do: the unzipped FMUs stay for the next run of this process."""
 
 
-class FmuInstance:
+class FmuInstance(FmuStateCalls):
     """One FMU instance (FMI 2.0 co-simulation) driven through FMPy.
 
     Parameters
@@ -340,6 +341,24 @@ class FmuInstance:
         """
         status = self._do_step(self._component, ctypes.c_double(t), ctypes.c_double(h), _TRUE)
         if status > 1:
+            self.step_failed(status, t)
+
+    def fmi_calls(self) -> tuple[int, int, int, int]:
+        """The addresses of this FMU's ``fmi2GetReal``, ``fmi2SetReal``, ``fmi2DoStep`` and of the
+        instance, for the master's compiled loop (:mod:`orchestrator.core.fmi_stepping`)."""
+        functions = (self._get_real, self._set_real, self._do_step)
+        return (*(ctypes.cast(f, ctypes.c_void_p).value for f in functions), self._component.value)
+
+    def call_failed(self, call: str, status: int) -> None:
+        """Raise the error of a ``call`` (``fmi2GetReal``, ``fmi2SetReal``) that returned ``status``
+        (worse than fmi2Warning), as :meth:`get` and :meth:`set` do."""
+        self._failed(status)
+        raise SimulationError(self.name, None, f"{call} failed", self.log)
+
+    def step_failed(self, status: int, t: float) -> None:
+        """Raise the error of an ``fmi2DoStep`` at ``t`` that returned ``status`` (worse than
+        fmi2Warning): the last error the FMU logged (or the status) and the last ten lines of its log."""
+        if status > 1:
             self._failed(status)
             errors = [line.split("] ", 1)[-1] for line in self.log if line.startswith(("[ERROR]", "[FATAL]"))]
             message = errors[-1] if errors else f"fmi2DoStep returned {STATUS[status]}"
@@ -347,37 +366,6 @@ class FmuInstance:
             if message.startswith(prefix):
                 message = message.split(": ", 1)[-1]
             raise SimulationError(self.name, t, message, self.log[-10:])
-
-    # --- FMU state (for rollback: the FMUs declare canGetAndSetFMUstate, canSerializeFMUstate) --
-    # Each raises SimulationError, with the end of the FMU's log, if the FMU refuses the call.
-    def get_state(self):
-        """The instance's state now, an opaque FMI handle; release it with :meth:`free_state`."""
-        return self._state_call("fmi2GetFMUstate", self._fmu.getFMUstate)
-
-    def set_state(self, state) -> None:
-        """Restore a state of :meth:`get_state` or :meth:`deserialize_state` (it stays valid)."""
-        self._state_call("fmi2SetFMUstate", self._fmu.setFMUstate, state)
-
-    def free_state(self, state) -> None:
-        """Release a state; its handle must not be used again (pythonfmu leaves it set)."""
-        self._state_call("fmi2FreeFMUstate", self._fmu.freeFMUstate, state)
-
-    def serialize_state(self, state) -> bytes:
-        """The state as bytes, to keep beyond the instance (a file, another process)."""
-        return self._state_call("fmi2SerializeFMUstate", self._fmu.serializeFMUstate, state)
-
-    def deserialize_state(self, data: bytes):
-        """A new state handle from :meth:`serialize_state`'s bytes (of an instance of the same FMU)."""
-        return self._state_call("fmi2DeSerializeFMUstate", self._fmu.deSerializeFMUstate, data)
-
-    def _state_call(self, what: str, function, *args):
-        from fmpy.fmi1 import FMICallException
-
-        try:
-            return function(*args)
-        except FMICallException as e:
-            self._failed(e.status)
-            raise SimulationError(self.name, None, f"{what} failed", self.log[-10:]) from None
 
     @property
     def warnings(self) -> list[str]:

@@ -23,7 +23,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import interrupt, stepping
+from . import fmi_stepping, interrupt, stepping
 from .backend import Backend, ComponentInstance
 from .courant import WAVE_SPEED_WARNING, LineSetup, check_work, choose_step
 from .errors import InitializationFailed, Problem, ScenarioError
@@ -272,6 +272,10 @@ def _steps(prepared: Prepared, plan, final_reads, width: int, recorder, progress
         compiled.threads = stepping.threads_for(sum(s.sections for s in prepared.lines.values()))
         _compiled_steps(prepared, compiled, width, recorder, progress)
         return
+    if fmi_stepping.COMPILED and all(hasattr(i, "fmi_calls") for i in prepared.instances.values()):
+        _fmi_steps(prepared, fmi_stepping.FmiPlan(plan, final_reads, list(prepared.instances.values())), width,
+                   recorder, progress)
+        return
     system = prepared.system
     h, n_steps, t0 = prepared.step, prepared.n_steps, system.start_time
     every = prepared.output_every
@@ -330,6 +334,32 @@ def _compiled_steps(prepared: Prepared, plan: stepping.Plan, width: int, recorde
             first, resume = point, stopped + 1
             continue
         first, resume = point, 0
+        if point > n_steps:
+            break
+        if pending.pending is not None:
+            interrupt.check(t0 + point * h, system.stop_time)
+        if progress is not None and last % REPORT_EVERY == 0:
+            progress(last * h, total)
+
+
+def _fmi_steps(prepared: Prepared, plan, width: int, recorder, progress) -> None:
+    """:func:`_steps` by the FMI loop compiled (:mod:`orchestrator.core.fmi_stepping`), in the
+    blocks of :func:`_compiled_steps`; a call that fails raises its instance's error."""
+    system = prepared.system
+    h, n_steps, t0, every = prepared.step, prepared.n_steps, system.start_time, prepared.output_every
+    instances, total, pending = list(prepared.instances.values()), n_steps * h, interrupt.state
+    rows = np.empty((REPORT_EVERY + 1, width))
+    first = 0
+    while first <= n_steps:
+        last = first if first % REPORT_EVERY == 0 else min(n_steps, (first // REPORT_EVERY + 1) * REPORT_EVERY)
+        point, failed, what, status, filled = fmi_stepping.run_block(plan, rows, t0, h, first, last, n_steps, every)
+        if filled:
+            recorder.add_rows(rows[:filled])
+        if what == fmi_stepping.STEP:
+            instances[failed].step_failed(status, t0 + point * h)
+        elif what:
+            instances[failed].call_failed("fmi2GetReal" if what == fmi_stepping.GET else "fmi2SetReal", status)
+        first = point
         if point > n_steps:
             break
         if pending.pending is not None:

@@ -35,24 +35,25 @@ MANIFEST = os.path.join(os.path.dirname(os.path.abspath(__file__)), "_compiled.j
 """``setup.py`` lists this module's source hash here when it compiles it."""
 
 
-def _current() -> bool:
-    """Whether this module runs compiled from its source as it is now (a changed source: the
-    master keeps its Python loop until the next install, and says so)."""
-    if not cython.compiled:
+def compiled_from_source(name: str) -> bool:
+    """Whether the module ``name`` of this package runs compiled from its source as it is now (a
+    changed source: the master keeps its Python loop until the next install, and says so)."""
+    module = __import__(f"{__package__}.{name}", fromlist=["x"]) if name != "stepping" else None
+    if not (cython.compiled if module is None else getattr(module, "__file__", "").endswith(".so")):
         return False
     try:
         with open(MANIFEST) as f:
-            compiled_from = json.load(f).get("stepping")
+            compiled_from = json.load(f).get(name)
     except (OSError, ValueError):
         compiled_from = None
-    if compiled_from == source_hash(os.path.join(os.path.dirname(MANIFEST), "stepping.py")):
+    if compiled_from == source_hash(os.path.join(os.path.dirname(MANIFEST), f"{name}.py")):
         return True
-    warnings.warn("orchestrator.core.stepping changed since compiled: the master's Python loop runs (slower); "
+    warnings.warn(f"orchestrator.core.{name} changed since compiled: the master's Python loop runs (slower); "
                   "`pip install -e .` compiles it again", stacklevel=2)
     return False
 
 
-COMPILED = _current()
+COMPILED = compiled_from_source("stepping")
 """Whether the compiled loop runs (only then can :func:`run_block` follow addresses)."""
 
 
