@@ -167,9 +167,10 @@ class Model:
             model's address (valid while this object lives) and ``{attribute: address of its
             double}`` for every input and output. The codes are :data:`KERNEL_DONE`,
             :data:`KERNEL_PYTHON` and :data:`KERNEL_CHECK`; for the last two the caller calls
-            ``_after_kernel(code, t, h)`` (with the GIL).
+            ``_after_kernel(code, t, h)`` (with the GIL). ``None`` too for a class whose
+            ``step`` is its own, not the kernel's (a subclass or a test that replaces it).
         """
-        if not cython.compiled:
+        if not cython.compiled or type(self).step is not Model.step:  # a step of its own (a subclass's): Python
             return None
         variables = self._kernel_variables()
         if any(v.attr not in variables for v in self.INPUTS + self.OUTPUTS):

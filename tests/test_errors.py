@@ -10,7 +10,7 @@ import models
 from conftest import seed_system
 from orchestrator import cli
 from orchestrator.core import runner
-from orchestrator.core.errors import ScenarioError
+from orchestrator.core.errors import ScenarioError, SimulationError
 
 
 def problems_of(path, overrides=()):
@@ -181,14 +181,19 @@ def test_a_failed_run_leaves_no_result_and_keeps_an_earlier_one(write_scenario, 
     assert cli.main(["run", str(path), "--out", str(out), "--backend", "in-process"]) == 0
     before = (out / "results.csv").read_bytes()
 
-    original = models.Cylinder.step
+    # The models' classes are compiled (immutable types): the failure is injected into the cylinder's
+    # instance, stepped by the Python loop (no kernel), as a StepError of its step would surface.
+    from orchestrator.core.inprocess import InProcessInstance
+
+    original = InProcessInstance.do_step
 
     def failing(self, t, h):
-        if t > 0.02:
-            raise models.StepError("chamber A pressure exploded (test)")
+        if self.name == "cylinder" and t > 0.02:
+            raise SimulationError(self.name, t, str(models.StepError("chamber A pressure exploded (test)")))
         original(self, t, h)
 
-    monkeypatch.setattr(models.Cylinder, "step", failing)
+    monkeypatch.setattr(InProcessInstance, "kernel", lambda self: None)
+    monkeypatch.setattr(InProcessInstance, "do_step", failing)
     assert cli.main(["run", str(path), "--out", str(out), "--backend", "in-process", "--set",
                      "cylinder.mass=50 kg"]) == 1
     err = capsys.readouterr().err
