@@ -167,7 +167,7 @@ def stage_package(stage: Path, package: str) -> Path:
                if "__pycache__" not in p.parts}
     sources |= {Path("fmus") / name for name in SLAVE_BASE} | {Path("fmus") / f"{m}.py" for m in SLAVES.values()}
     files = {root / s: ROOT / s for s in sources}
-    files |= {root / "pythonfmu" / p.name: p for p in pythonfmu_folder().glob("*.py")}  # as pythonfmu's builder packs it
+    files |= {root / "pythonfmu" / p.name: p for p in pythonfmu_folder().glob("*.py")}  # as pythonfmu's builder does
     files[root / "__init__.py"] = None
     for target, source in sorted(files.items()):
         target.parent.mkdir(parents=True, exist_ok=True)

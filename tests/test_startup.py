@@ -100,7 +100,8 @@ def test_renamed_imports_keep_the_lines_and_refuse_what_they_cannot_rename():
     assert renamed.splitlines()[:3] == ["import servo_line_0123456789ab.models as models",
                                         "import numpy as np, servo_line_0123456789ab.models.line as line",
                                         "from servo_line_0123456789ab.models.interface import (Model,"]
-    assert "from .x import y" in renamed and "from servo_line_0123456789ab.pythonfmu import Fmi2Slave  # the base" in renamed
+    assert "from .x import y" in renamed
+    assert "from servo_line_0123456789ab.pythonfmu import Fmi2Slave  # the base" in renamed
     assert "    from servo_line_0123456789ab.fmus import SLAVES" in renamed
     with pytest.raises(ValueError, match=r"<source>:2: write 'import a.b as b'"):
         build_fmus.renamed_imports("\nimport models.line\n", "servo_line_0123456789ab")
@@ -150,8 +151,9 @@ def test_fmus_of_a_build_share_its_package_and_another_build_keeps_its_own(fmu_d
     from its bytecode (nothing compiled, no syntax tree rewritten); a Cylinder of another build
     (its sources' hash another) imports its own and refuses the first Cylinder's state as
     another build's (its pickle names the first build's classes)."""
-    other = tmp_path / "other"
-    build = (f"import build_fmus; build_fmus.sources_hash = lambda: 'f' * 64; "
+    other = tmp_path / "other"  # another build's FMUs, their models not compiled (quicker, and beside the point)
+    build = (f"import build_fmus, models._compiled as c; build_fmus.sources_hash = lambda: 'f' * 64; "
+             f"c.compile_package = lambda *a, **k: False; "
              f"build_fmus.build_all(build_fmus.Path({str(other)!r}), say=lambda m: None)")
     done = subprocess.run([sys.executable, "-c", build], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]
@@ -238,3 +240,42 @@ def test_unit_templates_are_worked_out_as_pint_does(template):
     odd = Unit("mm", (("m", 1),), 1e-3)
     assert units._base_template(template, odd) is None  # another factor: pint's
     assert units.templated("A/M", odd) == Unit("A/mm", (("m", -1), ("A", 1)), 1e3)
+
+
+def _run(tmp_path, name: str) -> Path:
+    from orchestrator import cli
+
+    out = tmp_path / name
+    assert cli.main(["run", str(SCENARIOS / "step_response.yaml"), "--set", "stop_time=20 ms", "--out", str(out)]) == 0
+    return out
+
+
+def test_the_plot_worker_draws_what_the_command_draws_itself(fmu_dir, tmp_path, monkeypatch):
+    """With a free core a second Python draws plot.png, the same picture, pixel for pixel, as the
+    command draws itself when no core is free."""
+    from PIL import Image, ImageChops
+
+    from orchestrator.core import figures
+
+    started = []
+    original = figures.PlotWorker.__init__
+
+    def counted(self):
+        original(self)
+        started.append(self._process is not None)
+    monkeypatch.setattr(figures.PlotWorker, "__init__", counted)
+    monkeypatch.setattr(figures.os, "getloadavg", lambda: (0.0, 0.0, 0.0))
+    drawn = Image.open(_run(tmp_path, "worker") / "plot.png").convert("RGB")
+    monkeypatch.setattr(figures.os, "getloadavg", lambda: (99.0, 0.0, 0.0))
+    here = Image.open(_run(tmp_path, "here") / "plot.png").convert("RGB")
+    assert started == [True, False]
+    assert drawn.size == here.size and ImageChops.difference(drawn, here).getbbox() is None
+
+
+def test_a_failing_plot_worker_leaves_the_plot_to_the_command(fmu_dir, tmp_path, monkeypatch):
+    from orchestrator.core import figures
+
+    monkeypatch.setattr(figures.os, "getloadavg", lambda: (0.0, 0.0, 0.0))
+    monkeypatch.setattr(figures, "_WORKER", "import sys; sys.stdin.read(); sys.exit(3)")
+    out = _run(tmp_path, "failed")
+    assert (out / "plot.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and (out / "results.csv").exists()
