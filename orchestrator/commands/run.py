@@ -20,19 +20,24 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from ..core import runner
+    from ..core.figures import PlotWorker
     from ..core.recording import CsvRecorder
     from ..core.results import write_run
 
     out = out_folder(args)
     folder = claim(out, "run")
-    system = load_system(args)
-    prepared, result = runner.simulate(system, args.backend, progress(), CsvRecorder(folder.path / "results.csv"))
+    plotter = PlotWorker()  # matplotlib imported beside the run, on a free core
     try:
-        write_run(folder.path, prepared, result, args.backend)
-        out = commit(folder, out)
-    except OSError as e:
-        say(f"error: cannot write the results to {out}: {e.strerror or e}")
-        return EXIT_SIMULATION
+        system = load_system(args)
+        prepared, result = runner.simulate(system, args.backend, progress(), CsvRecorder(folder.path / "results.csv"))
+        try:
+            write_run(folder.path, prepared, result, args.backend, plotter=plotter)
+            out = commit(folder, out)
+        except OSError as e:
+            say(f"error: cannot write the results to {out}: {e.strerror or e}")
+            return EXIT_SIMULATION
+    finally:
+        plotter.close()
     warn(result.warnings)
     lines = ", ".join(f"{n}: {s.sections} sections" + (f" (wave speed {100 * s.wave_speed_deviation:+.2f} %)"
                                                        if s.wave_speed_deviation else "")

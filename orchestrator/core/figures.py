@@ -10,11 +10,22 @@
 - :func:`line_style`: colour, dash, width and z-order of the ``k``-th trace of an axes; no two alike.
 - :func:`legend_above`: each legend inside its axes, across its top, the y limits raised so that
   no data lies under it.
+- :class:`PlotWorker`: a second Python that imports matplotlib (about a third of a second) while
+  ``orchestrate run`` sets up and steps, and then draws its ``plot.png``, when a core is free.
 
 Plain functions of arrays and matplotlib objects (matplotlib itself is imported by ``pyplot()``).
 """
 
 from __future__ import annotations
+
+import json
+import os
+import pickle
+import signal
+import subprocess
+import sys
+from collections import namedtuple
+from pathlib import Path
 
 import numpy as np
 
@@ -216,3 +227,79 @@ def legend_above(fig, axes, fontsize: float = 7.5) -> None:
         share = min(legend.get_window_extent(renderer).height / ax.get_window_extent(renderer).height + 0.03, 0.6)
         low, high = ax.get_ylim()
         ax.set_ylim(low, low + (high - low) / (1.0 - share))
+
+
+_WORKER = """
+import json, pickle, signal, sys
+for name in ("SIGINT", "SIGHUP", "SIGQUIT"):  # the terminal's signals are the parent's to handle
+    signal.signal(getattr(signal, name), signal.SIG_IGN)
+sys.path[:] = json.loads(sys.argv[1])
+from orchestrator.core import results
+results.agg_figure()  # matplotlib imported, while the parent runs
+request = sys.stdin.buffer.read()
+if request:
+    path, record, title = pickle.loads(request)
+    from orchestrator.core.figures import Record
+    results.plot(path, Record(*record), title)
+    sys.stdout.write("drawn")
+"""
+
+
+class Record(namedtuple("Record", "columns units data rows")):
+    """What ``plot.png`` is drawn from, of a :class:`~orchestrator.core.master.Result` (a worker's copy)."""
+
+    @property
+    def time(self) -> np.ndarray:
+        """The time column [s]."""
+        return self.data[:, 0]
+
+
+class PlotWorker:
+    """A second Python that draws ``plot.png`` (:func:`orchestrator.core.results.plot`): started
+    before the run, it imports matplotlib while the run sets up and steps, then draws the record
+    it is sent. Only when a core is free (the load average below the cores but one): else, and
+    whenever it fails, the caller draws the plot itself.
+    """
+
+    TIMEOUT = 300.0
+    """[s] The longest it may take to draw, before it is given up (and the plot drawn here)."""
+
+    def __init__(self):
+        self._process = None
+        cores = os.cpu_count() or 1
+        load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
+        if cores > 1 and load < cores - 1:
+            try:
+                self._process = subprocess.Popen([sys.executable, "-c", _WORKER, json.dumps(sys.path)],
+                                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                                 stderr=subprocess.DEVNULL)
+            except OSError:
+                self._process = None
+
+    def plot(self, path: Path, result, title: str) -> bool:
+        """Have ``plot.png`` drawn at ``path`` from ``result`` (a :class:`~orchestrator.core.master.Result`).
+
+        Returns
+        -------
+        bool
+            Whether it was drawn (False: no worker, or it failed; the caller draws it).
+        """
+        if self._process is None:
+            return False
+        record = (result.columns, result.units, result.data, result.rows)
+        try:
+            out, _ = self._process.communicate(pickle.dumps((str(path), record, title), pickle.HIGHEST_PROTOCOL),
+                                               timeout=self.TIMEOUT)
+            return self._process.returncode == 0 and out == b"drawn"
+        except (OSError, subprocess.TimeoutExpired):
+            return False
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """End the worker (if it runs still); the plot is then drawn, if at all, by the caller."""
+        if self._process is not None:
+            if self._process.poll() is None:
+                self._process.kill()
+            self._process.wait()
+            self._process = None

@@ -19,16 +19,17 @@ from __future__ import annotations
 
 import datetime
 import platform
-from importlib import metadata
 from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from .figures import DPI, active_window, chattering, legend_above, line_style, time_axis
-from .master import Prepared, Result
+from .figures import DPI, PlotWorker, active_window, chattering, legend_above, line_style, time_axis
 from .recording import write_csv as _write_csv
 from .strict_json import write_json
+
+if TYPE_CHECKING:
+    from .master import Prepared, Result
 
 DISPLAY_UNITS = {
     "A": ("mA", 1e3),
@@ -45,6 +46,11 @@ TITLE_CHARACTERS = 110
 """A title line is cut at this many characters (a description may be long)."""
 LEGEND_OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0, "fontsize": 8}
 """Where legends go: beside the panel, off the data."""
+EDGE_PAD, PANEL_PAD = 0.72, 1.08
+"""``plot.png``'s layout: its edge (0.1 in at the font's 10 pt) and between the panels, in font sizes
+(the figure is laid out tight once, then saved as it is)."""
+PNG_COMPRESSION = 1
+"""zlib's level for ``plot.png``: the fastest (the file about a tenth larger than at the default 6)."""
 
 
 def versions() -> dict[str, str]:
@@ -55,6 +61,8 @@ def versions() -> dict[str, str]:
     dict[str, str]
         ``python`` and each of :data:`PACKAGES` -> its version (``"not installed"`` if missing).
     """
+    from importlib import metadata
+
     found = {"python": platform.python_version()}
     for name in PACKAGES:
         try:
@@ -139,6 +147,17 @@ def pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def agg_figure(**options):
+    """A :class:`matplotlib.figure.Figure` (of ``options``: ``figsize`` [in]) at :data:`DPI` on the
+    file-only Agg canvas, without pyplot (closing it with ``pyplot().close`` is harmless, not needed)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(dpi=DPI, **options)
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def display(unit: str) -> tuple[str, float]:
@@ -256,10 +275,7 @@ def plot(path: Path, result: Result, title_text: str) -> None:
     title_text : str
         The figure's title (:func:`title`).
     """
-    plt = pyplot()
-    fig = figure(result, title_text)
-    fig.savefig(path, dpi=DPI, bbox_inches="tight")
-    plt.close(fig)
+    figure(result, title_text).savefig(path, dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESSION})
 
 
 def figure(result: Result, title_text: str):
@@ -282,16 +298,15 @@ def figure(result: Result, title_text: str):
     matplotlib.figure.Figure
         Open: the caller saves and closes it.
     """
-    plt = pyplot()
     groups: dict[str, list[int]] = {}
     for j, unit in enumerate(result.units[1:], start=1):
         groups.setdefault(unit, []).append(j)
     t = result.time
     window = active_window(t, result.data[:, 1:]) if len(t) else None
     spans = [(t[0], t[-1]) if len(t) else (0.0, 0.0)] + ([window] if window else [])
-    fig, axes = plt.subplots(len(groups), len(spans), sharex="col", squeeze=False, dpi=DPI,
-                             figsize=(13.0 if window else 10.0, 2.4 * len(groups) + 1.2),
-                             gridspec_kw={"width_ratios": [1.0, 2.2][:len(spans)]})
+    fig = agg_figure(figsize=(13.0 if window else 10.0, 2.4 * len(groups) + 1.2))
+    axes = fig.subplots(len(groups), len(spans), sharex="col", squeeze=False,
+                        gridspec_kw={"width_ratios": [1.0, 2.2][:len(spans)]})
     busy = {j: chattering(result.data[:, j]) for cols in groups.values() for j in cols}
     for c, (lo, hi) in enumerate(spans):
         ts, tu = time_axis(hi - lo)
@@ -306,7 +321,8 @@ def figure(result: Result, title_text: str):
         axes[-1, c].set_xlabel(f"time [{tu}]")
     _column_titles(axes[0], result, window)
     fig.suptitle(title_text, fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(pad=EDGE_PAD, h_pad=PANEL_PAD, w_pad=PANEL_PAD)
+    fig.set_layout_engine(None)  # laid out: saving it draws it once, not a second time for a layout engine
     legend_above(fig, axes[:, -1])
     return fig
 
@@ -333,7 +349,7 @@ def _column_titles(top, result: Result, window: tuple[float, float] | None) -> N
 
 
 def write_run(folder: Path, prepared: Prepared, result: Result, backend: str,
-              extra: Callable[[Path], None] | None = None) -> Path:
+              extra: Callable[[Path], None] | None = None, plotter: PlotWorker | None = None) -> Path:
     """Write the three result files into ``folder``, ``results.csv`` unless the run streamed it there.
 
     Parameters
@@ -348,6 +364,8 @@ def write_run(folder: Path, prepared: Prepared, result: Result, backend: str,
         The backend's name, for ``run.json``.
     extra : callable, optional
         ``extra(folder)`` writes an analysis's files too.
+    plotter : PlotWorker, optional
+        Draws ``plot.png`` (started before the run); without one, or if it fails, it is drawn here.
 
     Returns
     -------
@@ -367,7 +385,9 @@ def write_run(folder: Path, prepared: Prepared, result: Result, backend: str,
         raise ValueError(f"the run streamed its record to {result.streamed_to}, not into {folder}")
     write_json(folder / "run.json", run_metadata(prepared, result, backend))
     sections = {name: setup.sections for name, setup in prepared.lines.items()}
-    plot(folder / "plot.png", result, title(prepared.system, sections=sections))
+    text = title(prepared.system, sections=sections)
+    if plotter is None or not plotter.plot(folder / "plot.png", result, text):
+        plot(folder / "plot.png", result, text)
     if extra is not None:
         extra(folder)
     return folder
