@@ -264,9 +264,9 @@ def test_the_plot_worker_draws_what_the_command_draws_itself(fmu_dir, tmp_path, 
         original(self)
         started.append(self._process is not None)
     monkeypatch.setattr(figures.PlotWorker, "__init__", counted)
-    monkeypatch.setattr(figures.os, "getloadavg", lambda: (0.0, 0.0, 0.0))
+    monkeypatch.setattr(figures, "core_free", lambda: True)
     drawn = Image.open(_run(tmp_path, "worker") / "plot.png").convert("RGB")
-    monkeypatch.setattr(figures.os, "getloadavg", lambda: (99.0, 0.0, 0.0))
+    monkeypatch.setattr(figures, "core_free", lambda: False)
     here = Image.open(_run(tmp_path, "here") / "plot.png").convert("RGB")
     assert started == [True, False]
     assert drawn.size == here.size and ImageChops.difference(drawn, here).getbbox() is None
@@ -275,7 +275,7 @@ def test_the_plot_worker_draws_what_the_command_draws_itself(fmu_dir, tmp_path, 
 def test_a_failing_plot_worker_leaves_the_plot_to_the_command(fmu_dir, tmp_path, monkeypatch):
     from orchestrator.core import figures
 
-    monkeypatch.setattr(figures.os, "getloadavg", lambda: (0.0, 0.0, 0.0))
+    monkeypatch.setattr(figures, "core_free", lambda: True)
     monkeypatch.setattr(figures, "_WORKER", "import sys; sys.stdin.read(); sys.exit(3)")
     out = _run(tmp_path, "failed")
     assert (out / "plot.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and (out / "results.csv").exists()

@@ -19,15 +19,16 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from ..core import runner
     from ..core.figures import PlotWorker
-    from ..core.recording import CsvRecorder
-    from ..core.results import write_run
 
-    out = out_folder(args)
-    folder = claim(out, "run")
-    plotter = PlotWorker()  # matplotlib imported beside the run, on a free core
+    plotter = PlotWorker()  # matplotlib imported beside the run, on a free core, from now on
     try:
+        from ..core import runner
+        from ..core.recording import CsvRecorder
+        from ..core.results import write_run
+
+        out = out_folder(args)
+        folder = claim(out, "run")
         system = load_system(args)
         prepared, result = runner.simulate(system, args.backend, progress(), CsvRecorder(folder.path / "results.csv"))
         try:

@@ -230,7 +230,7 @@ def legend_above(fig, axes, fontsize: float = 7.5) -> None:
 
 
 _WORKER = """
-import json, pickle, signal, sys
+import json, os, pickle, signal, sys
 for name in ("SIGINT", "SIGHUP", "SIGQUIT"):  # the terminal's signals are the parent's to handle
     signal.signal(getattr(signal, name), signal.SIG_IGN)
 sys.path[:] = json.loads(sys.argv[1])
@@ -242,7 +242,21 @@ if request:
     from orchestrator.core.figures import Record
     results.plot(path, Record(*record), title)
     sys.stdout.write("drawn")
+    sys.stdout.flush()
+    os._exit(0)  # the file is written and closed: no tearing matplotlib down while the parent waits
 """
+
+
+def core_free() -> bool:
+    """Whether a core is idle now, besides this process's: fewer tasks runnable than cores (the
+    kernel's count in ``/proc/loadavg``, this one among them), else (no such file) a load average
+    below the cores but one."""
+    cores = os.cpu_count() or 1
+    try:
+        with open("/proc/loadavg") as f:
+            return cores > 1 and int(f.read().split()[3].split("/")[0]) < cores
+    except (OSError, ValueError, IndexError):
+        return cores > 1 and hasattr(os, "getloadavg") and os.getloadavg()[0] < cores - 1
 
 
 class Record(namedtuple("Record", "columns units data rows")):
@@ -257,8 +271,8 @@ class Record(namedtuple("Record", "columns units data rows")):
 class PlotWorker:
     """A second Python that draws ``plot.png`` (:func:`orchestrator.core.results.plot`): started
     before the run, it imports matplotlib while the run sets up and steps, then draws the record
-    it is sent. Only when a core is free (the load average below the cores but one): else, and
-    whenever it fails, the caller draws the plot itself.
+    it is sent. Only when a core is free (:func:`core_free`): else, and whenever it fails, the
+    caller draws the plot itself.
     """
 
     TIMEOUT = 300.0
@@ -266,9 +280,7 @@ class PlotWorker:
 
     def __init__(self):
         self._process = None
-        cores = os.cpu_count() or 1
-        load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
-        if cores > 1 and load < cores - 1:
+        if core_free():
             try:
                 self._process = subprocess.Popen([sys.executable, "-c", _WORKER, json.dumps(sys.path)],
                                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE,
