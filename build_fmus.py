@@ -69,6 +69,7 @@ PYTHON_CONFIG = "servo-line-python.txt"
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Wno-format-truncation")
 LINK = ("-Wl,--no-as-needed", "-l:libdl.so.2")
 """libdl by its file (Debian has no libdl.so link): glibc before 2.34 has dlopen there."""
+COMPILED_CACHE = ROOT / "build" / "compiled"  # each build package's compiled models, for the next build of them
 PACKAGE_PREFIX = "servo_line_"
 """The build's package is this and the first :data:`PACKAGE_DIGITS` hex digits of :func:`sources_hash`."""
 PACKAGE_DIGITS = 12
@@ -337,8 +338,7 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
     with _locked(dest), _stage(dest) as stage:
         # Hashed before anything is read: sources edited during the build leave the manifest stale.
         sources = sources_hash()
-        # the sources only: the extension modules setup.py compiles beside them are the install's
-        ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.so", "*.c", "_compiled.json")
+        ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.so", "*.c", "_compiled.json")  # (the install's)
         shutil.copytree(ROOT / "models", stage / "models", ignore=ignore)
         (stage / "fmus").mkdir()
         for name in ("__init__.py", "_component.py", "_model_description.py"):
@@ -349,8 +349,8 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
         config = python_config() if binary is not None else ""
         package = package_name(sources)
         packed = [stage / "models", stage / "fmus"] + ([stage_package(stage, package)] if binary is not None else [])
-        if binary is not None:  # the package's models compiled under its name (models/_compiled.py)
-            compile_package(str(packed[-1] / "models"), f"{package}.models", say)
+        if binary is not None:  # the package's models compiled under its name (models/_compiled.py), or kept
+            compile_package(str(packed[-1] / "models"), f"{package}.models", say, str(COMPILED_CACHE))
         built = []
         for name, module in SLAVES.items():
             documentation = stage / "documentation" / name

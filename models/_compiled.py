@@ -99,13 +99,15 @@ def status() -> dict[str, str]:
 
 
 
-def compile_package(folder: str, package: str, say=print) -> bool:
+def compile_package(folder: str, package: str, say=print, cache: str | None = None) -> bool:
     """Compile the modules of :data:`MODULES` of a copy of this package under another name.
 
     For the FMUs (``build_fmus.py``): ``folder`` is the copy, imported as ``package`` (its imports
     of ``models`` renamed already); the augmenting ``.pxd`` files are written beside it with their
-    ``cimport``\\ s renamed the same way, the modules compiled in place (by Cython, then the C
+    ``cimport``\ s renamed the same way, the modules compiled in place (by Cython, then the C
     compiler, without debugging information), the manifest written and the C files removed.
+    ``cache``: a folder that keeps the compiled modules of each package name (the name is the
+    sources' hash), so that another build of the same sources copies them instead.
 
     Returns
     -------
@@ -114,8 +116,7 @@ def compile_package(folder: str, package: str, say=print) -> bool:
         the copy runs on the pure path.
     """
     import re
-    import subprocess
-    import tempfile
+    import shutil
 
     for name in sorted(os.listdir(_here)):
         if name.endswith(".pxd"):
@@ -123,6 +124,38 @@ def compile_package(folder: str, package: str, say=print) -> bool:
                 text = re.sub(r"^(from\s+)models\.", rf"\1{package}.", f.read(), flags=re.M)
             with open(os.path.join(folder, name), "w") as f:
                 f.write(text)
+    kept = os.path.join(cache, package) if cache else None
+    if kept and _complete(kept):
+        for name in os.listdir(kept):
+            shutil.copy2(os.path.join(kept, name), os.path.join(folder, name))
+        return True
+    if not _compile_in(folder, package, say):
+        return False
+    with open(os.path.join(folder, MANIFEST), "w") as f:
+        json.dump({name: source_hash(os.path.join(folder, f"{name}.py")) for name in MODULES}, f, indent=1)
+    if kept:  # written whole under a temporary name, then renamed: a cache entry is complete or absent
+        os.makedirs(cache, exist_ok=True)
+        partial = f"{kept}.partial-{os.getpid()}"
+        os.makedirs(partial, exist_ok=True)
+        for name in [MANIFEST] + [os.path.basename(_compiled_file_in(folder, m)) for m in MODULES]:
+            shutil.copy2(os.path.join(folder, name), os.path.join(partial, name))
+        try:
+            os.rename(partial, kept)
+        except OSError:  # another build kept it first
+            shutil.rmtree(partial, ignore_errors=True)
+    return True
+
+
+def _complete(kept: str) -> bool:
+    """Whether a cache entry holds every compiled module and the manifest."""
+    return os.path.isfile(os.path.join(kept, MANIFEST)) and all(_compiled_file_in(kept, m) for m in MODULES)
+
+
+def _compile_in(folder: str, package: str, say) -> bool:
+    """Cython and the C compiler over the copy's modules, in a process of their own."""
+    import subprocess
+    import tempfile
+
     root = os.path.dirname(os.path.dirname(folder)) if package.count(".") else os.path.dirname(folder)
     paths = [os.path.join(*package.split("."), f"{name}.py") for name in MODULES]
     script = ("import sys\nfrom setuptools import Extension, setup\nfrom Cython.Build import cythonize\n"
@@ -141,8 +174,6 @@ def compile_package(folder: str, package: str, say=print) -> bool:
         say(f"the FMUs' models could not be compiled; they run on the pure path (slower): "
             f"{(done.stderr or done.stdout).strip().splitlines()[-1:] or ['no output']}")
         return False
-    with open(os.path.join(folder, MANIFEST), "w") as f:
-        json.dump({name: source_hash(os.path.join(folder, f"{name}.py")) for name in MODULES}, f, indent=1)
     return True
 
 

@@ -111,68 +111,87 @@ def _run(plan: FmiPlan, rows: cython.double[:, ::1], t0: cython.double, h: cytho
     what: cython.int = 0
     status: cython.int = 0
     n: cython.Py_ssize_t
-    k: cython.Py_ssize_t
-    j: cython.Py_ssize_t
     i: cython.Py_ssize_t
     with cython.nogil:
         for n in range(first, last + 1):
-            t: cython.double = t0 + n * h
             keep: cython.bint = n % every == 0 or n == n_steps
-            r0: cython.Py_ssize_t = 0
-            w0: cython.Py_ssize_t = 0
-            c0: cython.Py_ssize_t = 0
-            for k in range(ends.shape[0]):  # each stage: its reads, its writes, its recorded values
-                for j in range(r0, ends[k, 0]):
-                    status = _get(calls[reads[j, 0], 0], calls[reads[j, 0], 3], reads[j, 1], reads[j, 2],
-                                  cython.address(values[reads[j, 3]]))
-                    if status > 1:
-                        what, failed = GET, reads[j, 0]
-                        break
-                if what:
-                    break
-                for j in range(w0, ends[k, 1]):
-                    for i in range(writes[j, 2]):
-                        scratch[i] = values[picks[writes[j, 3] + i]]
-                    status = _set(calls[writes[j, 0], 1], calls[writes[j, 0], 3], writes[j, 1], writes[j, 2],
-                                  cython.address(scratch[0]))
-                    if status > 1:
-                        what, failed = SET, writes[j, 0]
-                        break
-                if what:
-                    break
-                if keep:
-                    for j in range(c0, ends[k, 2]):
-                        rows[filled, recorded[j, 0]] = values[recorded[j, 1]]
-                r0, w0, c0 = ends[k, 0], ends[k, 1], ends[k, 2]
+            what, failed, status = _exchange(calls, ends, reads, writes, picks, recorded, values, scratch, rows,
+                                             filled, keep)
+            if not what and keep:
+                what, failed, status = _final(calls, reads, stage_reads, recorded, stage_recorded, values, rows,
+                                              filled, t0 + n * h)
+                filled += 0 if what else 1
             if what:
                 point = n
                 break
-            if keep:  # the final reads and their columns
-                for j in range(stage_reads, reads.shape[0]):
-                    status = _get(calls[reads[j, 0], 0], calls[reads[j, 0], 3], reads[j, 1], reads[j, 2],
-                                  cython.address(values[reads[j, 3]]))
-                    if status > 1:
-                        what, failed = GET, reads[j, 0]
-                        break
-                if what:
-                    point = n
-                    break
-                for j in range(stage_recorded, recorded.shape[0]):
-                    rows[filled, recorded[j, 0]] = values[recorded[j, 1]]
-                rows[filled, 0] = t
-                filled += 1
             if n == n_steps:
                 point = n + 1
                 break
             for i in range(calls.shape[0]):
-                status = _step(calls[i, 2], calls[i, 3], t, h)
+                status = _step(calls[i, 2], calls[i, 3], t0 + n * h, h)
                 if status > 1:
-                    what, failed = STEP, i
+                    what, failed, point = STEP, i, n
                     break
             if what:
-                point = n
                 break
     return (point, failed, what, status, filled)
+
+
+@cython.cfunc
+@cython.nogil
+@cython.exceptval(check=False)
+def _exchange(calls: cython.Py_ssize_t[:, ::1], ends: cython.Py_ssize_t[:, ::1], reads: cython.Py_ssize_t[:, ::1],
+              writes: cython.Py_ssize_t[:, ::1], picks: cython.Py_ssize_t[::1], recorded: cython.Py_ssize_t[:, ::1],
+              values: cython.double[::1], scratch: cython.double[::1], rows: cython.double[:, ::1],
+              row: cython.Py_ssize_t, keep: cython.bint) -> tuple[cython.int, cython.Py_ssize_t, cython.int]:
+    """Every stage of one point: its reads, its writes, its recorded values; ``(what, instance,
+    status)`` of a call that failed, ``what`` 0 if none did."""
+    k: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    i: cython.Py_ssize_t
+    status: cython.int
+    r0: cython.Py_ssize_t = 0
+    w0: cython.Py_ssize_t = 0
+    c0: cython.Py_ssize_t = 0
+    for k in range(ends.shape[0]):
+        for j in range(r0, ends[k, 0]):
+            status = _get(calls[reads[j, 0], 0], calls[reads[j, 0], 3], reads[j, 1], reads[j, 2],
+                          cython.address(values[reads[j, 3]]))
+            if status > 1:
+                return GET, reads[j, 0], status
+        for j in range(w0, ends[k, 1]):
+            for i in range(writes[j, 2]):
+                scratch[i] = values[picks[writes[j, 3] + i]]
+            status = _set(calls[writes[j, 0], 1], calls[writes[j, 0], 3], writes[j, 1], writes[j, 2],
+                          cython.address(scratch[0]))
+            if status > 1:
+                return SET, writes[j, 0], status
+        if keep:
+            for j in range(c0, ends[k, 2]):
+                rows[row, recorded[j, 0]] = values[recorded[j, 1]]
+        r0, w0, c0 = ends[k, 0], ends[k, 1], ends[k, 2]
+    return 0, 0, 0
+
+
+@cython.cfunc
+@cython.nogil
+@cython.exceptval(check=False)
+def _final(calls: cython.Py_ssize_t[:, ::1], reads: cython.Py_ssize_t[:, ::1], first_read: cython.Py_ssize_t,
+           recorded: cython.Py_ssize_t[:, ::1], first_recorded: cython.Py_ssize_t, values: cython.double[::1],
+           rows: cython.double[:, ::1], row: cython.Py_ssize_t,
+           t: cython.double) -> tuple[cython.int, cython.Py_ssize_t, cython.int]:
+    """The final reads of a recorded point, their columns and its time; as :func:`_exchange`."""
+    j: cython.Py_ssize_t
+    status: cython.int
+    for j in range(first_read, reads.shape[0]):
+        status = _get(calls[reads[j, 0], 0], calls[reads[j, 0], 3], reads[j, 1], reads[j, 2],
+                      cython.address(values[reads[j, 3]]))
+        if status > 1:
+            return GET, reads[j, 0], status
+    for j in range(first_recorded, recorded.shape[0]):
+        rows[row, recorded[j, 0]] = values[recorded[j, 1]]
+    rows[row, 0] = t
+    return 0, 0, 0
 
 
 @cython.cfunc

@@ -269,7 +269,6 @@ def _steps(prepared: Prepared, plan, final_reads, width: int, recorder, progress
     row, then every instance steps from the same values (DESIGN section 3)."""
     compiled = stepping.compiled_plan(plan, final_reads, list(prepared.instances.values()))
     if compiled is not None:
-        compiled.threads = stepping.threads_for(sum(s.sections for s in prepared.lines.values()))
         _compiled_steps(prepared, compiled, width, recorder, progress)
         return
     if fmi_stepping.COMPILED and all(hasattr(i, "fmi_calls") for i in prepared.instances.values()):

@@ -65,14 +65,8 @@ where another process holds the second core each meeting waits for the scheduler
 so it is not on by default (a sweep's workers take the cores already)."""
 
 
-def threads_for(sections: int) -> int:
-    """The threads a system steps on: ``$SERVO_LINE_THREADS`` if it is a whole number > 0, else 1.
-
-    Parameters
-    ----------
-    sections : int
-        The system's MOC sections in all (for the choice; today only the variable decides).
-    """
+def threads() -> int:
+    """The threads the instances step on: ``$SERVO_LINE_THREADS`` if it is a whole number > 0, else 1."""
     given = os.environ.get(THREADS_VARIABLE, "").strip()
     return int(given) if given.isdigit() and int(given) > 0 else 1
 
@@ -147,8 +141,8 @@ class Plan:
         self.values = np.zeros(max(1, len(self.reads)))
         self.codes = np.zeros(len(self.kernels), dtype=np.intc)
         """After a parallel step (``threads > 1``), each instance's kernel code."""
-        self.threads = 1
-        """The threads the instances step on (:func:`threads_for`); results are the same on any."""
+        self.threads = threads()
+        """The threads the instances step on (:func:`threads`); results are the same on any."""
 
 
 @cython.cfunc
