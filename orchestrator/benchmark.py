@@ -276,7 +276,7 @@ def report(f: dict) -> None:
     print(_row("the first in the C host (starts Python)", s["c_host_first_instantiation_s"], "s"))
     print(f"{'one Line FMU, ' + str(h['steps']) + ' steps of set, doStep, get':46} {'':>10} {'x ref':>7}  target")
     print(_row("C host, per step", h["us_per_step"], "us", h["over_reference"], f"<= {t['c_host_over_reference']:g}x"))
-    print(_row("ref: the compiled step's own cost, for now:", h["reference_us_per_step"], "us"))
+    print(_row("ref: the compiled step's own cost:", h["reference_us_per_step"], "us"))
     print(f"    {h['reference']}")
     for name, why in f["why_not"].items():
         print(f"not measured: the {name}: {why}")
