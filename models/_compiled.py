@@ -104,7 +104,7 @@ def compile_package(folder: str, package: str, say=print, cache: str | None = No
 
     For the FMUs (``build_fmus.py``): ``folder`` is the copy, imported as ``package`` (its imports
     of ``models`` renamed already); the augmenting ``.pxd`` files are written beside it with their
-    ``cimport``\ s renamed the same way, the modules compiled in place (by Cython, then the C
+    cimports renamed the same way, the modules compiled in place (by Cython, then the C
     compiler, without debugging information), the manifest written and the C files removed.
     ``cache``: a folder that keeps the compiled modules of each package name (the name is the
     sources' hash), so that another build of the same sources copies them instead.
