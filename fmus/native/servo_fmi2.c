@@ -13,8 +13,11 @@
  * for its library, home and site-packages), else the one recorded in
  * resources/servo-line-python.txt when the FMU was built. libpython is loaded RTLD_GLOBAL, so
  * that extension modules (numpy) resolve its symbols; the interpreter is started without signal
- * handlers and never finalised (a host's exit cannot crash in it). Every entry point takes the
- * GIL (PyGILState_Ensure), so instances may be stepped on any thread. Only the stable C API is
+ * handlers and never finalised (a host's exit cannot crash in it). Every entry point that calls
+ * Python takes the GIL (PyGILState_Ensure), so instances may be stepped on any thread; once
+ * initialisation has ended, fmi2DoStep, fmi2SetReal and fmi2GetReal of the model's inputs and
+ * outputs call its compiled step and touch its variables without Python (Kernel, below), and
+ * take the GIL only where the step hands something to Python. Only the stable C API is
  * used, resolved by name, so any CPython 3.8 or newer will do. When no Python can be loaded,
  * fmi2Instantiate returns NULL and says why and what to set, through the logger and on stderr.
  *
