@@ -1,8 +1,10 @@
-"""Physics of the servo system: plain Python in SI units, no FMI.
+"""Physics of the servo system in SI units, no FMI: Python in Cython's pure-Python mode, compiled
+at install (:mod:`models._compiled`), so that a step runs without Python.
 
 Each component is a :class:`~models.interface.Model` with a frozen, checked parameter
-dataclass, declared inputs and outputs, and ``step(t, h)``. ``COMPONENTS`` maps the component
-names (the FMU model names) to the model classes.
+dataclass, declared inputs and outputs, and ``step(t, h)`` (its compiled kernel, and Python for
+what the kernel leaves). ``COMPONENTS`` maps the component names (the FMU model names) to the
+model classes.
 """
 
 from . import _compiled  # noqa: F401  first: the compiled modules, or their sources where one changed
