@@ -62,7 +62,7 @@ import cython
 from cython.cimports.libc.math import isfinite
 
 from .interface import Model, Var, c_port, non_finite_inputs, non_finite_outputs, ports, require_step
-from .line_cavitation import line_cavities
+from .line_cavitation import KERNEL_CAVITIES, line_cavities
 from .line_friction import KERNEL_FRICTIONS, UnsteadyFriction, line_friction
 from .line_parameters import FRICTION_MODELS, MAX_SECTIONS, MAX_WAVE_SPEED_DEVIATION, LineParameters
 
@@ -135,8 +135,8 @@ class Line(Model):
             self._p_ends = 0.5 * (p0 + self.p_b)
         # bound once: with one section the line is entirely in the waves and has no interior
         self._advance = self._hold_ends if n == 1 else self.friction.advance
-        self._fast = type(self.friction) in KERNEL_FRICTIONS
-        """Whether the compiled :meth:`_kernel` takes the step (steady friction or none, no cavities)."""
+        self._fast = type(self.friction) in KERNEL_FRICTIONS + KERNEL_CAVITIES
+        """Whether the compiled :meth:`_kernel` takes the step (steady friction or none, with cavities or not)."""
         self._steady = self.friction if self._fast else None
         self.p_mid = self._mid_pressure()
         self.cavity_volume = self.friction.cavity_volume
@@ -212,6 +212,7 @@ class Line(Model):
         self._steady._advance(pa, qa, pb, qb)
         self._c_a = self._steady.wave_a
         self._c_b = self._steady.wave_b
+        self.cavity_volume = self._steady.cavity_volume
         self.p_mid = 0.5 * (self._steady._node_pressure(n // 2) + self._steady._node_pressure(n - n // 2))
         if not isfinite(self._c_a + self._c_b):
             return KERNEL_CHECK

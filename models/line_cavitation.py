@@ -34,18 +34,22 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import cython
 import numpy as np
 
-from .cavitation import below_vapour, liquid_state, vapour_cavity, vapour_pressure_gauge
-from .line_friction import NoFriction, SteadyFriction
+from .cavitation import below_vapour, vapour_pressure_gauge
 from .parameters import Problem
+
+if not cython.compiled:  # compiled: cimported (line_cavitation.pxd)
+    from .line_friction import NoFriction, SteadyFriction
 
 if TYPE_CHECKING:  # pragma: no cover - types only
     from .line import LineParameters
 
 
-class VapourCavities:
-    """DVCM at the interior nodes, on the steady scheme of the friction class it is mixed into.
+@cython.cclass
+class VapourCavities(SteadyFriction):
+    """DVCM at the interior nodes, on the steady scheme (:class:`~models.line_friction.SteadyFriction`).
 
     Parameters
     ----------
@@ -72,44 +76,146 @@ class VapourCavities:
         self.P = 0.5 * (self.u + self.w)
         self.volume = np.zeros_like(self.P)
         self.e = np.zeros_like(self.P)
+        self._bind()
 
-    @property
-    def cavity_volume(self) -> float:
-        """[m^3] the total cavity volume of the interior nodes."""
-        return float(self.volume.sum())
+    def _bind(self) -> None:
+        """Let the compiled step see the arrays (after a restore too)."""
+        SteadyFriction._bind(self)
+        self._P, self._volume, self._e = self.P, self.volume, self.e
 
-    def advance(self, pa: float, qa: float, pb: float, qb: float) -> tuple[float, float]:
-        """One step of the interior nodes with their cavities (see :meth:`LineFriction.advance`)."""
-        u, w, alpha, bm, e = self.u, self.w, self.alpha, self.Bm, self.e
-        d = alpha * (u - w)
-        right = w + d + e              # P + Bm Qd, sent to the next node towards b
-        left = u - d + e               # P - Bm Qu, sent to the next node towards a
-        u[1:] = right[:-1]
-        u[0] = pa - bm * qa
-        w[:-1] = left[1:]
-        w[-1] = pb - bm * qb
-        liquid = 0.5 * (u + w)
-        self.P, self.volume = vapour_cavity(liquid_state(liquid, self.volume, self.compliance), self.p_v,
-                                            self.compliance)
-        self.e = e = self.two_alpha * (self.P - liquid)
-        u0, w0, un, wn = float(u[0]), float(w[0]), float(u[-1]), float(w[-1])
-        return u0 - alpha * (u0 - w0) + float(e[0]), wn + alpha * (un - wn) + float(e[-1])
+    def __reduce__(self):
+        fields = (self.p_v, self.compliance, self.two_alpha, self.cavity_volume)
+        return (_restored, (type(self), SteadyFriction.__reduce__(self)[2], fields))
+
+    def _restore(self, state, fields) -> None:
+        self.__setstate__(state)
+        self.p_v, self.compliance, self.two_alpha, self.cavity_volume = fields
+        self._bind()
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _advance(self, pa: cython.double, qa: cython.double, pb: cython.double, qb: cython.double) -> cython.void:
+        """One step of the interior nodes with their cavities (see :meth:`LineFriction.advance`): a
+        node sends ``w + alpha (u - w) + e`` to the right and ``u - alpha (u - w) + e`` to the
+        left; its liquid state ``(u + w)/2 - V/C`` then gives ``P = max(s, p_v)`` and the cavity
+        ``V = C max(p_v - s, 0)`` (models.cavitation), and ``e = 2 alpha (P - (u + w)/2)``."""
+        u, w, e, P, volume = self._u, self._w, self._e, self._P, self._volume
+        alpha: cython.double = self.alpha
+        bm: cython.double = self.Bm
+        m: cython.Py_ssize_t = u.shape[0]
+        arriving: cython.double = pa - bm * qa
+        i: cython.Py_ssize_t
+        for i in range(m):  # the waves on, in place (as SteadyFriction._advance), with the old e
+            ui: cython.double = u[i]
+            wi: cython.double = w[i]
+            d: cython.double = alpha * (ui - wi)
+            u[i] = arriving
+            arriving = wi + d + e[i]
+            if i > 0:
+                w[i - 1] = ui - d + e[i]
+        w[m - 1] = pb - bm * qb
+        for i in range(m):
+            liquid: cython.double = 0.5 * (u[i] + w[i])
+            s: cython.double = liquid - volume[i] / self.compliance  # liquid_state
+            P[i] = self.p_v if s < self.p_v else s  # vapour_cavity: np.maximum(s, p_v), a NaN kept
+            below: cython.double = self.p_v - s
+            volume[i] = self.compliance * (0.0 if below < 0.0 else below)
+            e[i] = self.two_alpha * (P[i] - liquid)
+        self.cavity_volume = _numpy_sum(volume)
+        u0: cython.double = float(u[0])
+        w0: cython.double = float(w[0])
+        un: cython.double = float(u[m - 1])
+        wn: cython.double = float(w[m - 1])
+        self.wave_a = u0 - alpha * (u0 - w0) + float(e[0])
+        self.wave_b = wn + alpha * (un - wn) + float(e[m - 1])
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _node_pressure(self, i: cython.Py_ssize_t) -> cython.double:
+        return float(self._P[i - 1])
 
     def node_pressure(self, i: int) -> float:
         """``P_i`` at interior node ``i`` (see :meth:`LineFriction.node_pressure`)."""
-        return float(self.P[i - 1])
+        return float(self._node_pressure(i))
 
 
-class SteadyFrictionCavities(VapourCavities, SteadyFriction):
+def _restored(cls, state, fields):
+    """A strategy of ``cls`` from its pickled state (:meth:`VapourCavities.__reduce__`)."""
+    strategy = cls.__new__(cls)
+    strategy._restore(state, fields)
+    return strategy
+
+
+@cython.cfunc
+@cython.nogil
+@cython.exceptval(check=False)
+def _numpy_sum(a: cython.double[::1]) -> cython.double:
+    """``float(a.sum())`` as numpy adds (its pairwise summation: 8 partial sums per block of up
+    to 128, halves above), so that the compiled step gives the pure path's cavity volume to the bit."""
+    return _pairwise(a, 0, a.shape[0]) if a.shape[0] > 0 else 0.0
+
+
+@cython.cfunc
+@cython.nogil
+@cython.exceptval(check=False)
+def _pairwise(a: cython.double[::1], start: cython.Py_ssize_t, n: cython.Py_ssize_t) -> cython.double:
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    res: cython.double
+    if n < 8:
+        res = -0.0
+        for i in range(start, start + n):
+            res += a[i]
+        return res
+    if n <= 128:
+        r0: cython.double = a[start]
+        r1: cython.double = a[start + 1]
+        r2: cython.double = a[start + 2]
+        r3: cython.double = a[start + 3]
+        r4: cython.double = a[start + 4]
+        r5: cython.double = a[start + 5]
+        r6: cython.double = a[start + 6]
+        r7: cython.double = a[start + 7]
+        i = 8
+        while i < n - n % 8:
+            j = start + i
+            r0 += a[j]
+            r1 += a[j + 1]
+            r2 += a[j + 2]
+            r3 += a[j + 3]
+            r4 += a[j + 4]
+            r5 += a[j + 5]
+            r6 += a[j + 6]
+            r7 += a[j + 7]
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < n:
+            res += a[start + i]
+            i += 1
+        return res
+    half: cython.Py_ssize_t = n // 2
+    half -= half % 8
+    return _pairwise(a, start, half) + _pairwise(a, start + half, n - half)
+
+
+@cython.cclass
+class SteadyFrictionCavities(VapourCavities):
     """DVCM with steady laminar friction (:class:`~models.line_friction.SteadyFriction`)."""
 
 
-class NoFrictionCavities(VapourCavities, NoFriction):
-    """DVCM on a lossless line (:class:`~models.line_friction.NoFriction`)."""
+@cython.cclass
+class NoFrictionCavities(VapourCavities):
+    """DVCM on a lossless line (:class:`~models.line_friction.NoFriction`): ``R = 0``."""
+
+    half_friction = staticmethod(NoFriction.half_friction)
 
 
 LINE_CAVITIES = {"steady": SteadyFrictionCavities, "none": NoFrictionCavities}
 """The DVCM strategy for each ``friction`` it supports."""
+KERNEL_CAVITIES = (SteadyFrictionCavities, NoFrictionCavities)
+"""The strategies whose step the line's compiled kernel calls directly (exactly these types)."""
 
 
 def line_cavities(params: LineParameters) -> VapourCavities:

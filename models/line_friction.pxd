@@ -2,7 +2,7 @@
 
 cdef class LineFriction:
     cdef dict __dict__
-    cdef public double B, Bm, Zc, wave_a, wave_b
+    cdef public double B, Bm, Zc, wave_a, wave_b, cavity_volume
 
 cdef class SteadyFriction(LineFriction):
     cdef public double alpha

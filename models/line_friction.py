@@ -63,10 +63,10 @@ class LineFriction:
     """
 
     # C fields (line_friction.pxd): B, Bm, Zc and wave_a, wave_b [Pa], the waves of the last
-    # advance, where the compiled step leaves them.
-    cavity_volume = 0.0
+    # advance, where the compiled step leaves them; cavity_volume [m^3] (0 but with cavities).
 
     def __init__(self, params: LineParameters):
+        self.cavity_volume = 0.0
         zc = params.impedance
         half_friction = self.half_friction(params)
         self.B = zc + half_friction
@@ -183,7 +183,7 @@ class SteadyFriction(LineFriction):
         else:
             p = params.initial_node_pressures()[1:-1]
             self.u, self.w = p + self.B * q0, p - self.B * q0
-        self._bind()
+        SteadyFriction._bind(self)  # (a subclass binds its own arrays when it has made them)
 
     def _bind(self) -> None:
         """Let the compiled step see the arrays ``u`` and ``w`` (after a restore too)."""

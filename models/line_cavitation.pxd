@@ -1,0 +1,18 @@
+# The C declarations of models/line_cavitation.py (Cython's augmenting .pxd).
+
+from models.line_friction cimport NoFriction, SteadyFriction
+
+cdef double _numpy_sum(double[::1] a) noexcept nogil
+cdef double _pairwise(double[::1] a, Py_ssize_t start, Py_ssize_t n) noexcept nogil
+
+cdef class VapourCavities(SteadyFriction):
+    cdef public double p_v, compliance, two_alpha
+    cdef double[::1] _P
+    cdef double[::1] _volume
+    cdef double[::1] _e
+
+cdef class SteadyFrictionCavities(VapourCavities):
+    pass
+
+cdef class NoFrictionCavities(VapourCavities):
+    pass
