@@ -70,7 +70,9 @@ from cython.cimports.libc.math import expm1
 
 from . import constants as k
 from .parameters import NONNEGATIVE, POSITIVE, Problem, one_of, param
-from .waves import port_flow, port_pressure
+
+if not cython.compiled:  # compiled: cimported (cavitation.pxd)
+    from .waves import port_flow, port_pressure
 
 CAVITATION_MODELS = ("none", "dvcm")
 """The values of every component's ``cavitation``: ``"none"`` (pressures unbounded, the thesis's
@@ -253,6 +255,7 @@ def vapour_cavity(s, p_v: float, compliance):
     return np.maximum(s, p_v), compliance * np.maximum(p_v - s, 0.0)
 
 
+@cython.cclass
 class PortCavity:
     """A vapour cavity at a Q-type port that imposes its flow ``q`` (``p = c - Zc q``).
 
@@ -286,7 +289,13 @@ class PortCavity:
         p, q : float
             [Pa], [m^3/s] the port's pressure and flow.
         """
-        p = port_pressure(c, z, q)
+        return self._start(c, z, q)
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _start(self, c: cython.double, z: cython.double, q: cython.double) -> tuple[cython.double, cython.double]:
+        p: cython.double = port_pressure(c, z, q)
         if p < self.p_v:
             return self.p_v, port_flow(c, self.p_v, z)
         return p, q
@@ -311,13 +320,22 @@ class PortCavity:
             from the wave while the cavity lasts, or at its collapse the liquid pressure with the
             flow that fills it.
         """
-        p = port_pressure(c, z, q)
+        return self._step(c, z, q, h)
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _step(self, c: cython.double, z: cython.double, q: cython.double,
+              h: cython.double) -> tuple[cython.double, cython.double]:
+        """:meth:`step`, compiled (:func:`liquid_state` and :func:`vapour_cavity` of one node)."""
+        p: cython.double = port_pressure(c, z, q)
         if self.volume == 0.0 and p >= self.p_v:
             return p, q
         if not h > 0:  # a zero-length step: the cavity stays as it is
-            return (self.p_v, port_flow(c, self.p_v, z)) if self.volume > 0 else self.start(c, z, q)
-        compliance = h / z
-        held, volume = vapour_cavity(liquid_state(p, self.volume, compliance), self.p_v, compliance)
-        self.volume = float(volume)
-        p = float(held)
+            return (self.p_v, port_flow(c, self.p_v, z)) if self.volume > 0 else self._start(c, z, q)
+        compliance: cython.double = h / z
+        s: cython.double = p - self.volume / compliance  # liquid_state
+        below: cython.double = self.p_v - s  # vapour_cavity: np.maximum(s, p_v), C np.maximum(p_v - s, 0)
+        self.volume = compliance * (0.0 if below < 0.0 else below)
+        p = self.p_v if s < self.p_v else s
         return p, port_flow(c, p, z)

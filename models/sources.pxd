@@ -1,5 +1,6 @@
 # The C declarations of models/sources.py (Cython's augmenting .pxd).
 
+from models.cavitation cimport PortCavity
 from models.interface cimport KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, VACUUM_PA, Model
 from models.waves cimport port_flow, port_pressure
 
@@ -7,11 +8,11 @@ cdef double stepped(double t, double start, double after, double before) noexcep
 
 cdef class Source(Model):
     cdef public double c_port, Zc_port, p_port, q_port, cavity_volume, _start, _after, _before
-    cdef public bint _python
-    cdef void _impose(self, double t) noexcept nogil
+    cdef void _impose(self, double t, double h) noexcept nogil
 
 cdef class PressureSource(Source):
     pass
 
 cdef class FlowSource(Source):
-    pass
+    cdef public bint _cavitating
+    cdef public PortCavity _cavity

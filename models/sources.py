@@ -64,12 +64,10 @@ class Source(Model):
     def _kernel(self, t: cython.double, h: cython.double) -> cython.int:
         """Impose the value of ``t + h`` at the port, with the new wave (any step). A non-finite
         input or no C-type component connected is :meth:`_after_kernel`'s, as is a non-finite
-        output or a pressure below vacuum; a source with a cavity takes its step in Python."""
-        if self._python:
-            return KERNEL_PYTHON
+        output or a pressure below vacuum."""
         if not isfinite(self.c_port + self.Zc_port) or not self.Zc_port > 0:
             return KERNEL_PYTHON
-        self._impose(t + h)
+        self._impose(t + h, h)
         if not isfinite(self.p_port + self.q_port) or self._newly_below_vacuum(self.p_port, 0):
             return KERNEL_CHECK
         return KERNEL_DONE
@@ -77,8 +75,9 @@ class Source(Model):
     @cython.cfunc
     @cython.nogil
     @cython.exceptval(check=False)
-    def _impose(self, t: cython.double) -> cython.void:
-        """Set ``p_port``, ``q_port`` at ``t`` from the wave held (the subclasses')."""
+    def _impose(self, t: cython.double, h: cython.double) -> cython.void:
+        """Set ``p_port``, ``q_port`` at ``t``, the end of a step of ``h``, from the wave held (the
+        subclasses')."""
 
     def _after_kernel(self, code: int, t: float, h: float) -> None:
         """Report what the kernel found, or take a cavity's step (:class:`~models.interface.Model`).
@@ -89,9 +88,6 @@ class Source(Model):
             If the wave or impedance is not finite, no C-type component is connected, or the
             port's flow or pressure overflows.
         """
-        if code == KERNEL_PYTHON and self._python:
-            self._python_step(t, h)
-            return
         if code == KERNEL_PYTHON:
             self._check_port(t)
         if not math.isfinite(self.p_port + self.q_port):
@@ -153,7 +149,6 @@ class PressureSource(Source):
         super().__init__(params)
         p = self.params
         self._start, self._after, self._before = p.start_time, p.pressure, p.initial_pressure
-        self._python = False
         self.p_port = self.q_port = self.cavity_volume = 0.0
 
     def start(self, t0: float) -> None:
@@ -164,7 +159,7 @@ class PressureSource(Source):
     @cython.cfunc
     @cython.nogil
     @cython.exceptval(check=False)
-    def _impose(self, t: cython.double) -> cython.void:
+    def _impose(self, t: cython.double, h: cython.double) -> cython.void:
         """The pressure of ``t``; the flow follows from the new wave."""
         self.p_port = stepped(t, self._start, self._after, self._before)
         self.q_port = port_flow(self.c_port, self.p_port, self.Zc_port)
@@ -227,9 +222,10 @@ class FlowSource(Source):
         self.p_port = self.q_port = 0.0
         p = self.params
         self._start, self._after, self._before = p.start_time, p.flow, p.initial_flow
-        self._python = p.cavitation != "none"
-        if self._python:  # chosen once: without cavitation start and step are the class's
-            self._cavity = PortCavity(vapour_pressure_gauge(p.vapour_pressure, p.atmospheric_pressure))
+        self._cavitating = p.cavitation != "none"
+        self._cavity = PortCavity(vapour_pressure_gauge(p.vapour_pressure, p.atmospheric_pressure))
+        """The port's vapour cavity (:class:`models.cavitation.PortCavity`), with cavitation on."""
+        if self._cavitating:  # chosen once: without cavitation start and step are the class's
             self.start, self.step = self._start_with_cavity, self._step_with_cavity
 
     def start(self, t0: float) -> None:
@@ -237,27 +233,24 @@ class FlowSource(Source):
         self.q_port = -self.params.value(t0)
         self.p_port = port_pressure(self.c_port, self.Zc_port, self.q_port)
 
-    @cython.cfunc
-    @cython.nogil
-    @cython.exceptval(check=False)
-    def _impose(self, t: cython.double) -> cython.void:
-        """The flow of ``t``: the port pressure is ``p = c - Zc q`` with ``q = -Q``."""
-        self.q_port = -stepped(t, self._start, self._after, self._before)
-        self.p_port = port_pressure(self.c_port, self.Zc_port, self.q_port)
-
-    def _python_step(self, t: float, h: float) -> None:
-        self._step_with_cavity(t, h)
-
     def _start_with_cavity(self, t0: float) -> None:
         """:meth:`start` with the port held at ``p_v`` if the wave would take it below."""
         self.p_port, self.q_port = self._cavity.start(self.c_port, self.Zc_port, -self.params.value(t0))
 
     def _step_with_cavity(self, t: float, h: float) -> None:
-        """:meth:`step` with the port's vapour cavity (:meth:`models.cavitation.PortCavity.step`)."""
-        c, z = self._check_port(t)
-        self.p_port, self.q_port = self._cavity.step(c, z, -self.params.value(t + h), h)
-        self.cavity_volume = self._cavity.volume
-        if not math.isfinite(self.p_port + self.q_port):
-            raise non_finite_outputs(self, t, h)
-        if self.p_port < VACUUM:
-            note_vacuum(self, t + h)
+        """:meth:`step` with the port's vapour cavity: the kernel's (:meth:`_impose`), as every model steps."""
+        Model.step(self, t, h)
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _impose(self, t: cython.double, h: cython.double) -> cython.void:
+        """The flow of ``t``: the port pressure is ``p = c - Zc q`` with ``q = -Q``; with cavitation
+        the port's cavity over the step (:meth:`models.cavitation.PortCavity.step`)."""
+        q: cython.double = -stepped(t, self._start, self._after, self._before)
+        if self._cavitating:
+            self.p_port, self.q_port = self._cavity._step(self.c_port, self.Zc_port, q, h)
+            self.cavity_volume = self._cavity.volume
+            return
+        self.q_port = q
+        self.p_port = port_pressure(self.c_port, self.Zc_port, self.q_port)
