@@ -2,7 +2,7 @@
 
 from models.cavitation cimport lumped_cavity
 from models.cylinder_friction cimport PistonFriction
-from models.interface cimport KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, VACUUM_PA, Model
+from models.interface cimport KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, Model
 from models.piston cimport PistonDynamics, State
 from models.waves cimport ArrivingWave
 

@@ -59,7 +59,7 @@ from .waves import ArrivingWave
 # UNCONNECTED, TOO_STIFF, NON_FINITE_STATE (compiled: the enum of cylinder.pxd).
 if not cython.compiled:  # compiled: cimported (cylinder.pxd)
     from .cavitation import lumped_cavity
-    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, VACUUM_PA
+    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON
     State = tuple
     NON_FINITE_INPUT, UNCONNECTED, TOO_STIFF, NON_FINITE_STATE = 1, 2, 3, 4
 

@@ -118,7 +118,7 @@ class Line(Model):
         self.sections = n
         self.h = p.communication_step
         self._why = (f"its time_step; {n} sections" if p.time_step > 0
-                     else f"its thesis_grid_step" if p.thesis_grid_step > 0
+                     else "its thesis_grid_step" if p.thesis_grid_step > 0
                      else f"length/(sections*c0) = {p.length:.6g} m/({n}*{p.wave_speed:.6g} m/s)")
         self.friction = line_friction(p) if p.cavitation == "none" else line_cavities(p)
         """The wall friction strategy, which keeps the interior nodes (:mod:`models.line_friction`;

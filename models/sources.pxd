@@ -1,7 +1,7 @@
 # The C declarations of models/sources.py (Cython's augmenting .pxd).
 
 from models.cavitation cimport PortCavity
-from models.interface cimport KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, VACUUM_PA, Model
+from models.interface cimport KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, Model
 from models.waves cimport port_flow, port_pressure
 
 cdef double stepped(double t, double start, double after, double before) noexcept nogil

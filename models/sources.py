@@ -31,12 +31,12 @@ from cython.cimports.libc.math import isfinite
 from . import constants as k
 from .cavitation import (PortCavity, atmospheric_pressure_param, cavitation_param, vapour_pressure_gauge,
                          vapour_pressure_param)
-from .interface import (VACUUM, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
+from .interface import (Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
                         require_connected)
 from .parameters import FINITE, GAUGE_PRESSURE, Parameters, param
 
 if not cython.compiled:  # compiled: cimported (sources.pxd)
-    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, VACUUM_PA
+    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON
     from .waves import port_flow, port_pressure
 
 

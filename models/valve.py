@@ -70,7 +70,7 @@ __all__ = ["Servovalve", "ServovalveParameters"]
 # The faults of a step that the kernel leaves to Python (_after_kernel): NON_FINITE_INPUT,
 # UNCONNECTED, TOO_STIFF (compiled: the enum of valve.pxd).
 if not cython.compiled:  # compiled: cimported (valve.pxd)
-    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, VACUUM_PA
+    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON
     NON_FINITE_INPUT, UNCONNECTED, TOO_STIFF = 1, 2, 3
 
 
