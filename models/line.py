@@ -32,7 +32,7 @@ deviation ``c/c0 - 1`` is published.
 thesis has only the steady "average" part): ``R Q`` becomes ``R Q + (R/2) int W dQ/dt``, the
 weighting function W a sum of exponentials evaluated recursively (:mod:`models.friction`). The
 nodes are then stored as ``P``, ``Q`` with the terms' states (see
-:class:`~models.line_friction.UnsteadyFriction`); ports, step and waves are as above, with ``Zc``
+:class:`~models.line_unsteady.UnsteadyFriction`); ports, step and waves are as above, with ``Zc``
 grown by the implicit part of the friction.
 
 ``initial_flow`` starts the line in a steady flow ``Q0`` (towards ``b``): the nodes' pressures fall
@@ -63,7 +63,7 @@ from cython.cimports.libc.math import isfinite
 
 from .interface import Model, Var, c_port, non_finite_inputs, non_finite_outputs, ports, require_step
 from .line_cavitation import KERNEL_CAVITIES, line_cavities
-from .line_friction import KERNEL_FRICTIONS, UnsteadyFriction, line_friction
+from .line_unsteady import KERNEL_FRICTIONS, UnsteadyFriction, line_friction
 from .line_parameters import FRICTION_MODELS, MAX_SECTIONS, MAX_WAVE_SPEED_DEVIATION, LineParameters
 
 if not cython.compiled:  # compiled: cimported (line.pxd)

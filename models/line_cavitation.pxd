@@ -1,9 +1,7 @@
 # The C declarations of models/line_cavitation.py (Cython's augmenting .pxd).
 
 from models.line_friction cimport NoFriction, SteadyFriction
-
-cdef double _numpy_sum(double[::1] a) noexcept nogil
-cdef double _pairwise(double[::1] a, Py_ssize_t start, Py_ssize_t n) noexcept nogil
+from models.numerics cimport numpy_sum
 
 cdef class VapourCavities(SteadyFriction):
     cdef public double p_v, compliance, two_alpha

@@ -23,7 +23,8 @@ characteristic) in ``B = Zc + R dx/2`` and ``Bm = Zc - R dx/2``:
   :meth:`UnsteadyFriction.advance`).
 
 A new friction law is one more class with ``advance``, ``node_pressure`` and the impedance
-``Zc`` it publishes, and one entry in :data:`LINE_FRICTIONS`.
+``Zc`` it publishes, and one entry in :data:`models.line_unsteady.LINE_FRICTIONS` (with
+:class:`UnsteadyFriction` there).
 """
 
 from __future__ import annotations
@@ -33,7 +34,6 @@ from typing import TYPE_CHECKING
 import cython
 import numpy as np
 
-from .friction import Weighting, weighting
 from .parameters import Problem
 
 if TYPE_CHECKING:  # pragma: no cover - types only
@@ -139,6 +139,19 @@ class LineFriction:
             [Pa] the waves leaving the nodes next to the ends, which the line publishes.
         """
         raise NotImplementedError
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _advance(self, pa: cython.double, qa: cython.double, pb: cython.double, qb: cython.double) -> cython.void:
+        """:meth:`advance` compiled, the waves left in ``wave_a``, ``wave_b`` (the strategies')."""
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _node_pressure(self, i: cython.Py_ssize_t) -> cython.double:
+        """:meth:`node_pressure` compiled (the strategies')."""
+        return 0.0
 
     def node_pressure(self, i: int) -> float:  # pragma: no cover - abstract
         """The pressure at interior node ``i``.
@@ -267,125 +280,3 @@ class NoFriction(SteadyFriction):
     def half_friction(params: LineParameters) -> float:
         """``0``: no friction (see :meth:`LineFriction.half_friction`)."""
         return 0.0
-
-
-class UnsteadyFriction(LineFriction):
-    """Steady plus Zielke's unsteady laminar friction, with the weighting ``weights``.
-
-    Nodes ``0..N`` are stored as pressure ``P`` and flow ``Q`` (towards b), and per node the
-    states ``y`` of the weighting function's terms (:mod:`models.friction`); the impedance the
-    ends publish grows by the implicit part, ``Bu = B + g sum(b_k)``.
-
-    Parameters
-    ----------
-    params : LineParameters
-        The line's checked parameters (at least 2 sections, a viscosity > 0); every node starts
-        at ``initial_pressure`` at rest, or in the steady ``initial_flow`` (whose terms' states are 0).
-    weights : Weighting
-        The sum of exponentials that approximates Zielke's weighting function, for the line's
-        ``dimensionless_step``.
-    """
-
-    def __init__(self, params: LineParameters, weights: Weighting):
-        super().__init__(params)
-        n = params.sections
-        self.weights = weights
-        self.a_k, self.b_k = weights.recursion(params.dimensionless_step)
-        self.a2_k = self.a_k**2
-        dx = params.length / n
-        self.g = dx * params.resistance / 4  # (dx/2) (R/2): half a characteristic times Zielke's R/2
-        self.b_sum = float(self.b_k.sum())
-        self.Bu = self.B + self.g * self.b_sum
-        self.Zc = self.Bu
-        self.P = params.initial_node_pressures()
-        self.Q = np.full(n + 1, float(params.initial_flow))
-        self.y = np.zeros((n + 1, len(self.a_k)))
-        self.D = np.zeros(n + 1)  # (dx/2) * unsteady friction gradient at each node, now
-
-    @classmethod
-    def from_parameters(cls, params: LineParameters) -> UnsteadyFriction:
-        """As :meth:`LineFriction.from_parameters`, with the weighting set ``params.weighting``
-        computed for the line's ``dimensionless_step``.
-
-        Raises
-        ------
-        ValueError
-            If ``params.weighting`` is not one of :data:`models.friction.WEIGHTINGS`.
-        """
-        return cls(params, weighting(params.weighting, params.dimensionless_step))
-
-    @classmethod
-    def problems(cls, params: LineParameters) -> list[Problem]:
-        """At least 2 sections and a viscosity > 0 (see :meth:`LineFriction.problems`)."""
-        found = []
-        if params.sections < 2:
-            found.append(Problem("sections", params.sections, "", "unsteady friction needs at least 2 sections"))
-        if params.viscosity <= 0:
-            found.append(Problem("viscosity", params.viscosity, "Pa.s", "unsteady friction needs a viscosity > 0 "
-                                                                       "(or friction: none)"))
-        return found
-
-    def advance(self, pa: float, qa: float, pb: float, qb: float) -> tuple[float, float]:
-        """One step with unsteady friction (see :meth:`LineFriction.advance`).
-
-        Along each characteristic the friction ``R Q + F`` is split in halves (the trapezoidal
-        rule, as the steady case): the departure half from the node the wave leaves, ``D =
-        (dx/2) F`` now, and the arrival half at the new node, whose unsteady part ``(dx/2)
-        (R/2) sum(a_k y_k + b_k (Q_new - Q_old))`` is implicit in ``Q_new`` (``Bu = B + g
-        sum(b_k)``) and known otherwise (``G``). At an end node the arrival half of the wave
-        published now lands one step later, after the neighbour's flow of the coming step,
-        which is not known yet: there it is taken with the flow held (``y_k -> a_k y_k``).
-        """
-        qa = -qa  # the flow at end a towards b
-        P, Q, y, D = self.P, self.Q, self.y, self.D
-        a, b, g, bm = self.a_k, self.b_k, self.g, self.Bm
-        for i, p_end, q_end in ((0, pa, qa), (-1, pb, qb)):  # the end nodes now, from the inputs
-            y[i] = a * y[i] + b * (q_end - Q[i])
-            P[i], Q[i] = p_end, q_end
-            D[i] = g * y[i].sum()
-        known = g * (y[1:-1] @ a - self.b_sum * Q[1:-1])
-        cp = P[:-2] + bm * Q[:-2] - D[:-2] - known
-        cm = P[2:] - bm * Q[2:] + D[2:] + known
-        q_new = (cp - cm) / (2 * self.Bu)
-        y[1:-1] = y[1:-1] * a + np.outer(q_new - Q[1:-1], b)
-        P[1:-1] = 0.5 * (cp + cm)
-        Q[1:-1] = q_new
-        D[1:-1] = g * y[1:-1].sum(axis=1)
-        g_a = g * (y[0] @ self.a2_k - self.b_sum * Q[0])
-        g_b = g * (y[-1] @ self.a2_k - self.b_sum * Q[-1])
-        return P[1] - bm * Q[1] + D[1] + g_a, P[-2] + bm * Q[-2] - D[-2] - g_b
-
-    def node_pressure(self, i: int) -> float:
-        """``P_i`` at node ``i`` (see :meth:`LineFriction.node_pressure`)."""
-        return float(self.P[i])
-
-
-LINE_FRICTIONS: dict[str, type[LineFriction]] = {
-    "steady": SteadyFriction,
-    "none": NoFriction,
-    "unsteady": UnsteadyFriction,
-}
-"""The strategy of each value of ``LineParameters.friction`` (the first is the default)."""
-KERNEL_FRICTIONS = (SteadyFriction, NoFriction)
-"""The strategies whose step the line's compiled kernel calls directly (exactly these types)."""
-
-
-def line_friction(params: LineParameters) -> LineFriction:
-    """The friction strategy that ``params.friction`` (and ``params.weighting``) choose.
-
-    Parameters
-    ----------
-    params : LineParameters
-        The line's checked parameters.
-
-    Returns
-    -------
-    LineFriction
-        A new strategy holding the line's interior at its initial state.
-
-    Raises
-    ------
-    KeyError
-        If ``params.friction`` is not a key of :data:`LINE_FRICTIONS` (checked parameters have one).
-    """
-    return LINE_FRICTIONS[params.friction].from_parameters(params)

@@ -16,7 +16,7 @@ from . import constants as k
 from .cavitation import atmospheric_pressure_param, cavitation_param, vapour_pressure_param
 from .friction import WEIGHTINGS
 from .line_cavitation import cavitation_problems
-from .line_friction import LINE_FRICTIONS
+from .line_unsteady import LINE_FRICTIONS
 from .parameters import GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, between, one_of, param
 
 MAX_WAVE_SPEED_DEVIATION = 0.5

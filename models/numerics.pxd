@@ -13,3 +13,6 @@ cdef class _Callable(Crossing):
     cdef dict __dict__
 
 cpdef double crossing(Crossing event, double lo, double hi, double g_lo, double g_hi, double tol) except? -1.0 nogil
+
+cdef double numpy_sum(double[::1] a) noexcept nogil
+cdef double _pairwise(double[::1] a, Py_ssize_t start, Py_ssize_t n) noexcept nogil

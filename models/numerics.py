@@ -288,3 +288,55 @@ def crossing(event: Crossing, lo: cython.double, hi: cython.double, g_lo: cython
                 g_hi *= 0.5
             side = 1
     return hi
+
+
+@cython.cfunc
+@cython.nogil
+@cython.exceptval(check=False)
+def numpy_sum(a: cython.double[::1]) -> cython.double:
+    """``float(a.sum())`` as numpy adds (its pairwise summation: 8 partial sums per block of up
+    to 128, halves above), so that the compiled step gives the pure path's cavity volume to the bit."""
+    return _pairwise(a, 0, a.shape[0]) if a.shape[0] > 0 else 0.0
+
+
+@cython.cfunc
+@cython.nogil
+@cython.exceptval(check=False)
+def _pairwise(a: cython.double[::1], start: cython.Py_ssize_t, n: cython.Py_ssize_t) -> cython.double:
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    res: cython.double
+    if n < 8:
+        res = -0.0
+        for i in range(start, start + n):
+            res += a[i]
+        return res
+    if n <= 128:
+        r0: cython.double = a[start]
+        r1: cython.double = a[start + 1]
+        r2: cython.double = a[start + 2]
+        r3: cython.double = a[start + 3]
+        r4: cython.double = a[start + 4]
+        r5: cython.double = a[start + 5]
+        r6: cython.double = a[start + 6]
+        r7: cython.double = a[start + 7]
+        i = 8
+        while i < n - n % 8:
+            j = start + i
+            r0 += a[j]
+            r1 += a[j + 1]
+            r2 += a[j + 2]
+            r3 += a[j + 3]
+            r4 += a[j + 4]
+            r5 += a[j + 5]
+            r6 += a[j + 6]
+            r7 += a[j + 7]
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < n:
+            res += a[start + i]
+            i += 1
+        return res
+    half: cython.Py_ssize_t = n // 2
+    half -= half % 8
+    return _pairwise(a, start, half) + _pairwise(a, start + half, n - half)
