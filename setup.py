@@ -6,6 +6,7 @@ run as they are where no compiler or no Cython is found, which the install then 
 
 import hashlib
 import json
+import os
 import runpy
 import sys
 from pathlib import Path
@@ -42,7 +43,12 @@ def extensions():
 
 
 class OptionalBuildExt(build_ext):
-    """Builds the extensions if it can; without a compiler the models run on the pure path."""
+    """Builds the extensions if it can, on every core; without a compiler the models run on the pure path."""
+
+    def finalize_options(self):
+        super().finalize_options()
+        if not self.parallel:
+            self.parallel = os.cpu_count() or 1
 
     def build_extension(self, ext):
         try:
