@@ -315,11 +315,11 @@ def _compiled_steps(prepared: Prepared, plan: stepping.Plan, width: int, recorde
     kernel returns a code, that instance's ``after_kernel`` before the block resumes."""
     system = prepared.system
     h, n_steps, t0, every = prepared.step, prepared.n_steps, system.start_time, prepared.output_every
-    instances, total, pending = list(prepared.instances.values()), n_steps * h, interrupt.state
+    instances = list(prepared.instances.values())
     rows = np.empty((REPORT_EVERY + 1, width))
     first, resume = 0, 0
     while first <= n_steps:
-        last = first if first % REPORT_EVERY == 0 else min(n_steps, (first // REPORT_EVERY + 1) * REPORT_EVERY)
+        last = _block_end(first, n_steps)
         point, stopped, code, filled = stepping.run_block(plan, rows, t0, h, first, last, n_steps, every, resume)
         if filled:
             recorder.add_rows(rows[:filled])
@@ -335,10 +335,23 @@ def _compiled_steps(prepared: Prepared, plan: stepping.Plan, width: int, recorde
         first, resume = point, 0
         if point > n_steps:
             break
-        if pending.pending is not None:
-            interrupt.check(t0 + point * h, system.stop_time)
-        if progress is not None and last % REPORT_EVERY == 0:
-            progress(last * h, total)
+        _between_blocks(prepared, point, last, progress)
+
+
+def _block_end(first: int, n_steps: int) -> int:
+    """The last point of the compiled loops' block from ``first``: blocks end where the Python loop
+    reports progress (every :data:`REPORT_EVERY` points), and at the run's end."""
+    return first if first % REPORT_EVERY == 0 else min(n_steps, (first // REPORT_EVERY + 1) * REPORT_EVERY)
+
+
+def _between_blocks(prepared: Prepared, point: int, last: int, progress) -> None:
+    """After a compiled block up to ``last``: a pending signal ends the run at ``point``, and the
+    progress is reported where the Python loop reports it."""
+    h, system = prepared.step, prepared.system
+    if interrupt.state.pending is not None:
+        interrupt.check(system.start_time + point * h, system.stop_time)
+    if progress is not None and last % REPORT_EVERY == 0:
+        progress(last * h, prepared.n_steps * h)
 
 
 def _fmi_steps(prepared: Prepared, plan, width: int, recorder, progress) -> None:
@@ -346,11 +359,11 @@ def _fmi_steps(prepared: Prepared, plan, width: int, recorder, progress) -> None
     blocks of :func:`_compiled_steps`; a call that fails raises its instance's error."""
     system = prepared.system
     h, n_steps, t0, every = prepared.step, prepared.n_steps, system.start_time, prepared.output_every
-    instances, total, pending = list(prepared.instances.values()), n_steps * h, interrupt.state
+    instances = list(prepared.instances.values())
     rows = np.empty((REPORT_EVERY + 1, width))
     first = 0
     while first <= n_steps:
-        last = first if first % REPORT_EVERY == 0 else min(n_steps, (first // REPORT_EVERY + 1) * REPORT_EVERY)
+        last = _block_end(first, n_steps)
         point, failed, what, status, filled = fmi_stepping.run_block(plan, rows, t0, h, first, last, n_steps, every)
         if filled:
             recorder.add_rows(rows[:filled])
@@ -361,10 +374,7 @@ def _fmi_steps(prepared: Prepared, plan, width: int, recorder, progress) -> None
         first = point
         if point > n_steps:
             break
-        if pending.pending is not None:
-            interrupt.check(t0 + point * h, system.stop_time)
-        if progress is not None and last % REPORT_EVERY == 0:
-            progress(last * h, total)
+        _between_blocks(prepared, point, last, progress)
 
 
 __all__ = ["LineSetup", "Prepared", "Result", "prepare", "run"]
