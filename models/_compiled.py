@@ -27,7 +27,8 @@ import sys
 import warnings
 
 MODULES = ("interface", "numerics", "waves", "oil", "cavitation", "cylinder_friction", "piston", "cylinder", "line_friction",
-           "line_unsteady", "line_cavitation", "line", "valve_ports", "valve", "signal", "volume", "sources", "controller")
+           "line_unsteady", "line_cavitation", "line", "valve_ports", "valve_edges", "metering", "spool", "valve", "signal",
+           "volume", "sources", "controller")
 """The modules compiled, in the order they are compiled (``setup.py`` reads this tuple)."""
 MANIFEST = "_compiled.json"
 """The file beside this one that lists the compiled modules' source hashes."""

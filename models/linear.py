@@ -8,8 +8,8 @@ Coulomb friction, so the load pressure is ``P_L = F_c / A_p`` and each metering 
     K_c = Cd w x_v0 sqrt((Ps - Pt - P_L)/rho) / (2 (Ps - Pt - P_L))   [m^3/(s Pa)]  (eq 92)
 
 for the load flow ``Q_L = K_i i - K_c P_L``; one port alone has ``dQ/dp = 2 K_c``. With a lap or
-a null leakage (:mod:`models.metering`) all four edges count at the symmetric operating point
-(:func:`models.metering.port_coefficients`; at null and ``P_L = 0``: ``K_i = 2 Cd w K_x
+a null leakage (:mod:`models.valve_edges`) all four edges count at the symmetric operating point
+(:func:`models.valve_edges.port_coefficients`; at null and ``P_L = 0``: ``K_i = 2 Cd w K_x
 sqrt((Ps - Pt)/rho)`` and ``K_c = Cd w (u + x_l)/sqrt(rho (Ps - Pt))``, the open-centre valve of
 Merritt 1967), so the damping at rest is no longer the critical centre's ``K_c = 0``.
 
@@ -57,7 +57,7 @@ from .cylinder import CylinderParameters
 from .line import LineParameters
 from .line_transfer import (LINE_MODELS, blocked_line_response, blocked_line_step, four_pole, inverse_laplace,
                             laminar_n, line_constants)
-from .metering import port_coefficients
+from .valve_edges import port_coefficients
 from .oil import air_law
 from .spool import spool_transfer
 from .valve import ServovalveParameters
@@ -122,7 +122,7 @@ def operating_point(valve: ServovalveParameters, cylinder: CylinderParameters, c
     if drop <= 0:
         raise ValueError(f"the friction's load pressure {load:g} Pa takes all of the supply pressure drop; "
                          f"the piston cannot move")
-    if valve.underlap or valve.null_leakage:  # the null region: all four edges (models.metering)
+    if valve.underlap or valve.null_leakage:  # the null region: all four edges (models.valve_edges)
         gain, conductance = port_coefficients(valve.edges(), valve.spool_gain * i0, valve.supply_pressure,
                                               valve.tank_pressure, load)
         ki, kc = gain * valve.spool_gain, conductance / 2

@@ -1,48 +1,6 @@
-"""The servovalve's metering near null (lap, leakage) and its supply and tank nodes P and T.
+"""The servovalve's full metering over a step: its nodes A, B and the supply and tank nodes P and T.
 
-Edges (Merritt 1967, *Hydraulic Control Systems*, ch. 5, the four-way spool valve with matched
-and symmetric orifices; an underlapped valve is his "open-center" valve). The spool's four
-metering edges are sharp-edged orifices of the width ``w`` with the openings
-
-    a_PA = a_BT = max(0, u + x_v) + x_l,        a_PB = a_AT = max(0, u - x_v) + x_l,
-
-``u`` the signed lap (``underlap``: > 0 underlapped, every edge open by ``u`` at null; < 0
-overlapped, a dead band ``|x_v| < -u`` in which no edge opens; 0 the critical centre) and ``x_l``
-the leakage opening below. Each passes ``q_e = Cd w a_e sqrt(2 dp_e / rho)`` (regularised near
-``dp = 0``, :func:`models.numerics.orifice_flow`), so the flows out of the valve's internals are
-
-    Q_A = q_PA - q_AT,   Q_B = q_PB - q_BT      into ports A and B,
-    Q_P = q_PA + q_PB                           drawn from P,
-    Q_T = q_AT + q_BT                           returned to T.
-
-Leakage. A real critical-centre spool leaks through its radial clearance. Here the leakage is a
-constant opening ``x_l`` added to every edge, turbulent like the edges: Simscape Fluids' 4-way
-directional valve adds a "leakage area" to each orifice's area, Hopsan's 4/3 valve takes a small
-underlap (its default overlap is -1 um) for the same purpose. Why turbulent rather than laminar
-(the viscous flow through the radial clearance, as Merritt treats a practical critical-centre
-valve's leakage, ``Q ~ dp``): the valve has no viscosity parameter and a datasheet gives one flow
-at one pressure, which either law meets; a turbulent leak adds to the underlap's opening, so the
-null flow of a valve with both is exactly the sum of the two, and the null pressure gain keeps
-the underlap's form below (a laminar leak would scale with ``dp``, not ``sqrt(dp)``, away from
-the rated pressure, and give a pressure gain that depends on the viscosity). ``x_l``
-is set from ``null_leakage`` ``Q_n``, the flow from P to T at null with A and B blocked, at the
-valve's ``supply_pressure`` and ``tank_pressure``: by symmetry both blocked ports sit at
-``(Ps + Pt)/2``, each of the two paths P->A->T and P->B->T drops ``(Ps - Pt)/2`` per edge, so
-
-    Q_n = 2 Cd w x_l sqrt((Ps - Pt)/rho),
-
-solved for ``x_l`` with the regularised orifice law (which is linear in the opening), so that
-the valve meets ``Q_n`` at those pressures to round-off. With an underlap, the underlap's own
-null flow, ``2 Cd w u sqrt((Ps - Pt)/rho)``, adds to ``Q_n``.
-
-Null pressure gain. With A and B blocked (``Q_A = Q_B = 0``), ``Pt = 0`` and the openings
-``a_1 = u0 + x_v``, ``a_2 = u0 - x_v`` (``u0 = u + x_l``), port A sits where
-``a_1 sqrt(Ps - p_A) = a_2 sqrt(p_A)``: ``p_A = Ps a_1^2/(a_1^2 + a_2^2)``, ``p_B = Ps - p_A``,
-so ``P_L = p_A - p_B = 2 Ps u0 x_v/(u0^2 + x_v^2)`` and ``dP_L/dx_v = 2 Ps/u0`` at null (derived
-here for these edges; Merritt's open-centre analysis is the same model). Linearised at the operating point of
-:mod:`models.linear` (:func:`port_coefficients`) the same edges give the flow gain and the
-flow-pressure coefficient, ``K_q0 = 2 Cd w sqrt(Ps/rho)`` and ``K_c0 = Cd w u0 sqrt(Ps/rho)/Ps``
-at null, whose ratio is that pressure gain.
+The edges between them (lap, null leakage) are :mod:`models.valve_edges`'s.
 
 Nodes. Port A's (B's) pressure is a state with its port volume or algebraic without one, as for
 the critical centre (:mod:`models.valve`); an algebraic port solves
@@ -60,134 +18,37 @@ internal passages have a volume anyway.
 
 from __future__ import annotations
 
-import math
+import cython
 
-from .cavitation import lumped_cavity
-from .numerics import integrate, orifice_conductance, orifice_flow
+from .valve_edges import Edges
 
-NEWTON_TOLERANCE = 1e-12
-"""Relative tolerance of an algebraic port pressure."""
-A, B, P, T = range(4)
-"""The nodes' places in a pressure vector ``[p_A, p_B, p_P, p_T]``."""
-
-
-def solve_port(c: float, z: float, k_in: float, p_in: float, k_out: float, p_out: float, dp_t: float,
-               guess: float) -> float:
-    """Solve ``p = c + z (orifice_flow(k_in, p_in - p) - orifice_flow(k_out, p - p_out))`` for ``p``.
-
-    An algebraic valve port (no port volume): the edge from ``p_in`` fills it, the edge to
-    ``p_out`` empties it, and the connected line takes the difference (``p = c - Zc q``).
-    Safeguarded Newton: the residual ``p - c - z Q(p)`` is strictly increasing and changes sign
-    between the least and the greatest of ``c``, ``p_in`` and ``p_out``, which bracket the root.
-    With ``k_out = 0`` and ``p_out = p_in`` it is the critical centre's one-edge port.
-
-    Parameters
-    ----------
-    c : float
-        [Pa] the wave arriving at the port.
-    z : float
-        [Pa*s/m^3] the connected component's impedance ``Zc``.
-    k_in, k_out : float
-        [m^3/(s*Pa^0.5)] the flow coefficients of the filling and the emptying edge (>= 0).
-    p_in, p_out : float
-        [Pa] the pressures upstream of the filling edge and downstream of the emptying edge.
-    dp_t : float
-        [Pa] the orifices' transition pressure.
-    guess : float
-        [Pa] where Newton starts (clipped into the bracket).
-
-    Returns
-    -------
-    float
-        [Pa] the port pressure, to a relative :data:`NEWTON_TOLERANCE`.
-    """
-    if k_in == 0.0 and k_out == 0.0:
-        return c
-    lo, hi = min(c, p_in, p_out), max(c, p_in, p_out)
-    p = min(hi, max(lo, guess))
-    scale = max(abs(lo), abs(hi), dp_t)
-    for _ in range(100):
-        q = orifice_flow(k_in, p_in - p, dp_t)
-        if k_out:
-            q -= orifice_flow(k_out, p - p_out, dp_t)
-        residual = p - c - z * q
-        if residual == 0.0:
-            return p
-        if residual < 0:
-            lo = p
-        else:
-            hi = p
-        dq = orifice_conductance(k_in, p_in - p, dp_t)
-        if k_out:
-            dq += orifice_conductance(k_out, p - p_out, dp_t)
-        new = p - residual / (1.0 + z * dq)
-        if not lo <= new <= hi:
-            new = 0.5 * (lo + hi)
-        if abs(new - p) <= NEWTON_TOLERANCE * scale:
-            return new
-        p = new
-    return p
+if not cython.compiled:  # compiled: cimported (metering.pxd)
+    from .valve_edges import A, B, P, T
+    from .cavitation import lumped_cavity
+    from .numerics import Ode, State
+    from .oil import effective_bulk_modulus
 
 
-class Edges:
-    """The four metering edges: their flow coefficients at a spool position, their flows.
-
-    Parameters
-    ----------
-    coefficient : float
-        [m^2/(s*Pa^0.5)] ``Cd w sqrt(2/rho)``, an edge's flow coefficient per metre of opening.
-    underlap : float
-        [m] the signed lap ``u`` (module docstring).
-    leakage_opening : float
-        [m] ``x_l``, added to every edge.
-    transition_pressure : float
-        [Pa] the orifices' regularisation (:func:`models.numerics.orifice_flow`).
-    """
-
-    def __init__(self, coefficient: float, underlap: float, leakage_opening: float, transition_pressure: float):
-        self.coefficient, self.underlap, self.leakage = coefficient, underlap, leakage_opening
-        self.dp_t = transition_pressure
-
-    def coefficients(self, x_v: float) -> tuple[float, float]:
-        """The edges' flow coefficients at the spool position ``x_v`` [m].
-
-        Returns
-        -------
-        k1, k2 : float
-            [m^3/(s*Pa^0.5)] of P->A and B->T (opening ``u + x_v``), of P->B and A->T (``u - x_v``).
-        """
-        k, u, x_l = self.coefficient, self.underlap, self.leakage
-        return k * (max(0.0, u + x_v) + x_l), k * (max(0.0, u - x_v) + x_l)
-
-    def flows(self, k1: float, k2: float, p: list[float]) -> tuple[float, float, float, float]:
-        """The nodes' flows at the pressures ``p = [p_A, p_B, p_P, p_T]`` [Pa].
-
-        Returns
-        -------
-        Q_A, Q_B, Q_P, Q_T : float
-            [m^3/s] into A and B from the valve, drawn from P, returned to T (module docstring).
-        """
-        dp_t, pa, pb, pp, pt = self.dp_t, p[A], p[B], p[P], p[T]
-        q_pa, q_at = orifice_flow(k1, pp - pa, dp_t), orifice_flow(k2, pa - pt, dp_t)
-        q_pb, q_bt = orifice_flow(k2, pp - pb, dp_t), orifice_flow(k1, pb - pt, dp_t)
-        return q_pa - q_at, q_pb - q_bt, q_pa + q_pb, q_at + q_bt
-
-    def conductances(self, k1: float, k2: float, p: list[float]) -> tuple[float, float, float, float]:
-        """Each node's summed edge conductance at the pressures ``p`` [m^3/(s*Pa)], for the stiffness."""
-        dp_t, pa, pb, pp, pt = self.dp_t, p[A], p[B], p[P], p[T]
-        g_pa, g_at = orifice_conductance(k1, pp - pa, dp_t), orifice_conductance(k2, pa - pt, dp_t)
-        g_pb, g_bt = orifice_conductance(k2, pp - pb, dp_t), orifice_conductance(k1, pb - pt, dp_t)
-        return g_pa + g_at, g_pb + g_bt, g_pa + g_pb, g_at + g_bt
-
-    def port(self, node: int, c: float, z: float, k1: float, k2: float, p: list[float]) -> float:
-        """The pressure [Pa] of the algebraic port ``node`` (A or B) seeing the wave ``c``, ``z``,
-        the other pressures ``p`` held (:func:`solve_port`, from ``p[node]``)."""
-        k_in, k_out = (k1, k2) if node == A else (k2, k1)
-        return solve_port(c, z, k_in, p[P], k_out, p[T], self.dp_t, p[node])
+@cython.cfunc
+@cython.inline
+@cython.nogil
+@cython.exceptval(check=False)
+def _set(v: State, j: cython.int, x: cython.double) -> State:
+    """``v`` with its element ``j`` replaced by ``x``."""
+    if j == 0:
+        return (x, v[1], v[2], v[3])
+    if j == 1:
+        return (v[0], x, v[2], v[3])
+    if j == 2:
+        return (v[0], v[1], x, v[3])
+    return (v[0], v[1], v[2], x)
 
 
-class MeteredPorts:
-    """The valve's node pressures over a step with the full metering (module docstring).
+@cython.cclass
+class MeteredPorts(Ode):
+    """The valve's node pressures over a step with the full metering (module docstring), an
+    :class:`~models.numerics.Ode` of the nodes' liquid states ``(s_A, s_B, s_P, s_T)`` (a node that
+    is not a state keeps its place, with derivative 0).
 
     Parameters
     ----------
@@ -198,7 +59,7 @@ class MeteredPorts:
         an unconnected P or T (an ideal pressure, held at its value in the pressure vector).
     bulk_modulus : float
         [Pa] ``beta`` of the oil (the liquid's, with entrained air).
-    air : callable or None, optional
+    air : EntrainedAir or None, optional
         ``p -> beta_e(p)`` with entrained air (:func:`models.oil.air_law`); ``None``: ``beta``.
     floor : float or None, optional
         [Pa] gauge vapour pressure with cavitation on (:mod:`models.cavitation`): the state nodes
@@ -206,8 +67,10 @@ class MeteredPorts:
 
     Attributes
     ----------
-    liquid : list of float
+    liquid : tuple of float
         [Pa] each node's liquid state ``s`` (its pressure while no cavity is open).
+    pressures : tuple of float
+        [Pa] ``(p_A, p_B, p_P, p_T)`` at the end of the last :meth:`start` or :meth:`_advance`.
     """
 
     def __init__(self, edges: Edges, volumes, bulk_modulus: float, air=None, floor=None):
@@ -216,134 +79,207 @@ class MeteredPorts:
         self.states = tuple(j for j, g in enumerate(self.gains) if g)
         self.algebraic = tuple(j for j in (A, B) if not self.gains[j])
         self.bulk_modulus, self.air, self.floor = bulk_modulus, air, floor
-        self._cavity_stiffness = None if floor is None else bulk_modulus if air is None else air(floor)
-        self.liquid = [0.0] * 4
+        g = [x or 0.0 for x in self.gains]
+        self._gain = (g[0], g[1], g[2], g[3])
+        self._volume = tuple(v or 0.0 for v in self.volumes)
+        self.connected_P, self.connected_T = self.gains[P] is not None, self.gains[T] is not None
+        self._alg_A, self._alg_B = A in self.algebraic, B in self.algebraic
+        self._has_air, self._scale = air is not None, 1.0 / bulk_modulus
+        if air is not None:
+            self._beta_l, self._fraction, self._exponent, self._p_atm = (air.liquid, air.air_fraction, air.exponent,
+                                                                         air.atmospheric)
+        self._has_floor, self._floor = floor is not None, floor or 0.0
+        self._cavity_stiffness = 0.0 if floor is None else bulk_modulus if air is None else air(floor)
+        self.liquid = self.pressures = self._c0 = self._dc = self._iz = self._c = self._z = (0.0, 0.0, 0.0, 0.0)
 
-    def start(self, x_v: float, p: list[float], c: list[float], z: list[float]) -> list[float]:
-        """The pressures at the start: the algebraic ports solved with the waves ``c``, ``z``."""
+    def start(self, x_v: float, p, c, z) -> list[float]:
+        """The pressures at the start: the algebraic ports solved with the waves ``c``, ``z`` (of A
+        and B) from the pressures ``p`` (``[p_A, p_B, p_P, p_T]``, an ideal P or T: its pressure)."""
         k1, k2 = self.edges.coefficients(x_v)
-        p = list(p)
+        cur: State = (p[0], p[1], p[2], p[3])
         for j in self.algebraic:
-            p[j] = self.edges.port(j, c[j], z[j], k1, k2, p)
-        self.liquid = list(p)
-        return p
+            cur = _set(cur, j, self.edges._port(j, c[j], z[j], k1, k2, cur))
+        self.liquid = self.pressures = cur
+        return list(cur)
 
-    def advance(self, x0: float, x1: float, p: list[float], ramps, c: list[float], z: list[float],
-                h: float) -> list[float]:
-        """The pressures ``[p_A, p_B, p_P, p_T]`` [Pa] at the end of a step of ``h`` [s].
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _set_waves(self, c0: State, dc: State, iz: State, c: State, z: State) -> cython.void:
+        """Per node the wave over the step, ``c0 + dc s`` with ``iz = 1/Zc``
+        (:meth:`models.waves.ArrivingWave.over_step`; an ideal P or T's unused), the new wave
+        ``c`` [Pa] and the impedance ``z`` [Pa*s/m^3]."""
+        self._c0, self._dc, self._iz, self._c, self._z = c0, dc, iz, c, z
 
-        Parameters
-        ----------
-        x0, x1 : float
-            [m] the spool position at the step's start and end, linear in between (equal: held).
-            The step is split where an edge opens or closes (``x_v = +-u``), where the flows
-            have a kink.
-        p : list of float
-            [Pa] the pressures at the step's start (an ideal P or T: its pressure).
-        ramps : sequence
-            Per node the wave over the step, ``(c0, dc, 1/Zc)`` of
-            :meth:`models.waves.ArrivingWave.over_step`, or ``None`` for an ideal P or T.
-        c, z : list of float
-            Per node the new wave [Pa] and impedance [Pa*s/m^3] (used by the connected nodes).
-        h : float
-            [s] the step.
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _advance(self, x0: cython.double, x1: cython.double, p: State, h: cython.double) -> cython.int:
+        """The pressures at the end of a step of ``h`` [s] into :attr:`pressures`, from ``p`` at its
+        start, the waves of :meth:`_set_waves`; 0, or -1 where too stiff (``fault_h``, ``fault_rate``).
+
+        The spool moves linearly from ``x0`` to ``x1`` [m] (equal: held); the step is split where
+        an edge opens or closes (``x_v = +-u``), where the flows have a kink.
         """
-        cur = list(p)
+        self.pressures = p
         if self.states:
-            y = [self.liquid[j] for j in self.states]
-            start, u = 0.0, self.edges.underlap
-            kinks = sorted((k - x0) / (x1 - x0) * h for k in {u, -u} if min(x0, x1) < k < max(x0, x1))
-            for end in kinks + [h]:
-                y = self._segment(y, x0, (x1 - x0) / h, start, end - start, ramps, z, cur)
-                start = end
-            self._read(y, cur)
-        k1, k2 = self.edges.coefficients(x1)
-        for j in self.algebraic:  # with the new wave exactly, as p = c - Zc q requires at the step's end
-            cur[j] = self.edges.port(j, c[j], z[j], k1, k2, cur)
-        return cur
+            y: State = self.liquid
+            u: cython.double = self.edges.underlap
+            lo: cython.double = x1 if x1 < x0 else x0
+            hi: cython.double = x1 if x1 > x0 else x0
+            kinks: cython.int = 0
+            t1: cython.double = 0.0
+            t2: cython.double = 0.0
+            if lo < u < hi:
+                t1, kinks = (u - x0) / (x1 - x0) * h, 1
+            if u != 0.0 and lo < -u < hi:
+                t2 = (-u - x0) / (x1 - x0) * h
+                if kinks == 0:
+                    t1 = t2
+                elif t2 < t1:
+                    t1, t2 = t2, t1
+                kinks += 1
+            dx: cython.double = (x1 - x0) / h
+            start: cython.double = 0.0
+            if kinks > 0:
+                if self._segment(y, x0, dx, 0.0, t1) < 0:
+                    return -1
+                y, start = self.end, t1
+            if kinks > 1:
+                if self._segment(y, x0, dx, t1, t2 - t1) < 0:
+                    return -1
+                y, start = self.end, t2
+            if self._segment(y, x0, dx, start, h - start) < 0:
+                return -1
+            self.liquid = self.end
+            self._pressures(self.end)
+        k1, k2 = self.edges._coefficients(x1)
+        if self._alg_A:  # with the new wave exactly, as p = c - Zc q requires at the step's end
+            self.pressures = _set(self.pressures, 0, self.edges._port(0, self._c[0], self._z[0], k1, k2, self.pressures))
+        if self._alg_B:
+            self.pressures = _set(self.pressures, 1, self.edges._port(1, self._c[1], self._z[1], k1, k2, self.pressures))
+        return 0
 
-    def _read(self, y, cur: list[float]) -> None:
-        """The states ``y`` into ``liquid`` and their pressures into ``cur``."""
-        for j, v in zip(self.states, y):
-            self.liquid[j] = v
-        self._pressures(y, cur)
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _segment(self, y: State, x0: cython.double, dx: cython.double, a: cython.double,
+                 span: cython.double) -> cython.int:
+        """The states from ``y`` over ``span`` from ``a`` in the step, the spool at ``x0 + dx s``,
+        into ``end`` (:meth:`models.numerics.Ode._solve`)."""
+        self._x0, self._dx, self._a, self._held = x0, dx, a, dx == 0.0
+        k1, k2 = self.edges._coefficients(x0 + dx * a)
+        e1, e2 = self.edges._coefficients(x0 + dx * (a + span))
+        self._k1, self._k2 = k1, k2
+        if self._held:
+            self._w1, self._w2 = k1, k2
+        else:  # the widest opening: linear between the kinks
+            self._w1, self._w2 = e1 if e1 > k1 else k1, e2 if e2 > k2 else k2
+        return self._solve(y, span)
 
-    def _pressures(self, y, cur: list[float]) -> None:
-        """The pressures of the states ``y`` into ``cur``: ``s``, or ``max(s, p_v)`` with cavitation."""
-        floor = self.floor
-        for j, v in zip(self.states, y):
-            cur[j] = v if floor is None else max(v, floor)
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _pressure(self, gain: cython.double, s: cython.double, p: cython.double) -> cython.double:
+        """A node's pressure: ``p`` where it is not a state, else ``s``, or ``max(s, p_v)`` with cavitation."""
+        if gain == 0.0:
+            return p
+        if self._has_floor and self._floor > s:
+            return self._floor
+        return s
 
-    def _segment(self, y, x0: float, dx: float, a: float, span: float, ramps, z, cur):
-        """The states ``y`` over ``span`` from ``a`` in the step, the spool at ``x0 + dx s``."""
-        edges, gains, states, algebraic, air = self.edges, self.gains, self.states, self.algebraic, self.air
-        scale = None if air is None else 1.0 / self.bulk_modulus
-        held = edges.coefficients(x0 + dx * a) if dx == 0.0 else None
-        ends = edges.coefficients(x0 + dx * a), edges.coefficients(x0 + dx * (a + span))
-        widest = held or (max(ends[0][0], ends[1][0]), max(ends[0][1], ends[1][1]))  # linear between the kinks
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _pressures(self, y: State) -> cython.void:
+        """The states ``y``'s pressures into :attr:`pressures` (:meth:`_pressure`)."""
+        g: State = self._gain
+        p: State = self.pressures
+        self.pressures = (self._pressure(g[0], y[0], p[0]), self._pressure(g[1], y[1], p[1]),
+                          self._pressure(g[2], y[2], p[2]), self._pressure(g[3], y[3], p[3]))
 
-        def nodes(s, y):
-            self._pressures(y, cur)
-            k = held or edges.coefficients(x0 + dx * s)
-            for j in algebraic:
-                c0, dc, _ = ramps[j]
-                cur[j] = edges.port(j, c0 + dc * s, z[j], k[0], k[1], cur)
-            return k
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _nodes(self, s: cython.double, y: State) -> tuple[cython.double, cython.double]:
+        """The pressures at ``s`` in the step with the states ``y``, the algebraic ports solved
+        with the wave then; the edges' coefficients there."""
+        self._pressures(y)
+        k1: cython.double = self._k1
+        k2: cython.double = self._k2
+        if not self._held:
+            k1, k2 = self.edges._coefficients(self._x0 + self._dx * s)
+        if self._alg_A:
+            self.pressures = _set(self.pressures, 0, self.edges._port(0, self._c0[0] + self._dc[0] * s, self._z[0],
+                                                                      k1, k2, self.pressures))
+        if self._alg_B:
+            self.pressures = _set(self.pressures, 1, self.edges._port(1, self._c0[1] + self._dc[1] * s, self._z[1],
+                                                                      k1, k2, self.pressures))
+        return (k1, k2)
 
-        def rhs(s, y):
-            s += a
-            k1, k2 = nodes(s, y)
-            q_a, q_b, q_p, q_t = edges.flows(k1, k2, cur)
-            net = (q_a, q_b, -q_p, q_t)
-            if scale is None:
-                return [gains[j] * (net[j] + (ramps[j][0] + ramps[j][1] * s - cur[j]) * ramps[j][2]) for j in states]
-            return [gains[j] * air(cur[j]) * scale * (net[j] + (ramps[j][0] + ramps[j][1] * s - cur[j]) * ramps[j][2])
-                    for j in states]
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _derivative(self, gain: cython.double, net: cython.double, c0: cython.double, dc: cython.double,
+                    iz: cython.double, p: cython.double, s: cython.double) -> cython.double:
+        """A node's ``ds/dt`` at ``s`` in the step: ``beta/V`` (``beta_e(p)/V`` with air) times the
+        edges' ``net`` flow and the line's; 0 where the node is not a state."""
+        if gain == 0.0:
+            return 0.0
+        inflow: cython.double = net + (c0 + dc * s - p) * iz
+        if not self._has_air:
+            return gain * inflow
+        return gain * effective_bulk_modulus(p, self._beta_l, self._fraction, self._exponent, self._p_atm) \
+            * self._scale * inflow
 
-        def rate(y):  # Gershgorin: the node's own conductances and its coupling to its neighbours
-            self._pressures(y, cur)
-            g = edges.conductances(widest[0], widest[1], cur)
-            return max(gains[j] * (2.0 * g[j] + ramps[j][2]) for j in states)  # beta bounds beta_e (models.oil)
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _rhs(self, s: cython.double, y: State) -> State:
+        s += self._a
+        k1, k2 = self._nodes(s, y)
+        p: State = self.pressures
+        q: State = self.edges._flows(k1, k2, p)
+        g: State = self._gain
+        return (self._derivative(g[0], q[0], self._c0[0], self._dc[0], self._iz[0], p[0], s),
+                self._derivative(g[1], q[1], self._c0[1], self._dc[1], self._iz[1], p[1], s),
+                self._derivative(g[2], -q[2], self._c0[2], self._dc[2], self._iz[2], p[2], s),
+                self._derivative(g[3], q[3], self._c0[3], self._dc[3], self._iz[3], p[3], s))
 
-        return integrate(rhs, rate, y, span)
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _rate(self, y: State) -> cython.double:
+        """Gershgorin: each state node's own conductances and its coupling to its neighbours, at
+        the widest opening of the segment (``beta`` bounds ``beta_e``, :mod:`models.oil`)."""
+        self._pressures(y)
+        c: State = self.edges._conductances(self._w1, self._w2, self.pressures)
+        g: State = self._gain
+        iz: State = self._iz
+        rate: cython.double = 0.0
+        first: cython.bint = True  # the largest as Python's max takes it: the first, unless a later one is larger
+        if g[0] != 0.0:
+            rate, first = g[0] * (2.0 * c[0] + iz[0]), False
+        if g[1] != 0.0 and (first or g[1] * (2.0 * c[1] + iz[1]) > rate):
+            rate, first = g[1] * (2.0 * c[1] + iz[1]), False
+        if g[2] != 0.0 and (first or g[2] * (2.0 * c[2] + iz[2]) > rate):
+            rate, first = g[2] * (2.0 * c[2] + iz[2]), False
+        if g[3] != 0.0 and (first or g[3] * (2.0 * c[3] + iz[3]) > rate):
+            rate = g[3] * (2.0 * c[3] + iz[3])
+        return rate
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _cavity(self, node: cython.int) -> cython.double:
+        """[m^3] the vapour cavity at the node ``node`` (A or B: :func:`models.cavitation.lumped_cavity`)."""
+        gain: cython.double = self._gain[0] if node == A else self._gain[1]
+        if not self._has_floor or gain == 0.0:
+            return 0.0
+        if node == A:
+            return lumped_cavity(self._volume[0], self.liquid[0], self._floor, self._cavity_stiffness)
+        return lumped_cavity(self._volume[1], self.liquid[1], self._floor, self._cavity_stiffness)
 
     def cavity(self, j: int) -> float:
-        """[m^3] the vapour cavity at node ``j`` (a state; :func:`models.cavitation.lumped_cavity`)."""
-        if self.floor is None or not self.gains[j]:
-            return 0.0
-        return lumped_cavity(self.volumes[j], self.liquid[j], self.floor, self._cavity_stiffness)
-
-
-def port_coefficients(edges: Edges, x_v0: float, supply: float, tank: float, load: float) -> tuple[float, float]:
-    """Port A's linearised flow at the symmetric operating point of a double-rod cylinder.
-
-    The port pressures there are ``p_A = Pt + (Ps - Pt + P_L)/2``, ``p_B = Ps + Pt - p_A``, so
-    P->A drops ``d1 = (Ps - Pt - P_L)/2`` and A->T ``d2 = (Ps - Pt + P_L)/2``; with the
-    square-root law (no regularisation, as :mod:`models.linear`)
-
-        dQ_A/dx_v = Cd w sqrt(2/rho) ([u + x_v0 >= 0] sqrt(d1) + [u - x_v0 > 0] sqrt(d2)),
-        -dQ_A/dp_A = Cd w sqrt(2/rho) (a_PA/(2 sqrt(d1)) + a_AT/(2 sqrt(d2))).
-
-    (The opening edge counts at ``u + x_v0 = 0``, as the critical centre's flow gain at null.)
-
-    Parameters
-    ----------
-    edges : Edges
-        The metering edges.
-    x_v0 : float
-        [m] the spool position (>= 0; the valve is symmetric).
-    supply, tank, load : float
-        [Pa] ``Ps``, ``Pt`` and the load pressure ``P_L`` (``< Ps - Pt``).
-
-    Returns
-    -------
-    flow_gain : float
-        [m^2/s] ``dQ_A/dx_v``.
-    conductance : float
-        [m^3/(s*Pa)] ``-dQ_A/dp_A``, twice the load flow's ``K_c``.
-    """
-    k, u, x_l = edges.coefficient, edges.underlap, edges.leakage
-    d1, d2 = (supply - tank - load) / 2, (supply - tank + load) / 2
-    gain = k * ((math.sqrt(d1) if u + x_v0 >= 0 else 0.0) + (math.sqrt(d2) if u - x_v0 > 0 else 0.0))
-    a1, a2 = max(0.0, u + x_v0) + x_l, max(0.0, u - x_v0) + x_l
-    return gain, k * (a1 / (2 * math.sqrt(d1)) + a2 / (2 * math.sqrt(d2)))
+        """[m^3] the vapour cavity at port ``j`` (A or B; :meth:`_cavity`)."""
+        return self._cavity(j)

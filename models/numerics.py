@@ -24,6 +24,9 @@ from .interface import StepError
 
 Vector = list
 
+if not cython.compiled:  # compiled: numerics.pxd declares State, four doubles as a C tuple
+    State = tuple
+
 
 @cython.ccall
 @cython.nogil
@@ -68,38 +71,6 @@ def orifice_conductance(k: cython.double, dp: cython.double, dp_t: cython.double
     return k * (0.5 * dp * dp + dp_t * dp_t) / (s * sqrt(sqrt(s)))
 
 
-def rk4_step(f: Callable[[float, Sequence[float]], Sequence[float]], s: float, y: Sequence[float],
-             tau: float) -> Vector:
-    """One classical Runge-Kutta step of length ``tau`` for ``dy/ds = f(s, y)`` from ``(s, y)``.
-
-    (The thesis's RK4 routines use a stage before computing it (DESIGN section 6); this one
-    evaluates k1..k4 in order.)
-
-    Parameters
-    ----------
-    f : callable
-        ``f(s, y)``, the derivative, a sequence as long as ``y``.
-    s : float
-        The independent variable at the start (a time within the step, s).
-    y : sequence of float
-        The state at ``s``.
-    tau : float
-        The step length.
-
-    Returns
-    -------
-    list of float
-        The state at ``s + tau``.
-    """
-    k1 = f(s, y)
-    half = 0.5 * tau
-    k2 = f(s + half, [a + half * b for a, b in zip(y, k1)])
-    k3 = f(s + half, [a + half * b for a, b in zip(y, k2)])
-    k4 = f(s + tau, [a + tau * b for a, b in zip(y, k3)])
-    sixth = tau / 6.0
-    return [a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4)]
-
-
 RK4_STIFFNESS_TARGET = 0.5
 """Largest ``|lambda|*tau`` a substep may take. RK4 is stable to 2.78 on the real axis; at 0.5
 its one-step growth factor for the fastest mode is within 5e-4 of ``exp(-0.5)``. On the pulse
@@ -111,6 +82,7 @@ MAX_SUBSTEPS = 1000
 """The most RK4 substeps one communication step may take. A component that needs more is far
 stiffer than any physical one at these steps (a mass of micrograms, a volume of a cubic
 millimetre): RK4 with fewer would be unstable, so the step is refused instead."""
+_MAX_SUBSTEPS = MAX_SUBSTEPS  # the same, a C int compiled (numerics.pxd)
 
 
 def substeps(h: float, rate: float, limit: int = MAX_SUBSTEPS) -> int:
@@ -156,48 +128,6 @@ def substep_count(h: cython.double, rate: cython.double, limit: cython.int) -> c
         return -1
     n: cython.int = cython.cast(cython.int, ceil(need))
     return n if n > 1 else 1
-
-
-def integrate(f: Callable[[float, Sequence[float]], Sequence[float]], rate: Callable[[Sequence[float]], float],
-              y: Sequence[float], h: float) -> Vector:
-    """Integrate ``dy/ds = f(s, y)`` over ``s`` from 0 to ``h`` with RK4 substeps sized from
-    the stiffness.
-
-    Before each substep the count for the rest of the step is ``substeps(remaining,
-    rate(y))``, so the substeps follow the stiffness as it changes within the step (an orifice
-    near zero pressure drop is far stiffer than one at its working point). The last substep
-    ends exactly at ``h``.
-
-    Parameters
-    ----------
-    f : callable
-        ``f(s, y)``, the derivative.
-    rate : callable
-        ``rate(y)`` [1/s], the fastest rate at the state ``y``.
-    y : sequence of float
-        The state at ``s = 0``.
-    h : float
-        [s] the step.
-
-    Returns
-    -------
-    list of float
-        The state at ``s = h``.
-
-    Raises
-    ------
-    StepError
-        If the stiffness needs more than :data:`MAX_SUBSTEPS` substeps (:func:`substeps`).
-    """
-    s, remaining = 0.0, h
-    while True:
-        n = substeps(remaining, rate(y))
-        if n == 1:
-            return rk4_step(f, s, y, remaining)
-        tau = remaining / n
-        y = rk4_step(f, s, y, tau)
-        s += tau
-        remaining = h - s
 
 
 def locate_crossing(g: Callable[[float], float], lo: float, hi: float, g_lo: float, g_hi: float,
@@ -288,6 +218,127 @@ def crossing(event: Crossing, lo: cython.double, hi: cython.double, g_lo: cython
                 g_hi *= 0.5
             side = 1
     return hi
+
+
+@cython.cclass
+class Ode(Crossing):
+    """An ODE ``dy/ds = f(s, y)`` of at most four states, for the one classical RK4 (:meth:`_rk4`)
+    and its substeps sized from the stiffness (:meth:`_solve`). A model's subclass implements
+    ``_rhs`` (an unused state's derivative 0) and ``_rate``; it is a :class:`Crossing` too, so that
+    a subclass can locate an event in its own solution (``_g``).
+
+    Attributes
+    ----------
+    end : State
+        The state where the last :meth:`_solve` ended.
+    fault_h, fault_rate : float
+        [s], [1/s] where a :meth:`_solve` failed: the rest of the step and the rate that needs
+        more substeps than allowed.
+    """
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _rhs(self, s: cython.double, y: State) -> State:
+        """``f(s, y)``."""
+        return (0.0, 0.0, 0.0, 0.0)
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _rate(self, y: State) -> cython.double:
+        """[1/s] the fastest rate (the largest eigenvalue magnitude) at ``y``."""
+        return 0.0
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _rk4(self, s: cython.double, y: State, tau: cython.double) -> State:
+        """One classical Runge-Kutta step of length ``tau`` from ``(s, y)``: k1..k4 evaluated in
+        order (the thesis's RK4 routines use a stage before computing it, DESIGN section 6)."""
+        half: cython.double = 0.5 * tau
+        k1: State = self._rhs(s, y)
+        k2: State = self._rhs(s + half, (y[0] + half * k1[0], y[1] + half * k1[1], y[2] + half * k1[2],
+                                         y[3] + half * k1[3]))
+        k3: State = self._rhs(s + half, (y[0] + half * k2[0], y[1] + half * k2[1], y[2] + half * k2[2],
+                                         y[3] + half * k2[3]))
+        k4: State = self._rhs(s + tau, (y[0] + tau * k3[0], y[1] + tau * k3[1], y[2] + tau * k3[2],
+                                        y[3] + tau * k3[3]))
+        sixth: cython.double = tau / 6.0
+        return (y[0] + sixth * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+                y[1] + sixth * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+                y[2] + sixth * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+                y[3] + sixth * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]))
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _solve(self, y: State, h: cython.double) -> cython.int:
+        """Integrate from ``s = 0`` to ``h`` into :attr:`end`: before each substep the count for
+        the rest of the step is :func:`substeps` of the rate there, so that the substeps follow
+        the stiffness as it changes within the step (an orifice near zero pressure drop is far
+        stiffer than at its working point); the last substep ends exactly at ``h``. 0, or -1
+        where the stiffness needs more than :data:`MAX_SUBSTEPS` (:attr:`fault_h`, :attr:`fault_rate`)."""
+        s: cython.double = 0.0
+        remaining: cython.double = h
+        while True:
+            rate: cython.double = self._rate(y)
+            n: cython.int = substep_count(remaining, rate, _MAX_SUBSTEPS)
+            if n < 0:
+                self.fault_h, self.fault_rate = remaining, rate
+                return -1
+            if n == 1:
+                self.end = self._rk4(s, y, remaining)
+                return 0
+            tau: cython.double = remaining / n
+            y = self._rk4(s, y, tau)
+            s += tau
+            remaining = h - s
+
+
+def rk4_step(f: Callable[[float, Sequence[float]], Sequence[float]], s: float, y: Sequence[float],
+             tau: float) -> Vector:
+    """One step of :meth:`Ode._rk4` for a derivative ``f(s, y)`` in Python, of at most four states.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(s, y)``, the derivative, a sequence as long as ``y``.
+    s : float
+        The independent variable at the start.
+    y : sequence of float
+        The state at ``s``.
+    tau : float
+        The step length.
+
+    Returns
+    -------
+    list of float
+        The state at ``s + tau``.
+    """
+    return _CallableOde(f, len(y)).rk4(s, y, tau)
+
+
+@cython.cclass
+class _CallableOde(Ode):
+    """A Python derivative of ``n <= 4`` states as an :class:`Ode`."""
+
+    def __init__(self, f: Callable[[float, Sequence[float]], Sequence[float]], n: int):
+        if not 0 < n <= 4:
+            raise ValueError(f"an Ode has one to four states, not {n}")
+        self.f, self.n = f, n
+
+    def rk4(self, s: float, y: Sequence[float], tau: float) -> Vector:
+        padded = tuple(y) + (0.0,) * (4 - self.n)
+        return list(self._rk4(s, padded, tau))[:self.n]
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _rhs(self, s: cython.double, y: State) -> State:
+        with cython.gil:
+            d = list(self.f(s, list(y)[:self.n])) + [0.0] * (4 - self.n)
+            return (d[0], d[1], d[2], d[3])
 
 
 @cython.cfunc

@@ -1,10 +1,8 @@
 # The C declarations of models/piston.py (Cython's augmenting .pxd).
 
 from models.cylinder_friction cimport PistonFriction
-from models.numerics cimport Crossing, crossing, substep_count
+from models.numerics cimport Ode, State, crossing, substep_count
 from models.oil cimport effective_bulk_modulus
-
-ctypedef (double, double, double, double) State
 
 cdef enum:
     BREAKAWAY = 0
@@ -14,7 +12,7 @@ cdef enum:
 cdef double _TOLERANCE
 cdef int _MAX_EVENTS, _MAX_SUBSTEPS
 
-cdef class PistonDynamics(Crossing):
+cdef class PistonDynamics(Ode):
     cdef public double ap, m, inv_m, beta, ci, ce, va0, vb0, x_min, x_max, fs, b
     cdef public bint has_air, has_floor
     cdef public double liquid, air_fraction, exponent, atmospheric, floor
@@ -25,13 +23,12 @@ cdef class PistonDynamics(Crossing):
     cdef int kind
     cdef double s0, limit, event_s
     cdef State e, event_y
-    cdef public double y0, y1, y2, y3, fault_h, fault_rate
+    cdef public double y0, y1, y2, y3
     cdef void _waves(self, double ca0, double dca, double inv_za, double cb0, double dcb, double inv_zb,
                      double force) noexcept nogil
     cdef double _pressure(self, double s) noexcept nogil
     cdef double _modulus(self, double p) noexcept nogil
     cdef State _rhs(self, double s, State y) noexcept nogil
-    cdef State _rk4(self, double s, State y, double tau) noexcept nogil
     cdef double _drive(self, State y) noexcept nogil
     cdef double _margin(self, State y) noexcept nogil
     cdef double _rate(self, State y) noexcept nogil

@@ -4,10 +4,10 @@
 communication step (the equations of :mod:`models.cylinder`'s docstring): the state ``y = (x, v,
 s_A, s_B)`` (with cavitation the chambers' liquid states ``s``, whose pressures are ``max(s,
 p_v)``), the waves of the step interpolated linearly, the friction law, the stops. It integrates
-by RK4 substeps that follow the stiffness and restarts at each mode change (break-away, velocity
-reversal, arrival at a stop), located by regula falsi on the substep length
-(:func:`models.numerics.crossing`); it is its own event function (a
-:class:`~models.numerics.Crossing`). Compiled it runs without Python (:mod:`models._compiled`).
+by RK4 substeps that follow the stiffness (:class:`models.numerics.Ode`'s RK4) and restarts at
+each mode change (break-away, velocity reversal, arrival at a stop), located by regula falsi on
+the substep length (:func:`models.numerics.crossing`); it is its own event function (an ``Ode``
+is a :class:`~models.numerics.Crossing`). Compiled it runs without Python (:mod:`models._compiled`).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from cython.cimports.libc.math import copysign, fabs, isfinite, sqrt
 from .numerics import MAX_SUBSTEPS
 
 if not cython.compiled:  # compiled: cimported (piston.pxd)
-    from .numerics import Crossing, crossing, substep_count
+    from .numerics import Ode, State, crossing, substep_count
     from .oil import effective_bulk_modulus
 
 EVENT_TOLERANCE = 1e-9
@@ -30,14 +30,14 @@ _TOLERANCE, _MAX_EVENTS, _MAX_SUBSTEPS = EVENT_TOLERANCE, MAX_EVENTS_PER_STEP, M
 
 # The event functions _g takes by `kind`: the break-away margin, the velocity (times the
 # direction) and the distance to the stop ahead.
-if not cython.compiled:  # compiled: piston.pxd, which also declares State, (x, v, s_A, s_B) as a C tuple
+if not cython.compiled:  # compiled: piston.pxd (the state, (x, v, s_A, s_B), is numerics' State)
     BREAKAWAY, VELOCITY, STOP = 0, 1, 2
-    State = tuple
 
 
 @cython.cclass
-class PistonDynamics(Crossing):
-    """The piston's equations and their integration over a step (module docstring).
+class PistonDynamics(Ode):
+    """The piston's equations and their integration over a step (module docstring), an
+    :class:`~models.numerics.Ode` of the state ``(x, v, s_A, s_B)`` that locates its own events.
 
     Parameters
     ----------
@@ -124,25 +124,6 @@ class PistonDynamics(Crossing):
         if self.moving:
             acc = self.friction._net(self.d, ap * (pa - pb) + self.force, v) * self.inv_m
         return (v, acc, dpa, dpb)
-
-    @cython.cfunc
-    @cython.nogil
-    @cython.exceptval(check=False)
-    def _rk4(self, s: cython.double, y: State, tau: cython.double) -> State:
-        """One classical RK4 step of length ``tau`` from ``(s, y)`` (as models.numerics.rk4_step)."""
-        half: cython.double = 0.5 * tau
-        k1: State = self._rhs(s, y)
-        k2: State = self._rhs(s + half, (y[0] + half * k1[0], y[1] + half * k1[1], y[2] + half * k1[2],
-                                         y[3] + half * k1[3]))
-        k3: State = self._rhs(s + half, (y[0] + half * k2[0], y[1] + half * k2[1], y[2] + half * k2[2],
-                                         y[3] + half * k2[3]))
-        k4: State = self._rhs(s + tau, (y[0] + tau * k3[0], y[1] + tau * k3[1], y[2] + tau * k3[2],
-                                        y[3] + tau * k3[3]))
-        sixth: cython.double = tau / 6.0
-        return (y[0] + sixth * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-                y[1] + sixth * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-                y[2] + sixth * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-                y[3] + sixth * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]))
 
     @cython.cfunc
     @cython.nogil

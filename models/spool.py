@@ -41,7 +41,7 @@ constant and the linear spool is integrated exactly (zero-order-hold discretisat
 order ``x(h) = c + (x(0) - c) exp(-h/tau)``; second order ``[x - c, x'](h) = exp(A h) [x - c,
 x'](0)``, ``A = [[0, 1], [-w_n^2, -2 zeta w_n]]``, with ``exp(A h)`` in closed form (under-,
 critically and over-damped alike). The stop is an event: the first time ``x`` reaches ``+-x_max``
-within the step is located (:func:`models.numerics.locate_crossing` on the exact solution,
+within the step is located (:func:`models.numerics.crossing` on the exact solution,
 bracketed on subintervals of at most 0.5 rad of ``w_n`` with each extremum checked, so that no
 excursion past the stop is missed); from there the spool rests at the stop, or leaves it from
 rest with the rest of the step integrated exactly again.
@@ -58,7 +58,12 @@ from __future__ import annotations
 
 import math
 
-from .numerics import locate_crossing
+import cython
+from cython.cimports.libc.math import ceil, copysign, cos, cosh, exp, fabs, sin, sinh, sqrt
+
+if not cython.compiled:  # compiled: cimported (spool.pxd), which also declares Matrix, exp(A s) as a C tuple
+    from .numerics import Crossing, crossing
+    Matrix = tuple
 
 SPOOL_DYNAMICS = ("static", "first_order", "second_order")
 """The values of the valve's ``spool_dynamics``."""
@@ -70,9 +75,15 @@ SUBINTERVAL_ANGLE = 0.5
 """[rad] The widest ``w_n`` times subinterval over which the stop is looked for between two
 samples of the exact solution (a damped oscillation's velocity changes sign at most once there)."""
 
+_TOLERANCE, _ANGLE = EVENT_TOLERANCE, SUBINTERVAL_ANGLE  # C doubles compiled (spool.pxd)
+_NO_CONTACT = -1.0
+"""What :meth:`SecondOrderSpool._first_contact` returns where the spool reaches no stop."""
 
-class Spool:
+
+@cython.cclass
+class Spool(Crossing):
     """Current to spool position, the common part: null bias, play and saturation (module docstring).
+    A :class:`~models.numerics.Crossing`, so that a spool locates the events of its own motion.
 
     Parameters
     ----------
@@ -91,6 +102,8 @@ class Spool:
     ----------
     x : float
         [m] the spool position at the end of the last step.
+    played : float
+        [A] the play's output ``u_p``.
     moving : bool
         Whether the position changes within a step (``False``: it is set at the step's start).
     thesis : bool
@@ -98,44 +111,47 @@ class Spool:
         for which the valve keeps its original arithmetic.
     """
 
-    moving = False
-
     def __init__(self, gain: float, rated_current: float, null_bias: float, hysteresis: float, stroke: float):
         self.gain, self.rated_current, self.null_bias = gain, rated_current, null_bias
-        self.half_play = 0.5 * hysteresis
-        self.stroke = stroke
-        self.thesis = null_bias == 0.0 and hysteresis == 0.0
-        self.played = 0.0
-        """[A] the play's output ``u_p``."""
-        self.x = 0.0
+        self.half_play, self.stroke = 0.5 * hysteresis, stroke
+        self.thesis, self.moving = null_bias == 0.0 and hysteresis == 0.0, False
+        self.played = self.x = 0.0
 
-    def command(self, current: float) -> float:
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _command(self, current: cython.double) -> cython.double:
         """The command ``c = K_i clip(play(i - i_0))`` [m] for the current [A]; it moves the play."""
-        u = current - self.null_bias
-        w = self.half_play
-        self.played = played = min(u + w, max(u - w, self.played))
-        i_r = self.rated_current
-        return self.gain * max(-i_r, min(i_r, played))
+        u: cython.double = current - self.null_bias
+        w: cython.double = self.half_play
+        played: cython.double = self.played if self.played > u - w else u - w  # min(u + w, max(u - w, u_p))
+        if not played < u + w:
+            played = u + w
+        self.played = played
+        i_r: cython.double = self.rated_current
+        clipped: cython.double = played if played < i_r else i_r  # max(-i_r, min(i_r, u_p))
+        return self.gain * (clipped if clipped > -i_r else -i_r)
 
     def start(self, current: float) -> float:
-        """The position [m] at the start: a static spool where ``current`` puts it (see
-        :meth:`advance`)."""
-        self.x = self.command(current)
+        """The position [m] at the start: a static spool where ``current`` puts it."""
+        self.x = self._command(current)
         return self.x
 
     def advance(self, current: float, h: float) -> tuple[float, float]:
-        """Move the spool over a step with ``current`` [A] held for ``h`` [s].
+        """Move the spool over a step with ``current`` [A] held for ``h`` [s]: its positions [m] at
+        the step's start and end (equal for a static spool, which takes the current's at once)."""
+        return self._advance(current, h)
 
-        Returns
-        -------
-        x_start, x_end : float
-            [m] the position at the step's start and end (equal for a static spool, which
-            takes the current's position at once).
-        """
-        self.x = x = self.command(current)
-        return x, x
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _advance(self, current: cython.double, h: cython.double) -> tuple[cython.double, cython.double]:
+        """:meth:`advance` (a static spool)."""
+        self.x = self._command(current)
+        return (self.x, self.x)
 
 
+@cython.cclass
 class FirstOrderSpool(Spool):
     """``tau x' + x = c``, integrated exactly over the step (module docstring).
 
@@ -147,31 +163,33 @@ class FirstOrderSpool(Spool):
         As :class:`Spool`.
     """
 
-    moving = True
-
     def __init__(self, time_constant: float, **common):
         super().__init__(**common)
-        self.thesis = False
+        self.thesis, self.moving = False, True
         self.time_constant = time_constant
         self._h = self._decay = math.nan
 
     def start(self, current: float) -> float:
         """Centred and at rest; the play takes the current."""
-        self.command(current)
+        self._command(current)
         self.x = 0.0
         return 0.0
 
-    def advance(self, current: float, h: float) -> tuple[float, float]:
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _advance(self, current: cython.double, h: cython.double) -> tuple[cython.double, cython.double]:
         """``x(h) = c + (x(0) - c) exp(-h/tau)`` (see :meth:`Spool.advance`). It stays between
         its start and ``c``, within the stroke."""
-        c = self.command(current)
+        c: cython.double = self._command(current)
         if h != self._h:
-            self._h, self._decay = h, math.exp(-h / self.time_constant)
-        x0 = self.x
+            self._h, self._decay = h, exp(-h / self.time_constant)
+        x0: cython.double = self.x
         self.x = c + (x0 - c) * self._decay
-        return x0, self.x
+        return (x0, self.x)
 
 
+@cython.cclass
 class SecondOrderSpool(Spool):
     """``x'' + 2 zeta w_n x' + w_n^2 x = w_n^2 c``, exact over the step, with the stop as an event.
 
@@ -190,104 +208,144 @@ class SecondOrderSpool(Spool):
         [m/s] the spool velocity at the end of the last step.
     """
 
-    moving = True
-
     def __init__(self, natural_frequency: float, damping: float, **common):
         super().__init__(**common)
-        self.thesis = False
+        self.thesis, self.moving = False, True
         self.wn, self.zeta = natural_frequency, damping
         self.v = 0.0
         self._h, self._phi = math.nan, (1.0, 0.0, 0.0, 1.0)
+        self._ex = self._ev = self._ec = 0.0  # the free motion _g follows, from (x, v) under c,
+        self._side, self._velocity = 1.0, False  # and which of its event functions
 
     def start(self, current: float) -> float:
         """Centred and at rest; the play takes the current."""
-        self.command(current)
+        self._command(current)
         self.x = self.v = 0.0
         return 0.0
 
-    def propagator(self, s: float) -> tuple[float, float, float, float]:
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _propagator(self, s: cython.double) -> Matrix:
         """``exp(A s)`` as ``(m11, m12, m21, m22)`` for the state ``[x - c, x']`` (module docstring).
 
         With ``a = -zeta w_n`` and ``d^2 = a^2 - w_n^2``: ``exp(A s) = exp(a s) (C I + S (A - a I))``,
         ``C = cosh(d s)``, ``S = sinh(d s)/d`` (``cos``, ``sin`` for an imaginary ``d``; their
         series near ``d = 0``, the critically damped case).
         """
-        wn, zeta = self.wn, self.zeta
-        a = -zeta * wn
-        q = (zeta * zeta - 1.0) * (wn * s) ** 2  # (d s)^2, negative when under-damped
-        if abs(q) < 1e-6:
+        wn: cython.double = self.wn
+        zeta: cython.double = self.zeta
+        a: cython.double = -zeta * wn
+        q: cython.double = (zeta * zeta - 1.0) * (wn * s) ** 2  # (d s)^2, negative when under-damped
+        c: cython.double
+        sn: cython.double
+        r: cython.double
+        if fabs(q) < 1e-6:
             c, sn = 1.0 + q / 2 + q * q / 24, s * (1.0 + q / 6 + q * q / 120)
         elif q < 0:
-            r = math.sqrt(-q)
-            c, sn = math.cos(r), s * math.sin(r) / r
+            r = sqrt(-q)
+            c, sn = cos(r), s * sin(r) / r
         else:
-            r = math.sqrt(q)
-            c, sn = math.cosh(r), s * math.sinh(r) / r
-        e = math.exp(a * s)
-        return e * (c - a * sn), e * sn, -e * wn * wn * sn, e * (c + a * sn)
+            r = sqrt(q)
+            c, sn = cosh(r), s * sinh(r) / r
+        e: cython.double = exp(a * s)
+        return (e * (c - a * sn), e * sn, -e * wn * wn * sn, e * (c + a * sn))
 
-    def _free(self, x: float, v: float, c: float, s: float) -> tuple[float, float]:
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _free(self, x: cython.double, v: cython.double, c: cython.double,
+              s: cython.double) -> tuple[cython.double, cython.double]:
         """The state ``s`` [s] after ``(x, v)`` with the command ``c`` held (no stop)."""
-        m11, m12, m21, m22 = self._phi if s == self._h else self.propagator(s)
-        e = x - c
-        return c + m11 * e + m12 * v, m21 * e + m22 * v
+        m: Matrix = self._phi if s == self._h else self._propagator(s)
+        e: cython.double = x - c
+        return (c + m[0] * e + m[1] * v, m[2] * e + m[3] * v)
 
-    def advance(self, current: float, h: float) -> tuple[float, float]:
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _advance(self, current: cython.double, h: cython.double) -> tuple[cython.double, cython.double]:
         """Exact over the step, meeting the stop as an event (see :meth:`Spool.advance`)."""
-        c = self.command(current)
+        c: cython.double = self._command(current)
         if h != self._h:
-            self._h, self._phi = h, self.propagator(h)
-        x0, v0 = self.x, self.v
+            self._h, self._phi = h, self._propagator(h)
+        x0: cython.double = self.x
+        v0: cython.double = self.v
         x, v = self._free(x0, v0, c, h)
-        if abs(x) >= self.stroke or abs(x0) >= self.stroke:  # at or past a stop (an excursion
-            x, v = self._with_stop(x0, v0, c, h)            # within the step: see _past_stop)
-        elif self.wn * h > SUBINTERVAL_ANGLE or (v0 > 0) != (v > 0):
+        if fabs(x) >= self.stroke or fabs(x0) >= self.stroke:  # at or past a stop (an excursion
+            x, v = self._with_stop(x0, v0, c, h)               # within the step: see _past_stop)
+        elif self.wn * h > _ANGLE or (v0 > 0) != (v > 0):
             x, v = self._with_stop(x0, v0, c, h)
         self.x, self.v = x, v
-        return x0, x
+        return (x0, x)
 
-    def _with_stop(self, x: float, v: float, c: float, h: float) -> tuple[float, float]:
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _with_stop(self, x: cython.double, v: cython.double, c: cython.double,
+                   h: cython.double) -> tuple[cython.double, cython.double]:
         """The step from ``(x, v)`` with the stop: rest at it while ``c`` pushes into it, else move
         freely to the first contact, stop there, and go on from rest."""
-        limit, left = self.stroke, h
-        for _ in range(8):  # a contact ends in rest at the stop or in a departure from rest; few per step
-            if abs(x) >= limit and v * x >= 0:  # at the stop, not moving away from it
-                side = math.copysign(1.0, x)
-                if c * side >= limit:           # the command pushes into the stop: it stays
-                    return side * limit, 0.0
-                x, v = side * limit, 0.0        # it leaves the stop from rest
-            hit = self._first_contact(x, v, c, left)
-            if hit is None:
+        limit: cython.double = self.stroke
+        left: cython.double = h
+        side: cython.double
+        i: cython.int
+        for i in range(8):  # a contact ends in rest at the stop or in a departure from rest; few per step
+            if fabs(x) >= limit and v * x >= 0:  # at the stop, not moving away from it
+                side = copysign(1.0, x)
+                if c * side >= limit:            # the command pushes into the stop: it stays
+                    return (side * limit, 0.0)
+                x, v = side * limit, 0.0         # it leaves the stop from rest
+            s: cython.double = self._first_contact(x, v, c, left)
+            if s == _NO_CONTACT:
                 return self._free(x, v, c, left)
-            s, side = hit
-            x, v, left = side * limit, 0.0, left - s
+            x, v, left = self._side * limit, 0.0, left - s
             if left <= 0.0:
-                return x, v
-        return x, v
+                return (x, v)
+        return (x, v)
 
-    def _first_contact(self, x: float, v: float, c: float, span: float) -> tuple[float, float] | None:
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _first_contact(self, x: cython.double, v: cython.double, c: cython.double,
+                       span: cython.double) -> cython.double:
         """The first time in ``(0, span]`` at which the free motion from ``(x, v)`` reaches a stop,
-        and which (``+-1.0``); ``None`` if it does not."""
-        limit = self.stroke
-        n = max(1, math.ceil(self.wn * span / SUBINTERVAL_ANGLE))
-        tol = EVENT_TOLERANCE * span
-        s0, x0, v0 = 0.0, x, v
+        its side (``+-1.0``) in ``_side``; :data:`_NO_CONTACT` if it does not."""
+        limit: cython.double = self.stroke
+        n: cython.int = cython.cast(cython.int, ceil(self.wn * span / _ANGLE))
+        if n < 1:
+            n = 1
+        tol: cython.double = _TOLERANCE * span
+        s0: cython.double = 0.0
+        x0: cython.double = x
+        v0: cython.double = v
+        self._ex, self._ev, self._ec = x, v, c
+        k: cython.int
         for k in range(1, n + 1):
-            s1 = span * k / n
+            s1: cython.double = span * k / n
             x1, v1 = self._free(x, v, c, s1)
             if (v0 > 0) != (v1 > 0) and v0 != 0:  # an extremum inside: a stop may lie before it
-                s_ext = locate_crossing(lambda s: self._free(x, v, c, s)[1] * math.copysign(1.0, v0), s0, s1,
-                                        abs(v0), -abs(v1), tol)
-                x_ext = self._free(x, v, c, s_ext)[0]
-                if abs(x_ext) >= limit:
+                self._velocity, self._side = True, copysign(1.0, v0)
+                s_ext: cython.double = crossing(self, s0, s1, fabs(v0), -fabs(v1), tol)
+                x_ext: cython.double = self._free(x, v, c, s_ext)[0]
+                if fabs(x_ext) >= limit:
                     s1, x1 = s_ext, x_ext
-            if abs(x1) >= limit:
-                side = math.copysign(1.0, x1)
-                s = locate_crossing(lambda s: side * self._free(x, v, c, s)[0] - limit, s0, s1,
-                                    side * x0 - limit, side * x1 - limit, tol)
-                return s, side
+            if fabs(x1) >= limit:
+                self._velocity, self._side = False, copysign(1.0, x1)
+                return crossing(self, s0, s1, self._side * x0 - limit, self._side * x1 - limit, tol)
             s0, x0, v0 = s1, x1, v1
-        return None
+        return _NO_CONTACT
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(-1.0, check=True)
+    def _g(self, s: cython.double) -> cython.double:
+        """The event function of :meth:`_first_contact` at ``s``: the free motion's velocity times
+        ``_side`` (an extremum), or ``_side`` times its position less the stroke (a contact)."""
+        x, v = self._free(self._ex, self._ev, self._ec, s)
+        if self._velocity:
+            return v * self._side
+        return self._side * x - self.stroke
 
 
 def valve_spool(params) -> Spool:

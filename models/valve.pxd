@@ -1,6 +1,9 @@
 # The C declarations of models/valve.py (Cython's augmenting .pxd).
 
 from models.interface cimport KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, Model
+from models.metering cimport MeteredPorts
+from models.spool cimport Spool
+from models.valve_edges cimport solve_port
 from models.valve_ports cimport PortPressures
 from models.waves cimport ArrivingWave
 
@@ -15,8 +18,11 @@ cdef class Servovalve(Model):
     cdef public double _gain_A, _gain_B, _rated, _ki, _supply, _tank, _cdw, _root
     cdef public bint _metered, _thesis
     cdef public int _fault
-    cdef public ArrivingWave _wave_A, _wave_B
+    cdef public ArrivingWave _wave_A, _wave_B, _wave_P, _wave_T
+    cdef public Spool spool
+    cdef public MeteredPorts _metering
     cdef public PortPressures _ports
+    cdef int _metered_kernel(self, double h) noexcept nogil
     cdef bint _port_pressures(self, double kv, double sa, double sb, double h) noexcept nogil
     cdef (bint, double) _port_pressure(self, double gain, double p0, double source, double c, double z, double c0,
                                        double dc, double inv_z, double kv, double h) noexcept nogil

@@ -16,12 +16,12 @@ passing
 so the flow from the valve's internals into port ``X`` is ``Q_X = K f(P_X - p_X)`` where
 ``P_X`` is the supply pressure ``Ps`` or the tank pressure ``Pt`` the spool connects ``X`` to.
 
-Null region and P, T (:mod:`models.metering`, Merritt 1967 ch. 5, where the equations are): a
-signed ``underlap`` opens all four edges at null (> 0) or closes them over a dead band (< 0), a
-``null_leakage`` is a turbulent leakage opening at every edge, and the optional ports P and T
-(unconnected while their ``Zc`` input keeps its start value 0, then the ideal pressures
-``supply_pressure`` and ``tank_pressure``, with ``P.q = T.q = 0``) are states with the port
-volumes ``port_volume_P``, ``port_volume_T`` where a line or volume is connected. With a lap, a
+Null region and P, T (:mod:`models.valve_edges` and :mod:`models.metering`, Merritt 1967 ch. 5,
+where the equations are): a signed ``underlap`` opens all four edges at null (> 0) or closes them
+over a dead band (< 0), a ``null_leakage`` is a turbulent leakage opening at every edge, and the
+optional ports P and T (unconnected while their ``Zc`` input keeps its start value 0, then the
+ideal pressures ``supply_pressure`` and ``tank_pressure``, with ``P.q = T.q = 0``) are states with
+the port volumes ``port_volume_P``, ``port_volume_T`` where a line or volume is connected. With a lap, a
 leakage, P or T connected, a moving spool, entrained air (:mod:`models.oil`: ``beta`` is then
 ``beta_e`` at each node's pressure) or cavitation (:mod:`models.cavitation`: each port volume's
 liquid state ``s`` read as ``max(s, p_v)``, a cavity below it; a port without volume is refused)
@@ -55,9 +55,9 @@ import cython
 from cython.cimports.libc.math import fabs, isfinite
 
 from .cavitation import cavity_pressure
-from .interface import (VACUUM, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
+from .interface import (Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
                         require_connected)
-from .metering import P, T, MeteredPorts, solve_port
+from .metering import MeteredPorts
 from .numerics import substeps
 from .oil import air_law
 from .spool import valve_spool
@@ -71,6 +71,7 @@ __all__ = ["Servovalve", "ServovalveParameters"]
 # UNCONNECTED, TOO_STIFF (compiled: the enum of valve.pxd).
 if not cython.compiled:  # compiled: cimported (valve.pxd)
     from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON
+    from .valve_edges import solve_port
     NON_FINITE_INPUT, UNCONNECTED, TOO_STIFF = 1, 2, 3
 
 
@@ -117,9 +118,10 @@ class Servovalve(Model):
         self._wave_A, self._wave_B = ArrivingWave(), ArrivingWave()
         self.spool = valve_spool(p)
         """The spool (:mod:`models.spool`), which gives ``x_v``."""
-        self._metering: MeteredPorts | None = None
+        self._metering = None
+        """The full metering (:class:`~models.metering.MeteredPorts`) or ``None``."""
         self._metered = False
-        """Whether the full metering takes the steps (:meth:`_metered_step`), as :meth:`start` decides."""
+        """Whether the full metering takes the steps (:meth:`_metered_kernel`), as :meth:`start` decides."""
         self._thesis = self.spool.thesis
         self._air = air_law(p)
         self.cavity_volume_A = self.cavity_volume_B = 0.0
@@ -146,7 +148,7 @@ class Servovalve(Model):
             return
         if self._metering is not None:  # started before with the full metering
             del self.step
-            self._metering, self._metered = None, False
+        self._metering, self._metered = None, False
         if self.spool.thesis:
             kv, forward = p.thesis_flow_coefficient(self.i), self.i >= 0
         else:
@@ -161,7 +163,7 @@ class Servovalve(Model):
         self.q_B = self._wave_B.start(self.c_B, self.Zc_B, self.p_B)
 
     def _start_metered(self, supply: bool, tank: bool) -> None:
-        """:meth:`start` with the full metering (:mod:`models.metering`), which :meth:`_metered_step`
+        """:meth:`start` with the full metering (:mod:`models.metering`), which :meth:`_metered_kernel`
         then takes: P (T) a state with its port volume where connected, else the ideal pressure."""
         p = self.params
         volumes = (p.port_volume_A, p.port_volume_B, p.port_volume_P if supply else None,
@@ -178,7 +180,7 @@ class Servovalve(Model):
             self.q_P = self._wave_P.start(self.c_P, self.Zc_P, self.p_P)
         if tank:
             self.q_T = self._wave_T.start(self.c_T, self.Zc_T, self.p_T)
-        self.step = self._metered_step  # (a C caller of the kernel finds _metered and takes it too)
+        self.step = self._metered_step
         self._metered = True
 
     @cython.cfunc
@@ -187,13 +189,11 @@ class Servovalve(Model):
     def _kernel(self, t: cython.double, h: cython.double) -> cython.int:
         """Set the spool, then integrate the port pressures (or solve them, without port volumes)
         over the step, any ``h > 0``; the current is held over it. The full metering (a lap, a
-        null leakage, P or T connected, a moving spool, air, cavitation) is :meth:`_metered_step`'s;
-        a spool with a null bias or hysteresis and a port without volume take Python (the GIL)
-        for their part. A non-finite input, a port with no C-type component connected or orifices
-        too stiff for the step are left to :meth:`_after_kernel`, as is a non-finite output or a
-        port below vacuum."""
+        null leakage, P or T connected, a moving spool, air, cavitation) is :meth:`_metered_kernel`'s.
+        A non-finite input, a port with no C-type component connected or orifices too stiff for
+        the step are left to :meth:`_after_kernel`, as is a non-finite output or a port below vacuum."""
         if self._metered:
-            return KERNEL_PYTHON
+            return self._metered_kernel(h)
         i: cython.double = self.i
         cA: cython.double = self.c_A
         zA: cython.double = self.Zc_A
@@ -218,8 +218,7 @@ class Servovalve(Model):
             kv = self._cdw * self._ki * (fabs(i) if fabs(i) < self._rated else self._rated) * self._root
             forward = i >= 0
         else:  # a static spool with a null bias or hysteresis
-            with cython.gil:
-                self.x_v = self.spool.advance(i, h)[1]
+            self.x_v = self.spool._advance(i, h)[1]
             kv = self._cdw * fabs(self.x_v) * self._root  # flow_coefficient
             forward = self.x_v >= 0
         # The spool connects A to supply and B to tank for x_v >= 0, the other way round for x_v < 0.
@@ -265,16 +264,15 @@ class Servovalve(Model):
                        z: cython.double, c0: cython.double, dc: cython.double, inv_z: cython.double,
                        kv: cython.double, h: cython.double) -> tuple[cython.bint, cython.double]:
         """One port's pressure at the end of the step from ``p0``, the wave ``c0 + dc s`` going
-        to ``c``: integrated with its volume, or solved without (``gain`` 0, with the GIL)."""
+        to ``c``: integrated with its volume, or solved without (``gain`` 0)."""
         if gain == 0.0:
-            with cython.gil:
-                return True, solve_port(c, z, kv, source, 0.0, source, self._ports.dp_t, p0)
+            return True, solve_port(c, z, kv, source, 0.0, source, self._ports.dp_t, p0)
         if self._ports._one(gain, p0, source, c0, dc, inv_z, h) < 0:
             return False, p0
         return True, self._ports.p_A
 
     def _after_kernel(self, code: int, t: float, h: float) -> None:
-        """The full metering's step, or report what the kernel found (:class:`~models.interface.Model`).
+        """Report what the kernel found (:class:`~models.interface.Model`).
 
         Raises
         ------
@@ -282,19 +280,19 @@ class Servovalve(Model):
             If an input is not finite, a port has no C-type component connected, the orifices
             are too stiff for the step, or a pressure overflows.
         """
-        if self._metered:
-            self._metered_step(t, h)
-            return
         if code == KERNEL_CHECK:
-            if not math.isfinite(self.p_A + self.p_B + self.q_A + self.q_B):
+            if not math.isfinite(self.p_A + self.p_B + self.p_P + self.p_T + self.q_A + self.q_B + self.q_P + self.q_T):
                 raise non_finite_outputs(self, t, h)
             note_vacuum(self, t + h)
             return
         if self._fault == NON_FINITE_INPUT:
             raise non_finite_inputs(self, t)
         if self._fault == UNCONNECTED:
-            require_connected(t, A=self.Zc_A, B=self.Zc_B)
-        substeps(self._ports.fault_h, self._ports.fault_rate)
+            m = self._metering
+            require_connected(t, A=self.Zc_A, B=self.Zc_B, **({"P": self.Zc_P} if m and m.connected_P else {}),
+                              **({"T": self.Zc_T} if m and m.connected_T else {}))
+        ode = self._metering if self._metered else self._ports
+        substeps(ode.fault_h, ode.fault_rate)
 
     def _kernel_variables(self) -> dict[str, int]:
         return {"i": cython.cast(cython.Py_ssize_t, cython.address(self.i)),
@@ -319,32 +317,66 @@ class Servovalve(Model):
                 "cavity_volume_B": cython.cast(cython.Py_ssize_t, cython.address(self.cavity_volume_B))}
 
     def _metered_step(self, t: float, h: float) -> None:
-        """:meth:`step` with the full metering (a lap, a null leakage, P or T connected, a moving
-        spool, entrained air or cavitation)."""
-        m = self._metering
-        i, cA, zA, cB, zB, cP, zP, cT, zT = (self.i, self.c_A, self.Zc_A, self.c_B, self.Zc_B, self.c_P, self.Zc_P,
-                                             self.c_T, self.Zc_T)
-        if not math.isfinite(i + cA + zA + cB + zB + cP + zP + cT + zT):
-            raise non_finite_inputs(self, t)
-        supply, tank = m.gains[P] is not None, m.gains[T] is not None
+        """The step the full metering takes (:meth:`start` chooses it): :meth:`_metered_kernel`,
+        then :meth:`_after_kernel` for what it left (a C caller of :meth:`_kernel` takes the same)."""
+        code = self._metered_kernel(h)
+        if code != KERNEL_DONE:
+            self._after_kernel(code, t, h)
+
+    @cython.cfunc
+    @cython.nogil
+    @cython.exceptval(check=False)
+    def _metered_kernel(self, h: cython.double) -> cython.int:
+        """:meth:`_kernel` with the full metering (a lap, a null leakage, P or T connected, a moving
+        spool, entrained air or cavitation): the spool over the step, then the nodes
+        (:class:`~models.metering.MeteredPorts`)."""
+        i: cython.double = self.i
+        cA: cython.double = self.c_A
+        zA: cython.double = self.Zc_A
+        cB: cython.double = self.c_B
+        zB: cython.double = self.Zc_B
+        cP: cython.double = self.c_P
+        zP: cython.double = self.Zc_P
+        cT: cython.double = self.c_T
+        zT: cython.double = self.Zc_T
+        if not isfinite(i + cA + zA + cB + zB + cP + zP + cT + zT):
+            self._fault = NON_FINITE_INPUT
+            return KERNEL_PYTHON
+        supply: cython.bint = self._metering.connected_P
+        tank: cython.bint = self._metering.connected_T
         if not (zA > 0 and zB > 0 and (zP > 0 or not supply) and (zT > 0 or not tank)):
-            require_connected(t, A=zA, B=zB, **({"P": zP} if supply else {}), **({"T": zT} if tank else {}))
-        x0, self.x_v = self.spool.advance(i, h)
-        ramps = (self._wave_A.over_step(cA, zA, h), self._wave_B.over_step(cB, zB, h),
-                 self._wave_P.over_step(cP, zP, h) if supply else None,
-                 self._wave_T.over_step(cT, zT, h) if tank else None)
-        pa, pb, pp, pt = m.advance(x0, self.x_v, [self.p_A, self.p_B, self.p_P, self.p_T], ramps, [cA, cB, cP, cT],
-                                   [zA, zB, zP, zT], h)
-        self.p_A, self.p_B, self.p_P, self.p_T = pa, pb, pp, pt
-        self.q_A = (cA - pa) * ramps[0][2]  # q = (c - p)/Zc with the new wave
-        self.q_B = (cB - pb) * ramps[1][2]
+            self._fault = UNCONNECTED
+            return KERNEL_PYTHON
+        x0, self.x_v = self.spool._advance(i, h)
+        ca0, dca, iza = self._wave_A._over_step(cA, zA, h)
+        cb0, dcb, izb = self._wave_B._over_step(cB, zB, h)
+        cp0: cython.double = 0.0
+        dcp: cython.double = 0.0
+        izp: cython.double = 0.0
+        ct0: cython.double = 0.0
+        dct: cython.double = 0.0
+        izt: cython.double = 0.0
         if supply:
-            self.q_P = (cP - pp) * ramps[P][2]
+            cp0, dcp, izp = self._wave_P._over_step(cP, zP, h)
         if tank:
-            self.q_T = (cT - pt) * ramps[T][2]
-        if not math.isfinite(pa + pb + pp + pt + self.q_A + self.q_B + self.q_P + self.q_T):
-            raise non_finite_outputs(self, t, h)
-        if m.floor is not None:
-            self.cavity_volume_A, self.cavity_volume_B = m.cavity(0), m.cavity(1)
-        if min(pa, pb, pp, pt) < VACUUM:
-            note_vacuum(self, t + h)
+            ct0, dct, izt = self._wave_T._over_step(cT, zT, h)
+        self._metering._set_waves((ca0, cb0, cp0, ct0), (dca, dcb, dcp, dct), (iza, izb, izp, izt), (cA, cB, cP, cT),
+                                  (zA, zB, zP, zT))
+        if self._metering._advance(x0, self.x_v, (self.p_A, self.p_B, self.p_P, self.p_T), h) < 0:
+            self._fault = TOO_STIFF
+            return KERNEL_PYTHON
+        pa, pb, pp, pt = self._metering.pressures
+        self.p_A, self.p_B, self.p_P, self.p_T = pa, pb, pp, pt
+        self.q_A = (cA - pa) * iza  # q = (c - p)/Zc with the new wave
+        self.q_B = (cB - pb) * izb
+        if supply:
+            self.q_P = (cP - pp) * izp
+        if tank:
+            self.q_T = (cT - pt) * izt
+        if not isfinite(pa + pb + pp + pt + self.q_A + self.q_B + self.q_P + self.q_T):
+            return KERNEL_CHECK
+        self.cavity_volume_A, self.cavity_volume_B = self._metering._cavity(0), self._metering._cavity(1)
+        if (self._newly_below_vacuum(pa, 0) | self._newly_below_vacuum(pb, 1) | self._newly_below_vacuum(pp, 2)
+                | self._newly_below_vacuum(pt, 3)):
+            return KERNEL_CHECK
+        return KERNEL_DONE

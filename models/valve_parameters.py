@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 from . import constants as k
 from .cavitation import atmospheric_pressure_param, below_vapour, cavitation_param, vapour_pressure_param
-from .metering import Edges
+from .valve_edges import Edges
 from .numerics import orifice_flow
 from .oil import air_fraction_param, polytropic_exponent_param
 from .parameters import FINITE, GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, one_of, param
@@ -101,7 +101,7 @@ class ServovalveParameters(Parameters):
         return self.discharge_coefficient * self.orifice_width * self.spool_gain * i * math.sqrt(2 / self.density)
 
     def edges(self) -> Edges:
-        """The four metering edges of the full metering (:mod:`models.metering`).
+        """The four metering edges of the full metering (:mod:`models.valve_edges`).
 
         Returns
         -------

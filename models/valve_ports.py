@@ -8,25 +8,20 @@ B to ``s_B``), a port with oil volume ``V`` (``gain = beta/V``) integrates
 the regularised orifice (:func:`models.numerics.orifice_flow`) and the flow from the connected
 line with its wave interpolated over the step (:mod:`models.interface`). Both ports with a
 volume are integrated together, a single one alone; RK4 substeps follow the stiffness
-(:func:`models.numerics.substeps`), as :func:`models.numerics.integrate` does. Compiled it runs
-without Python (:mod:`models._compiled`).
+(:class:`models.numerics.Ode`). Compiled it runs without Python (:mod:`models._compiled`).
 """
 
 from __future__ import annotations
 
 import cython
 
-from .numerics import MAX_SUBSTEPS
-
 if not cython.compiled:  # compiled: cimported (valve_ports.pxd)
-    from .numerics import orifice_conductance, orifice_flow, substep_count
-
-_MAX_SUBSTEPS = MAX_SUBSTEPS  # a C int compiled (valve_ports.pxd)
+    from .numerics import Ode, State, orifice_conductance, orifice_flow
 
 
 @cython.cclass
-class PortPressures:
-    """The port equations of one step (module docstring), with their integration.
+class PortPressures(Ode):
+    """The port equations of one step (module docstring), an :class:`~models.numerics.Ode`.
 
     Parameters
     ----------
@@ -62,62 +57,39 @@ class PortPressures:
     @cython.cfunc
     @cython.nogil
     @cython.exceptval(check=False)
-    def _rhs(self, s: cython.double, pa: cython.double, pb: cython.double) -> tuple[cython.double, cython.double]:
-        """The derivatives of the ports integrated: both, or A alone (``both`` false: ``pa`` is
-        the port's, with A's waves and gain set to it)."""
+    def _rhs(self, s: cython.double, y: State) -> State:
+        """The derivatives of the ports integrated, ``y = (p_A, p_B, -, -)``: both, or A alone
+        (``both`` false: ``p_A`` is the port's, with A's waves and gain set to it)."""
+        pa: cython.double = y[0]
+        pb: cython.double = y[1]
         da: cython.double = self.ga * (orifice_flow(self.kv, self.sa - pa, self.dp_t) + (self.ca0 + self.dca * s - pa)
                                        * self.iza)
         db: cython.double = 0.0
         if self.both:
             db = self.gb * (orifice_flow(self.kv, self.sb - pb, self.dp_t) + (self.cb0 + self.dcb * s - pb) * self.izb)
-        return (da, db)
+        return (da, db, 0.0, 0.0)
 
     @cython.cfunc
     @cython.nogil
     @cython.exceptval(check=False)
-    def _rate(self, pa: cython.double, pb: cython.double) -> cython.double:
+    def _rate(self, y: State) -> cython.double:
         """[1/s] the fastest rate: each port's gain times its orifice's and line's conductance."""
-        ra: cython.double = self.ga * (orifice_conductance(self.kv, self.sa - pa, self.dp_t) + self.iza)
+        ra: cython.double = self.ga * (orifice_conductance(self.kv, self.sa - y[0], self.dp_t) + self.iza)
         if not self.both:
             return ra
-        rb: cython.double = self.gb * (orifice_conductance(self.kv, self.sb - pb, self.dp_t) + self.izb)
+        rb: cython.double = self.gb * (orifice_conductance(self.kv, self.sb - y[1], self.dp_t) + self.izb)
         return rb if rb > ra else ra
 
     @cython.cfunc
     @cython.nogil
     @cython.exceptval(check=False)
-    def _rk4(self, s: cython.double, pa: cython.double, pb: cython.double,
-             tau: cython.double) -> tuple[cython.double, cython.double]:
-        """One classical RK4 step (as models.numerics.rk4_step)."""
-        half: cython.double = 0.5 * tau
-        k1a, k1b = self._rhs(s, pa, pb)
-        k2a, k2b = self._rhs(s + half, pa + half * k1a, pb + half * k1b)
-        k3a, k3b = self._rhs(s + half, pa + half * k2a, pb + half * k2b)
-        k4a, k4b = self._rhs(s + tau, pa + tau * k3a, pb + tau * k3b)
-        sixth: cython.double = tau / 6.0
-        return (pa + sixth * (k1a + 2.0 * k2a + 2.0 * k3a + k4a), pb + sixth * (k1b + 2.0 * k2b + 2.0 * k3b + k4b))
-
-    @cython.cfunc
-    @cython.nogil
-    @cython.exceptval(check=False)
     def _integrate(self, pa: cython.double, pb: cython.double, h: cython.double) -> cython.int:
-        """Integrate over the step into ``p_A``, ``p_B``: 0, or -1 where the stiffness needs more
-        substeps than allowed (``fault_h``, ``fault_rate``)."""
-        s: cython.double = 0.0
-        remaining: cython.double = h
-        while True:
-            rate: cython.double = self._rate(pa, pb)
-            n: cython.int = substep_count(remaining, rate, _MAX_SUBSTEPS)
-            if n < 0:
-                self.fault_h, self.fault_rate = remaining, rate
-                return -1
-            if n == 1:
-                self.p_A, self.p_B = self._rk4(s, pa, pb, remaining)
-                return 0
-            tau: cython.double = remaining / n
-            pa, pb = self._rk4(s, pa, pb, tau)
-            s += tau
-            remaining = h - s
+        """Integrate over the step into ``p_A``, ``p_B`` (:meth:`models.numerics.Ode._solve`): 0,
+        or -1 where the stiffness needs more substeps than allowed (``fault_h``, ``fault_rate``)."""
+        code: cython.int = self._solve((pa, pb, 0.0, 0.0), h)
+        if code == 0:
+            self.p_A, self.p_B = self.end[0], self.end[1]
+        return code
 
     @cython.cfunc
     @cython.nogil

@@ -112,6 +112,53 @@ def test_the_pure_path_gives_the_compiled_results_byte_for_byte(tmp_path):
     assert _pulse_test_csv(tmp_path, "pure", True) == _pulse_test_csv(tmp_path, "compiled", False)
 
 
+# The full metering at its hardest: a second-order spool that overshoots into its stop, with a null
+# bias and hysteresis; an underlap and a null leakage (a kink where each edge closes); entrained
+# air; cavitation in both port volumes; P connected. Then a first-order spool over an overlap's
+# dead band into ports without volume (solved by Newton at every RK4 stage).
+_METERED = """
+import math
+from models import Servovalve, ServovalveParameters
+def run(**params):
+    v = Servovalve(ServovalveParameters(**params))
+    v.c_A = v.c_B = 3e6
+    v.Zc_A = v.Zc_B = v.Zc_P = 2.9e10
+    v.c_P = 14e6
+    v.start(0.0)
+    rows = []
+    for n in range(1500):
+        t = n * 5.7e-5
+        v.i = 0.01 if n > 50 and (n // 400) % 2 == 0 else -0.01 if n > 50 else 0.0
+        v.c_A, v.c_B = 3e6 + 14e6 * math.sin(565.0 * t), 3e6 - 14e6 * math.sin(565.0 * t)
+        v.c_P = 14e6 + 1e5 * math.sin(1885.0 * t)
+        v.step(t, 5.7e-5)
+        rows.append((v.p_A, v.p_B, v.p_P, v.q_A, v.q_B, v.q_P, v.x_v, v.cavity_volume_A, v.cavity_volume_B))
+    return rows
+a = run(spool_dynamics="second_order", spool_natural_frequency=150.0, spool_damping=0.15, underlap=2e-6,
+        null_leakage=1e-7, air_fraction=0.01, cavitation="dvcm", hysteresis=5e-4, null_bias=2e-4)
+b = run(spool_dynamics="first_order", spool_time_constant=2e-3, underlap=-5e-6, port_volume_A=0.0, port_volume_B=0.0)
+stroke = ServovalveParameters().spool_gain * ServovalveParameters().rated_current
+print(0.999 * stroke < max(abs(r[6]) for r in a) <= stroke, max(r[7] for r in a) > 0, repr(a + b))
+"""
+
+
+@compiled
+def test_the_full_metering_compiled_gives_its_sources_results_bit_for_bit():
+    """The valve's full metering and its moving spools (models.metering, models.valve_edges,
+    models.spool), compiled and from their sources: the same numbers to the bit, with the spool
+    at its stop (free, it would overshoot the stroke by half) and a cavity open (the script above)."""
+    outputs = []
+    for pure in (False, True):
+        env = {k: v for k, v in os.environ.items() if k != _compiled.PURE_ENVIRONMENT}
+        if pure:
+            env[_compiled.PURE_ENVIRONMENT] = "1"
+        done = subprocess.run([sys.executable, "-c", _METERED], cwd=ROOT, env=env, capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        outputs.append(done.stdout)
+    assert outputs[0].startswith("True True [(")
+    assert outputs[0] == outputs[1]
+
+
 @compiled
 def test_a_changed_source_runs_from_its_source_and_says_so(tmp_path):
     """A copy of the package whose line.py gained a comment: every module from its source (the
