@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import ctypes
 import json
-import math
 import operator
 import pickle
 from typing import Any
@@ -48,6 +47,7 @@ from xml.etree.ElementTree import Element
 from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
+from models.host import ModelHost
 from models.interface import Model, StepError
 from models.parameters import ParameterError
 from models.volume import DEFAULT_STEP
@@ -111,17 +111,12 @@ class ComponentSlave(Fmi2Slave):
         cls = self.model_class
         self.description = cls.DESCRIPTION
         self._parameters_type = cls.Parameters
-        self._values = {f.name: f.default for f in cls.Parameters.declarations()}
         self._units: dict[str, str] = {}
-        self._start_time = 0.0
-        # Until initialisation ends, a provisional model holds the inputs set and gives the
-        # outputs: started (Model.start) from the parameters and inputs set so far, rebuilt when
-        # one changes and the outputs are read again (libcosim reads them in initialisation mode
-        # to propagate start values), with the defaults while the parameters are invalid.
-        self._model = cls(cls.Parameters())
-        self._inputs_set: set[str] = set()
-        self._warned = 0  # the model's warnings logged so far
-        self._started = False
+        # The model's life cycle (models.host). Until initialisation ends, its provisional model
+        # is restarted from the parameters and inputs set so far when one changes and the outputs
+        # are read again (libcosim reads them in initialisation mode to propagate start values),
+        # with the defaults while the parameters are invalid.
+        self._host = ModelHost(cls)
         self._stale = True
         self._get: dict[int, Any] = {}
         self._set: dict[int, Any] = {}
@@ -164,30 +159,24 @@ class ComponentSlave(Fmi2Slave):
             self._set[variable.value_reference] = variable.setter
 
     def _value_getter(self, name: str):
-        return lambda: self._values[name]
+        return lambda: self._host.values[name]
 
     def _value_setter(self, name: str, kind: type):
         def setter(value):
-            self._values[name] = kind(value)
-            self._stale = not self._started
+            self._host.values[name] = kind(value)
+            self._stale = not self._host.started
         return setter
 
     def _calculated_getter(self, name: str):
-        def getter():
-            try:
-                return float(getattr(self._parameters_type(**self._values), name))
-            except (ArithmeticError, ValueError):
-                return math.nan  # the parameters are invalid; exit_initialization_mode says which
-        return getter
+        return lambda: self._host.calculated(name)  # NaN if invalid: exit_initialization_mode says why
 
     def _model_getter(self, attr: str):
-        return lambda: getattr(self._model, attr)
+        return lambda: getattr(self._host.model, attr)
 
     def _model_setter(self, attr: str):
         def setter(value):
-            setattr(self._model, attr, value)
-            self._inputs_set.add(attr)
-            if not self._started:
+            self._host.set_input(attr, value)
+            if not self._host.started:
                 self._stale = True
         return setter
 
@@ -200,14 +189,14 @@ class ComponentSlave(Fmi2Slave):
         fast = self._fast_get.get(vrs) if type(vrs) is tuple else None
         if fast is None:
             fast = self._fast_getter(vrs)
-        return fast(self._model)
+        return fast(self._host.model)
 
     def set_real(self, vrs, values):
-        attrs = self._fast_set.get(vrs) if self._started and type(vrs) is tuple else None
+        attrs = self._fast_set.get(vrs) if self._host.started and type(vrs) is tuple else None
         if attrs is None:
             attrs = self._fast_setter(vrs)
         if attrs:  # inputs of the model, after initialisation: nothing else to keep
-            model = self._model
+            model = self._host.model
             for attr, value in zip(attrs, values):
                 setattr(model, attr, value)
             return
@@ -229,7 +218,7 @@ class ComponentSlave(Fmi2Slave):
 
     def _fast_setter(self, vrs):
         attrs = tuple(self._attrs.get(vr) for vr in vrs)
-        if self._started and type(vrs) is tuple and all(a in self._input_attrs for a in attrs):
+        if self._host.started and type(vrs) is tuple and all(a in self._input_attrs for a in attrs):
             if len(self._fast_set) > 256:
                 self._fast_set.clear()
             self._fast_set[vrs] = attrs
@@ -238,11 +227,11 @@ class ComponentSlave(Fmi2Slave):
 
     # --- life cycle ---------------------------------------------------------------------------
     def setup_experiment(self, start_time: float, *args: Any) -> None:
-        self._start_time = float(start_time)
-        self._stale = not self._started
+        self._host.start_time = float(start_time)
+        self._stale = not self._host.started
 
     def exit_initialization_mode(self) -> None:
-        params = self._parameters_type(**self._values)
+        params = self._host.parameters()
         problems = params.problems()
         if problems:
             for problem in problems:
@@ -251,44 +240,34 @@ class ComponentSlave(Fmi2Slave):
                                         "rule": problem.text, "message": str(problem)}, default=repr), REJECTION)
             raise ParameterError(self._parameters_type.component, problems)
         try:
-            self._restart(params)
+            self._host.restart(params)
         except Exception as e:  # the FMI boundary: say why, then fail as pythonfmu can (fmi2Fatal)
             self._error(f"{self.instance_name}: cannot set up the model from its parameters: {e!r}")
             raise
-        self._started, self._stale = True, False
+        self._host.started, self._stale = True, False
 
     def _start_provisional(self) -> None:
         """The outputs before initialisation ends (see ``__init__``)."""
         self._stale = False
         try:
-            params = self._parameters_type(**self._values)
+            params = self._host.parameters()
             if params.problems():
                 params = self._parameters_type()
         except (ArithmeticError, ValueError, TypeError):
             params = self._parameters_type()
         try:
-            self._restart(params)
+            self._host.restart(params)
         except Exception as e:  # the FMI boundary: exit_initialization_mode reports the parameters
             self._error(f"{self.instance_name}: no start values yet: {e!r}")
 
-    def _restart(self, params) -> None:
-        """A new model from ``params`` with the inputs held, started at the start time."""
-        held = {attr: getattr(self._model, attr) for attr in self._inputs_set}
-        model = self.model_class(params)
-        for attr, value in held.items():
-            setattr(model, attr, value)
-        model.start(self._start_time)
-        self._model = model
-        self._warned = 0
-
     def do_step(self, current_time: float, step_size: float) -> bool:
-        return self._reported(self._model.step, current_time, step_size)
+        return self._reported(self._host.step, current_time, step_size)
 
     def _after_kernel_step(self, code: int, current_time: float, step_size: float) -> bool:
         """:meth:`do_step` after the project's binary stepped the model's kernel (:meth:`_kernel_table`)
         and it returned ``code``: what the kernel left to Python, reported as ``do_step`` would."""
-        model = self._model
-        return self._reported(lambda t, h: model._after_kernel(code, t, h), current_time, step_size)
+        host = self._host
+        return self._reported(lambda t, h: host.after_kernel(code, t, h), current_time, step_size)
 
     def _kernel_table(self):
         """The model's compiled step for the project's binary, once initialisation has ended.
@@ -303,22 +282,19 @@ class ComponentSlave(Fmi2Slave):
             (the pure path) or initialisation has not ended. After ``fmi2SetFMUstate`` the model
             is another: the binary asks again.
         """
-        kernel = self._model.kernel() if self._started else None
+        kernel = self._host.kernel()
         if kernel is None:
             return None
         step, refresh, _, variables = kernel
         table = [item for vr, attr in sorted(self._attrs.items()) if attr in variables for item in (vr, variables[attr])]
-        return step, refresh, self._model, max(self._attrs) + 1, table
+        return step, refresh, self._host.model, max(self._attrs) + 1, table
 
     def _reported(self, step, current_time: float, step_size: float) -> bool:
-        """``step(t, h)`` of the model, with what it says logged (a refused step: False)."""
-        model = self._model
+        """``step(t, h)`` of the host, with what it says logged (a refused step: False; the
+        warnings once each, at warning level)."""
         try:
-            step(current_time, step_size)
-            if len(model.warnings) > self._warned:  # once each, at warning level
-                for warning in model.warnings[self._warned:]:
-                    self.log(f"{self.instance_name}: {warning}".replace("%", "%%"), Fmi2Status.warning)
-                self._warned = len(model.warnings)
+            for warning in step(current_time, step_size):
+                self.log(f"{self.instance_name}: {warning}".replace("%", "%%"), Fmi2Status.warning)
         except StepError as e:
             self._error(f"{self.instance_name} at t = {current_time:.9g} s: {e}")
             return False
@@ -343,17 +319,14 @@ class ComponentSlave(Fmi2Slave):
         are immutable and a deep copy of everything (numpy arrays, the noise generator's bit
         state), and they are already the serialised form: serialising is the identity.
         """
-        payload = (self._values, self._start_time, self._inputs_set, self._model, self._started)
-        return self._state_header() + pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
+        return self._state_header() + pickle.dumps(self._host.state(), protocol=pickle.HIGHEST_PROTOCOL)
 
     def _set_fmu_state(self, state: bytes) -> None:
         """Restore a state of :meth:`_get_fmu_state`. Unpickling makes new objects, so a state
         can be restored any number of times."""
         header = self._checked_header(state)
-        payload = pickle.loads(state[len(header):])
-        self._values, self._start_time, self._inputs_set, self._model, self._started = payload
+        self._host.restore(pickle.loads(state[len(header):]))
         self._stale = False
-        self._warned = len(self._model.warnings)
 
     @classmethod
     def _fmu_state_to_bytes(cls, state: bytes) -> bytes:

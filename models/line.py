@@ -194,8 +194,8 @@ class Line(Model):
     @cython.exceptval(check=False)
     def _kernel(self, t: cython.double, h: cython.double) -> cython.int:
         """The step compiled (:class:`~models.interface.Model`): the waves one section on, from
-        ``t`` to ``t + h``, with the end inputs held. Steady friction or none, at the line's own
-        step and with finite inputs; anything else is :meth:`_after_kernel`'s."""
+        ``t`` to ``t + h``, with the end inputs held: at the line's own step and with finite inputs,
+        with each friction and cavity strategy shipped; anything else is :meth:`_after_kernel`'s."""
         if not self._fast or h != self.h:
             return KERNEL_PYTHON
         pa: cython.double = self.p_a

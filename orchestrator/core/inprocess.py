@@ -8,10 +8,10 @@ compares), and as the reference the benchmark measures the FMI cost against.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 from models import COMPONENTS, ParameterError, StepError
+from models.host import ModelHost
 
 from .errors import InitializationFailed, SimulationError
 from .system import Instance
@@ -50,10 +50,11 @@ class InProcessBackend:
 
 
 class InProcessInstance:
-    """One ``models`` component behind the instance interface.
+    """One ``models`` component behind the instance interface, its life cycle the FMU slave's
+    (:class:`models.host.ModelHost`, which both wrap).
 
-    Each variable's handle is the model attribute that holds it; the model itself is built only
-    when :meth:`initialize` has every parameter.
+    Each variable's handle is the model attribute that holds it; the model is built from the
+    parameters when :meth:`initialize` has every one.
 
     Parameters
     ----------
@@ -71,12 +72,9 @@ class InProcessInstance:
     def __init__(self, instance: Instance):
         self.name = instance.name
         self.log: list[str] = []
-        self._cls = COMPONENTS[instance.type.name]
-        self._values: dict[str, Any] = {}
-        self._attrs = {v.name: v.attr for v in self._cls.INPUTS + self._cls.OUTPUTS}
-        self._held: dict[str, float] = {}  # inputs set before initialisation ends
-        self._model = None
-        self._start_time = 0.0
+        cls = COMPONENTS[instance.type.name]
+        self._host = ModelHost(cls)
+        self._attrs = {v.name: v.attr for v in cls.INPUTS + cls.OUTPUTS}
 
     def set_parameters(self, values: dict[str, Any]) -> None:
         """Note parameter values for the model :meth:`initialize` builds (later values win).
@@ -86,7 +84,7 @@ class InProcessInstance:
         values : dict[str, Any]
             Field of the component's ``Parameters`` -> its value, SI.
         """
-        self._values.update(values)
+        self._host.values.update(values)
 
     def enter_initialization(self, start_time: float, stop_time: float) -> None:
         """Note the time the model starts at.
@@ -98,7 +96,7 @@ class InProcessInstance:
         stop_time : float
             Not needed by the models [s].
         """
-        self._start_time = start_time
+        self._host.start_time = start_time
 
     def calculated(self, name: str) -> float:
         """A calculated parameter, as the ``Parameters`` class computes it from the values noted.
@@ -113,10 +111,7 @@ class InProcessInstance:
         float
             Its value, SI; NaN for non-physical parameters (:meth:`initialize` says which).
         """
-        try:
-            return float(getattr(self._cls.Parameters(**self._values), name))
-        except (ArithmeticError, ValueError):
-            return math.nan  # non-physical parameters: initialize() says which
+        return self._host.calculated(name)  # NaN for non-physical parameters: initialize() says which
 
     def initialize(self) -> None:
         """Build and start the model from the parameters, with the inputs set before.
@@ -126,13 +121,12 @@ class InProcessInstance:
         InitializationFailed
             With each of the ``ParameterError``'s problems, located by parameter name.
         """
+        host = self._host
         try:
-            self._model = self._cls(self._cls.Parameters(**self._values))
+            host.restart(host.parameters())
         except ParameterError as e:
             raise InitializationFailed([(p.name, str(p)) for p in e.problems]) from None
-        for attr, value in self._held.items():
-            setattr(self._model, attr, value)
-        self._model.start(self._start_time)
+        host.started = True
 
     def handles(self, names: list[str]) -> list[str]:
         """The model attributes that hold some variables.
@@ -162,14 +156,13 @@ class InProcessInstance:
         list of float
             In the order of ``attrs``, SI.
         """
-        model = self._model
+        model = self._host.model
         return [float(getattr(model, a)) for a in attrs]
 
     def set(self, attrs: list[str], values) -> None:
         """Set the attributes ``attrs`` (from :meth:`handles`) to ``values``, SI.
 
-        Before :meth:`initialize` there is no model yet: the values are held and set on the model
-        when it is built.
+        Before :meth:`initialize` the values are held for the model it builds.
 
         Parameters
         ----------
@@ -177,10 +170,12 @@ class InProcessInstance:
         values : sequence of float
             In the order of ``attrs``.
         """
-        model = self._model
-        if model is None:
-            self._held.update(zip(attrs, values))
+        host = self._host
+        if not host.started:
+            for a, value in zip(attrs, values):
+                host.set_input(a, value)
             return
+        model = host.model
         for a, value in zip(attrs, values):
             setattr(model, a, value)
 
@@ -193,14 +188,14 @@ class InProcessInstance:
             If the model raises ``StepError``, at time ``t``.
         """
         try:
-            self._model.step(t, h)
+            self._host.step(t, h)
         except StepError as e:
             raise SimulationError(self.name, t, str(e)) from None
 
     def kernel(self):
         """The model's compiled kernel for the master's compiled loop, or ``None``
         (:meth:`models.interface.Model.kernel`)."""
-        return self._model.kernel() if self._model is not None else None
+        return self._host.kernel() if self._host is not None else None
 
     def after_kernel(self, code: int, t: float, h: float) -> None:
         """What the kernel left to Python at the step from ``t`` by ``h`` [s] (its ``code``).
@@ -211,15 +206,15 @@ class InProcessInstance:
             If the model raises ``StepError``, at time ``t``.
         """
         try:
-            self._model._after_kernel(code, t, h)
+            self._host.after_kernel(code, t, h)
         except StepError as e:
             raise SimulationError(self.name, t, str(e)) from None
 
     @property
     def warnings(self) -> list[str]:
         """What the model noted (a pressure below vacuum), as the FMU logs it."""
-        return list(self._model.warnings) if self._model is not None else []
+        return list(self._host.model.warnings) if self._host is not None else []
 
     def close(self) -> None:
         """Drop the model (safe at any point)."""
-        self._model = None
+        self._host = None
