@@ -87,7 +87,7 @@ the FMU, so that Python's import uses it there and no host compiles the package 
 
 def source_files() -> list[Path]:
     """The files the FMUs are built from, in a fixed order."""
-    files = [p for pattern in ("models/**/*.py", "models/*.pxd", "fmus/**/*.py") for p in sorted(ROOT.glob(pattern))]
+    files = [p for pattern in ("models/**/*.py", "models/**/*.pxd", "fmus/**/*.py") for p in sorted(ROOT.glob(pattern))]
     return files + [NATIVE_SOURCE, Path(__file__).resolve()]
 
 

@@ -31,7 +31,7 @@ def extensions():
     except ImportError:
         print("servo-line: Cython not found: the models run on the pure path (slower)", file=sys.stderr)
         return []
-    modules = [Extension(f"models.{name}", [f"models/{name}.py"]) for name in COMPILED["MODULES"]]
+    modules = [Extension(f"models.{name}", [f"models/{name.replace('.', '/')}.py"]) for name in COMPILED["MODULES"]]
     modules += [Extension(f"orchestrator.core.{name}", [f"orchestrator/core/{name}.py"], extra_compile_args=OPENMP,
                           extra_link_args=OPENMP) for name in LOOP]
     try:
@@ -68,7 +68,7 @@ class OptionalBuildExt(build_ext):
                   file=sys.stderr)
             return
         for package, names in (("models", COMPILED["MODULES"]), ("orchestrator/core", LOOP)):
-            manifest = {name: hashlib.sha256((HERE / package / f"{name}.py").read_bytes()).hexdigest()
+            manifest = {name: hashlib.sha256((HERE / package / f"{name.replace('.', '/')}.py").read_bytes()).hexdigest()
                         for name in names}
             for folder in {HERE / package, Path(self.build_lib) / package}:
                 if folder.is_dir():

@@ -5,6 +5,11 @@ Each component is a :class:`~models.interface.Model` with a frozen, checked para
 dataclass, declared inputs and outputs, and ``step(t, h)`` (its compiled kernel, and Python for
 what the kernel leaves). ``COMPONENTS`` maps the component names (the FMU model names) to the
 model classes.
+
+A component of several modules is a package (:mod:`models.line`, :mod:`models.valve`,
+:mod:`models.cylinder`); one of a single module is a module (:mod:`models.volume`,
+:mod:`models.sources`, :mod:`models.signal`, :mod:`models.controller`). What several components
+share stays at the top (:mod:`models.interface`, :mod:`models.numerics`, :mod:`models.cavitation`, ...).
 """
 
 from . import _compiled  # noqa: F401  first: the compiled modules, or their sources where one changed

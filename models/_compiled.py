@@ -19,6 +19,7 @@ same results, about 50 times slower per step (:func:`status` says which path is 
 from __future__ import annotations
 
 import hashlib
+import importlib.abc
 import importlib.machinery
 import importlib.util
 import json
@@ -26,9 +27,11 @@ import os
 import sys
 import warnings
 
-MODULES = ("interface", "numerics", "waves", "oil", "cavitation", "cylinder_friction", "piston", "cylinder", "line_friction",
-           "line_unsteady", "line_cavitation", "line", "valve_ports", "valve", "signal", "volume", "sources", "controller")
-"""The modules compiled, in the order they are compiled (``setup.py`` reads this tuple)."""
+MODULES = ("interface", "numerics", "waves", "oil", "cavitation", "cylinder.friction", "cylinder.piston", "cylinder.model",
+           "line.friction", "line.unsteady", "line.cavitation", "line.moc", "valve.ports", "valve.servovalve", "signal",
+           "volume", "sources", "controller")
+"""The modules compiled, in the order they are compiled (``setup.py`` reads this tuple), by their names in
+``models`` (``line.moc`` is ``models/line/moc.py``)."""
 MANIFEST = "_compiled.json"
 """The file beside this one that lists the compiled modules' source hashes."""
 DIRECTIVES = {"language_level": 3, "boundscheck": False, "wraparound": False, "cdivision": True, "cpow": True,
@@ -47,12 +50,30 @@ def source_hash(path: str) -> str:
         return hashlib.sha256(f.read()).hexdigest()
 
 
+def source_file(folder: str, name: str) -> str:
+    """The source of the module ``name`` of :data:`MODULES` in the package folder ``folder``."""
+    return os.path.join(folder, *name.split(".")) + ".py"
+
+
 def _compiled_file(name: str) -> str | None:
     return _compiled_file_in(_here, name)
 
 
+class _Sources(importlib.abc.MetaPathFinder):
+    """Finds the modules of :data:`MODULES` of a package as their sources, ahead of their compiled
+    forms: each is loaded when first imported, after its own package (``models.line`` for
+    ``models.line.moc``), as any module is."""
+
+    def __init__(self, package: str):
+        self.sources = {f"{package}.{name}": source_file(_here, name) for name in MODULES}
+
+    def find_spec(self, fullname, path=None, target=None):
+        source = self.sources.get(fullname)
+        return None if source is None else importlib.util.spec_from_file_location(fullname, source)
+
+
 def use_current(package: str) -> None:
-    """Load the pure sources instead of the compiled modules of ``package`` if one is not current.
+    """Have the pure sources loaded instead of the compiled modules of ``package`` if one is not current.
 
     Compiled modules share their C types (a compiled line is a compiled model), so they are
     taken all together or not at all: one changed source, or ``SERVO_LINE_PURE``, and every
@@ -73,7 +94,7 @@ def use_current(package: str) -> None:
         _status.update({name: "pure (not compiled)" for name in MODULES})
         return
     stale = [name for name in MODULES if name not in missing
-             and manifest.get(name) != source_hash(os.path.join(_here, name + ".py"))]
+             and manifest.get(name) != source_hash(source_file(_here, name))]
     pure = os.environ.get(PURE_ENVIRONMENT, "") not in ("", "0")
     if not (missing or stale or pure):
         _status.update({name: "compiled" for name in MODULES})
@@ -84,13 +105,7 @@ def use_current(package: str) -> None:
     if not pure:
         warnings.warn(f"models: {why}: running the sources (slower); `pip install -e .` compiles them again",
                       stacklevel=3)
-    for name in MODULES:
-        source = os.path.join(_here, name + ".py")
-        spec = importlib.util.spec_from_file_location(f"{package}.{name}", source)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[spec.name] = module
-        spec.loader.exec_module(module)
-        setattr(sys.modules[package], name, module)
+    sys.meta_path.insert(0, _Sources(package))
 
 
 def status() -> dict[str, str]:
@@ -118,32 +133,37 @@ def compile_package(folder: str, package: str, say=print, cache: str | None = No
     import re
     import shutil
 
-    for name in sorted(os.listdir(_here)):
-        if name.endswith(".pxd"):
-            with open(os.path.join(_here, name)) as f:
-                text = re.sub(r"^(from\s+)models\.", rf"\1{package}.", f.read(), flags=re.M)
-            with open(os.path.join(folder, name), "w") as f:
-                f.write(text)
+    for pxd in sorted(_files(_here, ".pxd")):
+        with open(os.path.join(_here, pxd)) as f:
+            text = re.sub(r"^(from\s+)models\.", rf"\1{package}.", f.read(), flags=re.M)
+        with open(os.path.join(folder, pxd), "w") as f:
+            f.write(text)
     kept = os.path.join(cache, package) if cache else None
     if kept and _complete(kept):
-        for name in os.listdir(kept):
+        for name in _files(kept, ""):
             shutil.copy2(os.path.join(kept, name), os.path.join(folder, name))
         return True
     if not _compile_in(folder, package, say):
         return False
     with open(os.path.join(folder, MANIFEST), "w") as f:
-        json.dump({name: source_hash(os.path.join(folder, f"{name}.py")) for name in MODULES}, f, indent=1)
+        json.dump({name: source_hash(source_file(folder, name)) for name in MODULES}, f, indent=1)
     if kept:  # written whole under a temporary name, then renamed: a cache entry is complete or absent
         os.makedirs(cache, exist_ok=True)
         partial = f"{kept}.partial-{os.getpid()}"
-        os.makedirs(partial, exist_ok=True)
-        for name in [MANIFEST] + [os.path.basename(_compiled_file_in(folder, m)) for m in MODULES]:
+        for name in [MANIFEST] + [os.path.relpath(_compiled_file_in(folder, m), folder) for m in MODULES]:
+            os.makedirs(os.path.dirname(os.path.join(partial, name)), exist_ok=True)
             shutil.copy2(os.path.join(folder, name), os.path.join(partial, name))
         try:
             os.rename(partial, kept)
         except OSError:  # another build kept it first
             shutil.rmtree(partial, ignore_errors=True)
     return True
+
+
+def _files(folder: str, suffix: str) -> list[str]:
+    """The files under ``folder`` whose names end in ``suffix``, as paths relative to it."""
+    return [os.path.relpath(os.path.join(where, name), folder) for where, _, names in os.walk(folder)
+            for name in names if name.endswith(suffix)]
 
 
 def _complete(kept: str) -> bool:
@@ -157,7 +177,7 @@ def _compile_in(folder: str, package: str, say) -> bool:
     import tempfile
 
     root = os.path.dirname(os.path.dirname(folder)) if package.count(".") else os.path.dirname(folder)
-    paths = [os.path.join(*package.split("."), f"{name}.py") for name in MODULES]
+    paths = [os.path.join(*package.split("."), *name.split(".")) + ".py" for name in MODULES]
     script = ("import sys\nfrom setuptools import Extension, setup\nfrom Cython.Build import cythonize\n"
               f"directives = {DIRECTIVES!r}\n"
               f"modules = [Extension(p[:-3].replace('/', '.'), [p], extra_compile_args=['-g0'], "
@@ -167,7 +187,7 @@ def _compile_in(folder: str, package: str, say) -> bool:
     with tempfile.TemporaryDirectory(prefix="servo-line-compile-") as temporary:
         done = subprocess.run([sys.executable, "-c", script, temporary], cwd=root, capture_output=True, text=True)
     for name in MODULES:
-        c_file = os.path.join(folder, f"{name}.c")
+        c_file = source_file(folder, name)[:-3] + ".c"
         if os.path.exists(c_file):
             os.remove(c_file)
     if done.returncode != 0 or not all(_compiled_file_in(folder, name) for name in MODULES):
@@ -179,8 +199,9 @@ def _compile_in(folder: str, package: str, say) -> bool:
 
 def _compiled_file_in(folder: str, name: str) -> str | None:
     for suffix in importlib.machinery.EXTENSION_SUFFIXES:
-        if os.path.isfile(os.path.join(folder, name + suffix)):
-            return os.path.join(folder, name + suffix)
+        path = os.path.join(folder, *name.split(".")) + suffix
+        if os.path.isfile(path):
+            return path
     return None
 
 

@@ -33,7 +33,7 @@ from cython.cimports.libc.math import isfinite
 from . import constants as k
 from .cavitation import atmospheric_pressure_param
 from .interface import Model, Var, c_port, non_finite_inputs, ports, require_step
-from .line import LineParameters
+from .line.parameters import LineParameters
 from .oil import air_fraction_param, air_law, polytropic_exponent_param
 from .parameters import GAUGE_PRESSURE, POSITIVE, Parameters, param
 

@@ -282,7 +282,7 @@ def test_the_fdm_stability_limit_is_where_the_fdm_diverges(fdm_sections, diamete
     """Just inside the limit the thesis's FDM stays bounded over 400 steps; 5 % beyond it, it grows,
     but with 2 and 4 sections, whose few nodes lack the shortest wave (they hold to 5 and 20 %
     beyond: the limit is on the safe side there)."""
-    from models.fdm import fdm_line
+    from models.line.fdm import fdm_line
 
     inch = 0.0254
     study = line_study_report.Study(fdm_sections=fdm_sections, diameter=diameter * inch, fdm_step=1e-9)

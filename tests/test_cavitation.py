@@ -48,7 +48,7 @@ from models import (FlowSource, FlowSourceParameters, Line, LineParameters, Para
                     PressureSourceParameters)
 from models.cavitation import PortCavity, vapour_cavity
 from models.constants import ATMOSPHERIC_PRESSURE, VAPOUR_PRESSURE
-from models.line_friction import SteadyFriction
+from models.line.friction import SteadyFriction
 
 P_V = VAPOUR_PRESSURE - ATMOSPHERIC_PRESSURE  # the cavity's gauge pressure, -98.3 kPa
 BORE = 0.25 * INCH

@@ -15,7 +15,7 @@ from scipy import optimize, signal
 from conftest import SCENARIOS
 from models import CylinderParameters, ParameterError, Servovalve, ServovalveParameters, SignalSourceParameters
 from models.linear import lumped_mass_model, network_response, operating_point
-from models.spool import spool_transfer, valve_spool
+from models.valve.spool import spool_transfer, valve_spool
 from orchestrator import cli
 from orchestrator.analyses.system_identification import FrequencyResponse, pulse_test
 from orchestrator.core import runner

@@ -18,9 +18,9 @@ import pytest
 from conftest import SCENARIOS
 from models import Cylinder, CylinderParameters, ParameterError
 from models.constants import LINE_IMPEDANCE
-from models.cylinder import EVENT_TOLERANCE
+from models.cylinder.piston import EVENT_TOLERANCE
 from models.interface import StepError
-from models.cylinder_friction import CoulombStiction, StribeckFriction, piston_friction, steepest_stribeck_slope
+from models.cylinder.friction import CoulombStiction, StribeckFriction, piston_friction, steepest_stribeck_slope
 from orchestrator.core import runner
 
 H = 5.7e-5

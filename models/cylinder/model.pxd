@@ -1,9 +1,9 @@
 # The C declarations of models/cylinder.py (Cython's augmenting .pxd).
 
 from models.cavitation cimport lumped_cavity
-from models.cylinder_friction cimport PistonFriction
+from models.cylinder.friction cimport PistonFriction
 from models.interface cimport KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, Model
-from models.piston cimport PistonDynamics, State
+from models.cylinder.piston cimport PistonDynamics, State
 from models.waves cimport ArrivingWave
 
 cpdef enum:

@@ -44,22 +44,22 @@ from dataclasses import dataclass
 import cython
 from cython.cimports.libc.math import isfinite
 
-from . import constants as k
-from .cavitation import atmospheric_pressure_param, below_vapour, cavitation_param, cavity_pressure, vapour_pressure_param
-from .cylinder_friction import piston_friction
-from .interface import (Model, StepError, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
+from .. import constants as k
+from ..cavitation import atmospheric_pressure_param, below_vapour, cavitation_param, cavity_pressure, vapour_pressure_param
+from .friction import piston_friction
+from ..interface import (Model, StepError, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
                         require_connected)
-from .numerics import substeps
-from .oil import air_fraction_param, air_law, polytropic_exponent_param
-from .parameters import FINITE, GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, between, param
-from .piston import EVENT_TOLERANCE, MAX_EVENTS_PER_STEP, PistonDynamics  # noqa: F401 (re-exported)
-from .waves import ArrivingWave
+from ..numerics import substeps
+from ..oil import air_fraction_param, air_law, polytropic_exponent_param
+from ..parameters import FINITE, GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, at_least, between, param
+from .piston import PistonDynamics
+from ..waves import ArrivingWave
 
 # What the kernel found that Python reports (_after_kernel), the faults of a step: NON_FINITE_INPUT,
 # UNCONNECTED, TOO_STIFF, NON_FINITE_STATE (compiled: the enum of cylinder.pxd).
-if not cython.compiled:  # compiled: cimported (cylinder.pxd)
-    from .cavitation import lumped_cavity
-    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON
+if not cython.compiled:  # compiled: cimported (model.pxd)
+    from ..cavitation import lumped_cavity
+    from ..interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON
     State = tuple
     NON_FINITE_INPUT, UNCONNECTED, TOO_STIFF, NON_FINITE_STATE = 1, 2, 3, 4
 

@@ -1,6 +1,6 @@
 # The C declarations of models/piston.py (Cython's augmenting .pxd).
 
-from models.cylinder_friction cimport PistonFriction
+from models.cylinder.friction cimport PistonFriction
 from models.numerics cimport Crossing, crossing, substep_count
 from models.oil cimport effective_bulk_modulus
 

@@ -15,11 +15,11 @@ from __future__ import annotations
 import cython
 from cython.cimports.libc.math import copysign, fabs, isfinite, sqrt
 
-from .numerics import MAX_SUBSTEPS
+from ..numerics import MAX_SUBSTEPS
 
 if not cython.compiled:  # compiled: cimported (piston.pxd)
-    from .numerics import Crossing, crossing, substep_count
-    from .oil import effective_bulk_modulus
+    from ..numerics import Crossing, crossing, substep_count
+    from ..oil import effective_bulk_modulus
 
 EVENT_TOLERANCE = 1e-9
 """Events are located to this fraction of the substep."""

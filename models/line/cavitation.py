@@ -37,15 +37,15 @@ from typing import TYPE_CHECKING
 import cython
 import numpy as np
 
-from .cavitation import below_vapour, vapour_pressure_gauge
-from .parameters import Problem
+from ..cavitation import below_vapour, vapour_pressure_gauge
+from ..parameters import Problem
 
-if not cython.compiled:  # compiled: cimported (line_cavitation.pxd)
-    from .line_friction import NoFriction, SteadyFriction
-    from .numerics import numpy_sum
+if not cython.compiled:  # compiled: cimported (cavitation.pxd)
+    from .friction import NoFriction, SteadyFriction
+    from ..numerics import numpy_sum
 
 if TYPE_CHECKING:  # pragma: no cover - types only
-    from .line import LineParameters
+    from .parameters import LineParameters
 
 
 @cython.cclass

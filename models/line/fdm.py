@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .line import LineParameters
+from .parameters import LineParameters
 
 
 def fdm_line(line: LineParameters, inlet_flow: float, outlet_pressure: float, dt: float, t_end: float,

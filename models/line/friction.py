@@ -34,10 +34,10 @@ from typing import TYPE_CHECKING
 import cython
 import numpy as np
 
-from .parameters import Problem
+from ..parameters import Problem
 
 if TYPE_CHECKING:  # pragma: no cover - types only
-    from .line import LineParameters
+    from .parameters import LineParameters
 
 
 @cython.cclass

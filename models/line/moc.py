@@ -61,15 +61,15 @@ import math
 import cython
 from cython.cimports.libc.math import isfinite
 
-from .interface import Model, Var, c_port, non_finite_inputs, non_finite_outputs, ports, require_step
-from .line_cavitation import KERNEL_CAVITIES, line_cavities
-from .line_unsteady import KERNEL_FRICTIONS, UnsteadyFriction, line_friction
-from .line_parameters import FRICTION_MODELS, MAX_SECTIONS, MAX_WAVE_SPEED_DEVIATION, LineParameters
+from ..interface import Model, Var, c_port, non_finite_inputs, non_finite_outputs, ports, require_step
+from .cavitation import KERNEL_CAVITIES, line_cavities
+from .unsteady import KERNEL_FRICTIONS, UnsteadyFriction, line_friction
+from .parameters import LineParameters
 
-if not cython.compiled:  # compiled: cimported (line.pxd)
-    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON
+if not cython.compiled:  # compiled: cimported (moc.pxd)
+    from ..interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON
 
-__all__ = ["FRICTION_MODELS", "MAX_SECTIONS", "MAX_WAVE_SPEED_DEVIATION", "Line", "LineParameters"]
+__all__ = ["Line"]
 
 @cython.cclass
 class Line(Model):

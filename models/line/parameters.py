@@ -12,12 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import constants as k
-from .cavitation import atmospheric_pressure_param, cavitation_param, vapour_pressure_param
-from .friction import WEIGHTINGS
-from .line_cavitation import cavitation_problems
-from .line_unsteady import LINE_FRICTIONS
-from .parameters import GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, between, one_of, param
+from .. import constants as k
+from ..cavitation import atmospheric_pressure_param, cavitation_param, vapour_pressure_param
+from .weighting import WEIGHTINGS
+from .cavitation import cavitation_problems
+from .unsteady import LINE_FRICTIONS
+from ..parameters import GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, between, one_of, param
 
 MAX_WAVE_SPEED_DEVIATION = 0.5
 """Largest |c/c0 - 1| a ``time_step`` may impose before the line refuses it."""

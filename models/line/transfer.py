@@ -23,7 +23,7 @@ import math
 import numpy as np
 from scipy import special
 
-from .line import LineParameters
+from .parameters import LineParameters
 
 LINE_MODELS = ("lossless", "laminar", "lumped")
 

@@ -1,6 +1,6 @@
 # The C declarations of models/line_unsteady.py (Cython's augmenting .pxd).
 
-from models.line_friction cimport LineFriction
+from models.line.friction cimport LineFriction
 from models.numerics cimport numpy_sum
 
 cdef class UnsteadyFriction(LineFriction):

@@ -13,16 +13,16 @@ from typing import TYPE_CHECKING
 import cython
 import numpy as np
 
-from .friction import Weighting, weighting
-from .line_friction import NoFriction, SteadyFriction, _new
-from .parameters import Problem
+from .weighting import Weighting, weighting
+from .friction import NoFriction, SteadyFriction, _new
+from ..parameters import Problem
 
-if not cython.compiled:  # compiled: cimported (line_unsteady.pxd)
-    from .line_friction import LineFriction
-    from .numerics import numpy_sum
+if not cython.compiled:  # compiled: cimported (unsteady.pxd)
+    from .friction import LineFriction
+    from ..numerics import numpy_sum
 
 if TYPE_CHECKING:  # pragma: no cover - types only
-    from .line import LineParameters
+    from .parameters import LineParameters
 
 
 @cython.cclass

@@ -62,8 +62,8 @@ from __future__ import annotations
 
 import math
 
-from .cavitation import lumped_cavity
-from .numerics import integrate, orifice_conductance, orifice_flow
+from ..cavitation import lumped_cavity
+from ..numerics import integrate, orifice_conductance, orifice_flow
 
 NEWTON_TOLERANCE = 1e-12
 """Relative tolerance of an algebraic port pressure."""

@@ -8,12 +8,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from . import constants as k
-from .cavitation import atmospheric_pressure_param, below_vapour, cavitation_param, vapour_pressure_param
+from .. import constants as k
+from ..cavitation import atmospheric_pressure_param, below_vapour, cavitation_param, vapour_pressure_param
 from .metering import Edges
-from .numerics import orifice_flow
-from .oil import air_fraction_param, polytropic_exponent_param
-from .parameters import FINITE, GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, one_of, param
+from ..numerics import orifice_flow
+from ..oil import air_fraction_param, polytropic_exponent_param
+from ..parameters import FINITE, GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, one_of, param
 from .spool import SPOOL_DYNAMICS
 
 @dataclass(frozen=True)

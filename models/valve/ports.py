@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import cython
 
-from .numerics import MAX_SUBSTEPS
+from ..numerics import MAX_SUBSTEPS
 
-if not cython.compiled:  # compiled: cimported (valve_ports.pxd)
-    from .numerics import orifice_conductance, orifice_flow, substep_count
+if not cython.compiled:  # compiled: cimported (ports.pxd)
+    from ..numerics import orifice_conductance, orifice_flow, substep_count
 
 _MAX_SUBSTEPS = MAX_SUBSTEPS  # a C int compiled (valve_ports.pxd)
 

@@ -1,7 +1,7 @@
 # The C declarations of models/valve.py (Cython's augmenting .pxd).
 
 from models.interface cimport KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, Model
-from models.valve_ports cimport PortPressures
+from models.valve.ports cimport PortPressures
 from models.waves cimport ArrivingWave
 
 cpdef enum:

@@ -54,23 +54,23 @@ import math
 import cython
 from cython.cimports.libc.math import fabs, isfinite
 
-from .cavitation import cavity_pressure
-from .interface import (VACUUM, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
+from ..cavitation import cavity_pressure
+from ..interface import (VACUUM, Model, Var, non_finite_inputs, non_finite_outputs, note_vacuum, ports, q_port,
                         require_connected)
 from .metering import P, T, MeteredPorts, solve_port
-from .numerics import substeps
-from .oil import air_law
+from ..numerics import substeps
+from ..oil import air_law
 from .spool import valve_spool
-from .valve_parameters import ServovalveParameters
-from .valve_ports import PortPressures
-from .waves import ArrivingWave
+from .parameters import ServovalveParameters
+from .ports import PortPressures
+from ..waves import ArrivingWave
 
 __all__ = ["Servovalve", "ServovalveParameters"]
 
 # The faults of a step that the kernel leaves to Python (_after_kernel): NON_FINITE_INPUT,
 # UNCONNECTED, TOO_STIFF (compiled: the enum of valve.pxd).
-if not cython.compiled:  # compiled: cimported (valve.pxd)
-    from .interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON
+if not cython.compiled:  # compiled: cimported (servovalve.pxd)
+    from ..interface import KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON
     NON_FINITE_INPUT, UNCONNECTED, TOO_STIFF = 1, 2, 3
 
 

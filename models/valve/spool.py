@@ -58,7 +58,7 @@ from __future__ import annotations
 
 import math
 
-from .numerics import locate_crossing
+from ..numerics import locate_crossing
 
 SPOOL_DYNAMICS = ("static", "first_order", "second_order")
 """The values of the valve's ``spool_dynamics``."""

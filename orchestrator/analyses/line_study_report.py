@@ -4,7 +4,7 @@ Modelling", Figures 18-26, Appendices B and C) with the exact laminar line as th
 A line alone, at rest, gets a flow of 50 times its area (50 in/s) into its inlet at t = 0; its
 outlet is held at atmospheric pressure. Four answers, on one plot per quantity and in a table:
 
-- the quasi-explicit FDM of eq 20-25 (:mod:`models.fdm`, in-process: the thesis's own model),
+- the quasi-explicit FDM of eq 20-25 (:mod:`models.line.fdm`, in-process: the thesis's own model),
   with its difference order as Appendix B and swapped (Figures 21-22);
 - the MOC line with steady friction and with unsteady friction, through the Line FMU;
 - the exact laminar line (Bessel four-pole, inverted numerically: ``models.linear``).
@@ -207,7 +207,7 @@ def run(study: Study, out: Path, fmu_dir: Path | None = None, backend: str = "fm
     ValueError
         If the study cannot be run (:meth:`Study.problems`, which the command reports by option).
     """
-    from models.fdm import fdm_line
+    from models.line.fdm import fdm_line
 
     issues = study.problems()
     if issues:
