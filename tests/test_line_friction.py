@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from models import Line, LineParameters
-from models import friction as fr
+from models.line import weighting as fr
 from models.linear import blocked_line_step
 
 INCH = 0.0254
