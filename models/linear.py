@@ -53,14 +53,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from .cylinder.model import CylinderParameters
+from .cylinder.parameters import CylinderParameters
 from .line.parameters import LineParameters
 from .line.transfer import (LINE_MODELS, blocked_line_response, blocked_line_step, four_pole, inverse_laplace,
                             laminar_n, line_constants)
-from .valve.metering import port_coefficients
 from .oil import air_law
-from .valve.spool import spool_transfer
+from .valve.metering import port_coefficients
 from .valve.parameters import ServovalveParameters
+from .valve.spool import spool_transfer
 
 __all__ = [  # the line's transfer functions are offered here too, where the analyses and tests look for them
     "LINE_MODELS", "LumpedMassModel", "OperatingPoint", "blocked_line_response", "blocked_line_step", "four_pole",

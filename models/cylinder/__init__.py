@@ -6,6 +6,7 @@
 - :mod:`~models.cylinder.friction` its friction laws (Coulomb with stiction, Stribeck).
 """
 
-from .model import Cylinder, CylinderParameters
+from .model import Cylinder
+from .parameters import CylinderParameters
 
 __all__ = ["Cylinder", "CylinderParameters"]

@@ -50,7 +50,7 @@ import cython
 from cython.cimports.libc.math import exp, fabs, pow
 
 if TYPE_CHECKING:  # pragma: no cover - types only
-    from .model import CylinderParameters
+    from .parameters import CylinderParameters
 
 
 @cython.cclass

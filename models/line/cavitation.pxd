@@ -1,6 +1,6 @@
 # The C declarations of models/line_cavitation.py (Cython's augmenting .pxd).
 
-from models.line.friction cimport NoFriction, SteadyFriction
+from models.line.friction cimport SteadyFriction
 from models.numerics cimport numpy_sum
 
 cdef class VapourCavities(SteadyFriction):

@@ -37,12 +37,11 @@ from typing import TYPE_CHECKING
 import cython
 import numpy as np
 
-from ..cavitation import below_vapour, vapour_pressure_gauge
-from ..parameters import Problem
+from ..cavitation import vapour_pressure_gauge
 
 if not cython.compiled:  # compiled: cimported (cavitation.pxd)
-    from .friction import NoFriction, SteadyFriction
     from ..numerics import numpy_sum
+    from .friction import SteadyFriction
 
 if TYPE_CHECKING:  # pragma: no cover - types only
     from .parameters import LineParameters
@@ -156,13 +155,11 @@ class SteadyFrictionCavities(VapourCavities):
 
 @cython.cclass
 class NoFrictionCavities(VapourCavities):
-    """DVCM on a lossless line (:class:`~models.line_friction.NoFriction`): ``R = 0``."""
-
-    half_friction = staticmethod(NoFriction.half_friction)
+    """DVCM on a lossless line (:class:`~models.line.friction.NoFriction`): ``R = 0``."""
 
 
 LINE_CAVITIES = {"steady": SteadyFrictionCavities, "none": NoFrictionCavities}
-"""The DVCM strategy for each ``friction`` it supports."""
+"""The DVCM strategy for each ``friction`` it supports (:data:`models.line.parameters.DVCM_FRICTIONS`)."""
 KERNEL_CAVITIES = (SteadyFrictionCavities, NoFrictionCavities)
 """The strategies whose step the line's compiled kernel calls directly (exactly these types)."""
 
@@ -182,27 +179,3 @@ def line_cavities(params: LineParameters) -> VapourCavities:
     """
     return LINE_CAVITIES[params.friction].from_parameters(params)
 
-
-def cavitation_problems(params: LineParameters) -> list[Problem]:
-    """What ``cavitation: dvcm`` needs of a line's parameters.
-
-    Parameters
-    ----------
-    params : LineParameters
-        The line's parameters, each valid on its own.
-
-    Returns
-    -------
-    list of Problem
-        A friction without cavities (``unsteady``); a start below the vapour pressure.
-    """
-    if params.cavitation == "none":
-        return []
-    found = []
-    if params.friction not in LINE_CAVITIES:
-        found.append(Problem("cavitation", params.cavitation, "", f"the discrete vapour cavity model works with "
-                                                                   f"friction 'steady' or 'none', not "
-                                                                   f"{params.friction!r} (its weighting states "
-                                                                   f"would need a cavity's two flows)"))
-    found.extend(below_vapour(params, "initial_pressure", float(params.initial_node_pressures().min())))
-    return found

@@ -34,8 +34,6 @@ from typing import TYPE_CHECKING
 import cython
 import numpy as np
 
-from ..parameters import Problem
-
 if TYPE_CHECKING:  # pragma: no cover - types only
     from .parameters import LineParameters
 
@@ -68,7 +66,7 @@ class LineFriction:
     def __init__(self, params: LineParameters):
         self.cavity_volume = 0.0
         zc = params.impedance
-        half_friction = self.half_friction(params)
+        half_friction = params.half_friction
         self.B = zc + half_friction
         self.Bm = zc - half_friction
         self.Zc = self.B
@@ -88,40 +86,6 @@ class LineFriction:
             A new strategy with the line's initial state.
         """
         return cls(params)
-
-    @staticmethod
-    def half_friction(params: LineParameters) -> float:
-        """The steady friction of half a section, ``R dx/2``.
-
-        Parameters
-        ----------
-        params : LineParameters
-            The line's parameters.
-
-        Returns
-        -------
-        float
-            [Pa*s/m^3] ``R L/(2 N)``, with the parameters' resistance ``R``.
-        """
-        return params.resistance * params.length / params.sections / 2
-
-    @classmethod
-    def problems(cls, params: LineParameters) -> list[Problem] | None:
-        """What the strategy needs of the parameters beyond the line's own rules.
-
-        Parameters
-        ----------
-        params : LineParameters
-            The line's parameters, each field valid on its own.
-
-        Returns
-        -------
-        list of Problem or None
-            ``None`` if the strategy needs nothing more. A list (possibly empty) says that it
-            has requirements of its own: the line's check that one section's friction stays
-            below the impedance then runs only if no problem at all was found before it.
-        """
-        return None
 
     def advance(self, pa: float, qa: float, pb: float, qb: float) -> tuple[float, float]:  # pragma: no cover
         """Move every wave one section on, the end nodes taking the inputs of this step.
@@ -268,15 +232,11 @@ def _new(cls):
 
 @cython.cclass
 class NoFriction(SteadyFriction):
-    """No wall friction: the steady scheme with ``R = 0``, so ``B = Bm = Zc`` and ``alpha = 1``.
+    """No wall friction: the steady scheme with ``R = 0`` (the parameters' resistance with ``friction:
+    none``), so ``B = Bm = Zc`` and ``alpha = 1``.
 
     Parameters
     ----------
     params : LineParameters
         The line's checked parameters.
     """
-
-    @staticmethod
-    def half_friction(params: LineParameters) -> float:
-        """``0``: no friction (see :meth:`LineFriction.half_friction`)."""
-        return 0.0

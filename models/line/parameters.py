@@ -1,8 +1,11 @@
-"""The parameters of a line (:mod:`models.line`): the pipe, the oil, the MOC grid and the options,
-with the quantities derived from them and the rules they must meet together.
+"""The parameters of a line (:mod:`models.line.moc`): the pipe, the oil, the MOC grid and the options,
+with the quantities derived from them and the rules they must meet together, those of the chosen
+friction law (:mod:`models.line.friction`, :mod:`models.line.unsteady`) and of vapour cavities
+(:mod:`models.line.cavitation`) among them: the strategies are made from checked parameters and
+know nothing of these rules.
 
 Where the thesis is wrong (its wave speed from the grid, ``thesis_grid_step``): see
-:mod:`models.line`.
+:mod:`models.line.moc`.
 """
 
 from __future__ import annotations
@@ -13,11 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import constants as k
-from ..cavitation import atmospheric_pressure_param, cavitation_param, vapour_pressure_param
-from .weighting import WEIGHTINGS
-from .cavitation import cavitation_problems
-from .unsteady import LINE_FRICTIONS
+from ..cavitation import atmospheric_pressure_param, below_vapour, cavitation_param, vapour_pressure_param
 from ..parameters import GAUGE_PRESSURE, NONNEGATIVE, POSITIVE, Parameters, Problem, between, one_of, param
+from .weighting import WEIGHTINGS
 
 MAX_WAVE_SPEED_DEVIATION = 0.5
 """Largest |c/c0 - 1| a ``time_step`` may impose before the line refuses it."""
@@ -25,8 +26,12 @@ MAX_SECTIONS = 10_000
 """The most sections a line takes: its state is ``2 N`` numbers (``N (terms + 3)`` with unsteady
 friction) and its step a few microseconds per thousand sections; the thesis uses 2 to 32."""
 
-FRICTION_MODELS = tuple(LINE_FRICTIONS)
-"""The values of ``friction``: ``"steady"``, ``"none"``, ``"unsteady"`` (models.line_friction)."""
+FRICTION_MODELS = ("steady", "none", "unsteady")
+"""The values of ``friction``, the first the default: each a strategy of
+:data:`models.line.unsteady.LINE_FRICTIONS` (:mod:`models.line.friction`)."""
+DVCM_FRICTIONS = ("steady", "none")
+"""The values of ``friction`` that ``cavitation: dvcm`` works with: each a strategy of
+:data:`models.line.cavitation.LINE_CAVITIES`."""
 
 
 @dataclass(frozen=True)
@@ -112,6 +117,12 @@ class LineParameters(Parameters):
         return 128.0 * self.viscosity / (math.pi * self.diameter**4)
 
     @property
+    def half_friction(self) -> float:
+        """[Pa*s/m^3] the steady friction of half a section, ``R dx/2 = R L/(2 N)``, which every
+        friction law has along its characteristics (0 with ``friction = 'none'``)."""
+        return self.resistance * self.length / self.sections / 2
+
+    @property
     def dimensionless_step(self) -> float:
         """[-] the step in Zielke's time ``tau = nu t / r^2`` (``nu = mu/rho``, ``r = D/2``)."""
         return self.viscosity / self.density * self.communication_step / (self.diameter / 2) ** 2
@@ -148,17 +159,15 @@ class LineParameters(Parameters):
                                  f"{100 * dev:+.0f}{'' if abs(dev) < 1e4 else f' (= {100 * dev:+.3g})'} % off "
                                  f"c0 = {self.wave_speed:.6g} m/s; {remedy}"))
         if math.isfinite(self.resistance * self.length * self.initial_flow + self.impedance * self.initial_flow):
-            found.extend(cavitation_problems(self))
+            found.extend(self._cavitation_problems())
         else:
             found.append(Problem("initial_flow", self.initial_flow, "m3/s", "overflows the line's pressures "
                                  "(R*L*initial_flow, Zc*initial_flow): far outside any physical flow"))
-        friction = LINE_FRICTIONS[self.friction]
-        own = friction.problems(self)
-        if own is not None:  # a friction with requirements of its own: those first
-            found.extend(own)
+        if self.friction == "unsteady":  # a friction with requirements of its own: those first
+            found.extend(self._unsteady_problems())
             if found:
                 return found
-        half_friction = friction.half_friction(self)
+        half_friction = self.half_friction
         if half_friction >= self.impedance:
             need = self.resistance * self.length / (2 * self.impedance) + 1
             remedy = (f"use at least {math.ceil(need)} sections" if need <= MAX_SECTIONS else
@@ -167,4 +176,27 @@ class LineParameters(Parameters):
             found.append(Problem("sections", self.sections, "",
                                  f"one section's friction R*dx/2 = {half_friction:.4g} Pa.s/m3 exceeds the "
                                  f"impedance Zc = {self.impedance:.4g} Pa.s/m3; {remedy}"))
+        return found
+
+    def _unsteady_problems(self) -> list[Problem]:
+        """What unsteady friction needs: at least 2 sections and a viscosity > 0."""
+        found = []
+        if self.sections < 2:
+            found.append(Problem("sections", self.sections, "", "unsteady friction needs at least 2 sections"))
+        if self.viscosity <= 0:
+            found.append(Problem("viscosity", self.viscosity, "Pa.s", "unsteady friction needs a viscosity > 0 "
+                                                                     "(or friction: none)"))
+        return found
+
+    def _cavitation_problems(self) -> list[Problem]:
+        """What ``cavitation: dvcm`` needs: a friction with cavities, a start above the vapour pressure."""
+        if self.cavitation == "none":
+            return []
+        found = []
+        if self.friction not in DVCM_FRICTIONS:
+            found.append(Problem("cavitation", self.cavitation, "", f"the discrete vapour cavity model works with "
+                                                                   f"friction 'steady' or 'none', not "
+                                                                   f"{self.friction!r} (its weighting states "
+                                                                   f"would need a cavity's two flows)"))
+        found.extend(below_vapour(self, "initial_pressure", float(self.initial_node_pressures().min())))
         return found

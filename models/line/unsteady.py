@@ -13,13 +13,12 @@ from typing import TYPE_CHECKING
 import cython
 import numpy as np
 
-from .weighting import Weighting, weighting
 from .friction import NoFriction, SteadyFriction, _new
-from ..parameters import Problem
+from .weighting import Weighting, weighting
 
 if not cython.compiled:  # compiled: cimported (unsteady.pxd)
-    from .friction import LineFriction
     from ..numerics import numpy_sum
+    from .friction import LineFriction
 
 if TYPE_CHECKING:  # pragma: no cover - types only
     from .parameters import LineParameters
@@ -87,17 +86,6 @@ class UnsteadyFriction(LineFriction):
             If ``params.weighting`` is not one of :data:`models.friction.WEIGHTINGS`.
         """
         return cls(params, weighting(params.weighting, params.dimensionless_step))
-
-    @classmethod
-    def problems(cls, params: LineParameters) -> list[Problem]:
-        """At least 2 sections and a viscosity > 0 (see :meth:`LineFriction.problems`)."""
-        found = []
-        if params.sections < 2:
-            found.append(Problem("sections", params.sections, "", "unsteady friction needs at least 2 sections"))
-        if params.viscosity <= 0:
-            found.append(Problem("viscosity", params.viscosity, "Pa.s", "unsteady friction needs a viscosity > 0 "
-                                                                       "(or friction: none)"))
-        return found
 
     def advance(self, pa: float, qa: float, pb: float, qb: float) -> tuple[float, float]:
         """One step with unsteady friction (see :meth:`LineFriction.advance`).
