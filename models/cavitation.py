@@ -48,7 +48,7 @@ negative volume to zero and takes the pressure from the liquid alone, which lose
 of the line's content in 0.68 s, measured); here the collapse
 step includes the cavity's last volume (the pressure spike ``p_free - V/C`` is lower by it).
 
-- MOC interior node (:mod:`models.line_cavitation`): ``C = 2 h/B``, from ``P + B Qu = CP`` and
+- MOC interior node (:mod:`models.line.cavitation`): ``C = 2 h/B``, from ``P + B Qu = CP`` and
   ``P - B Qd = CM``, the two flows being the upstream and the downstream one.
 - Q-type port imposing a flow ``q`` (:class:`PortCavity`, the flow source; a valve port without
   volume): ``p = c - Zc q``, so ``C = h/Zc``, and the port takes ``q = (c - p)/Zc`` from the wave.

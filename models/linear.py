@@ -8,8 +8,8 @@ Coulomb friction, so the load pressure is ``P_L = F_c / A_p`` and each metering 
     K_c = Cd w x_v0 sqrt((Ps - Pt - P_L)/rho) / (2 (Ps - Pt - P_L))   [m^3/(s Pa)]  (eq 92)
 
 for the load flow ``Q_L = K_i i - K_c P_L``; one port alone has ``dQ/dp = 2 K_c``. With a lap or
-a null leakage (:mod:`models.metering`) all four edges count at the symmetric operating point
-(:func:`models.metering.port_coefficients`; at null and ``P_L = 0``: ``K_i = 2 Cd w K_x
+a null leakage (:mod:`models.valve.metering`) all four edges count at the symmetric operating point
+(:func:`models.valve.metering.port_coefficients`; at null and ``P_L = 0``: ``K_i = 2 Cd w K_x
 sqrt((Ps - Pt)/rho)`` and ``K_c = Cd w (u + x_l)/sqrt(rho (Ps - Pt))``, the open-centre valve of
 Merritt 1967), so the damping at rest is no longer the critical centre's ``K_c = 0``.
 
@@ -21,17 +21,17 @@ port and chamber volumes (``V_t`` the total). Velocity over current is
 
 with ``K_ce = K_c + C_i + C_e/2`` (the cylinder's leakage). Tables III-V come from these.
 
-**Spool** (:mod:`models.spool`): the thesis's eq 91-110 take the spool as a static gain
+**Spool** (:mod:`models.valve.spool`): the thesis's eq 91-110 take the spool as a static gain
 ``x_v = K_x i``. A dynamic spool multiplies every response from current by its transfer function
 ``S(s)``, ``1/(tau s + 1)`` or ``w_n^2/(s^2 + 2 zeta w_n s + w_n^2)`` (unit steady gain;
-:func:`models.spool.spool_transfer`); ``w_h`` and ``zeta`` above stay those of the hydraulic mode,
+:func:`models.valve.spool.spool_transfer`); ``w_h`` and ``zeta`` above stay those of the hydraulic mode,
 and the resonance of ``S(s) v/i`` moves below it. A null bias ``i_0`` shifts the operating point:
 the spool opening is ``K_x |i - i_0|``. The hysteresis (a play) is not linearised: about a point
 its gain is 1 once the current moves one way, 0 while it reverses within the play.
 
 **Lumped-parameter (distributed) lines** (eq 17): each line is a four-pole between its ends,
 with one of three line models, ``"lossless"``, ``"laminar"`` or ``"lumped"``
-(:mod:`models.line_transfer`, whose functions this module also offers).
+(:mod:`models.line.transfer`, whose functions this module also offers).
 
 With entrained air (:mod:`models.oil`) each valve port's and chamber's compliance ``V/beta``
 takes ``beta_e`` at its side's operating pressure (:func:`compliances`), and the lumped-mass
@@ -122,7 +122,7 @@ def operating_point(valve: ServovalveParameters, cylinder: CylinderParameters, c
     if drop <= 0:
         raise ValueError(f"the friction's load pressure {load:g} Pa takes all of the supply pressure drop; "
                          f"the piston cannot move")
-    if valve.underlap or valve.null_leakage:  # the null region: all four edges (models.metering)
+    if valve.underlap or valve.null_leakage:  # the null region: all four edges (models.valve.metering)
         gain, conductance = port_coefficients(valve.edges(), valve.spool_gain * i0, valve.supply_pressure,
                                               valve.tank_pressure, load)
         ki, kc = gain * valve.spool_gain, conductance / 2
@@ -149,7 +149,7 @@ class LumpedMassModel:
     total_volume : float
         [m^3] ``V_t``.
     spool : tuple or None, optional
-        ``(numerator, denominator)`` of the spool's ``S(s)`` (:func:`models.spool.spool_transfer`),
+        ``(numerator, denominator)`` of the spool's ``S(s)`` (:func:`models.valve.spool.spool_transfer`),
         ``None`` for a static spool.
     """
 

@@ -1,4 +1,4 @@
-# The C declarations of models/cylinder_friction.py (Cython's augmenting .pxd).
+# The C declarations of models/cylinder/friction.py (Cython's augmenting .pxd).
 
 cdef class PistonFriction:
     cdef public double breakaway_force, damping

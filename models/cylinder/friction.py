@@ -1,6 +1,6 @@
 """Friction on the piston: one object the cylinder holds and asks, one class per friction law.
 
-The cylinder (:mod:`models.cylinder`) integrates the piston in two modes, sliding in a
+The cylinder (:mod:`models.cylinder.model`) integrates the piston in two modes, sliding in a
 direction ``d = +-1`` and stuck (``v = 0``), and locates the changes between them exactly:
 velocity reversal, arrival at an end stop and break-away. A friction law tells it
 
@@ -66,7 +66,7 @@ class PistonFriction:
         its magnitude (>= 0).
     """
 
-    # C fields (cylinder_friction.pxd): breakaway_force, damping
+    # C fields (friction.pxd): breakaway_force, damping
 
     def sliding(self, direction: float) -> Callable[[float, float], float]:
         """The net force law while the piston slides in ``direction``.

@@ -1,4 +1,4 @@
-# The C declarations of models/cylinder.py (Cython's augmenting .pxd).
+# The C declarations of models/cylinder/model.py (Cython's augmenting .pxd).
 
 from models.cavitation cimport lumped_cavity
 from models.cylinder.friction cimport PistonFriction

@@ -18,7 +18,7 @@ velocity ``v_s > 0`` the Stribeck curve ``-sign(v) [F_c + (F_s - F_c) exp(-(|v|/
 sticks while the driving force ``|A_p (p_A - p_B) + F_ext| <= F_s = stiction_ratio * F_c``
 and breaks away when it exceeds it. At an end stop (``|x| = stroke/2``) the piston stops
 dead (an inelastic stop) and stays until the driving force pulls it away by more than ``F_s``.
-The friction law is an object the cylinder holds (:mod:`models.cylinder_friction`); the modes,
+The friction law is an object the cylinder holds (:mod:`models.cylinder.friction`); the modes,
 the stops and the event location are the cylinder's, whatever the law.
 
 Within a step the arriving waves are interpolated linearly between the values received at the
@@ -106,7 +106,7 @@ class Cylinder(Model):
         self.x_min = -self.x_max
         self._wave_A, self._wave_B = ArrivingWave(), ArrivingWave()
         self.friction = piston_friction(p)
-        """The friction law of the piston (:mod:`models.cylinder_friction`)."""
+        """The friction law of the piston (:mod:`models.cylinder.friction`)."""
         self._air = air_law(p)
         """The oil's bulk modulus law with entrained air, or ``None`` (constant ``bulk_modulus``)."""
         self._floor = cavity_pressure(p)
@@ -116,7 +116,7 @@ class Cylinder(Model):
         if self._floor is not None:  # the oil's modulus in a cavitating chamber, for its cavity's volume
             self._cavity_stiffness = p.bulk_modulus if self._air is None else self._air(self._floor)
         self._piston = PistonDynamics(p, self.friction, self._air, self._floor)
-        """The equations of a step and their integration (:mod:`models.piston`)."""
+        """The equations of a step and their integration (:mod:`models.cylinder.piston`)."""
         self._s_A, self._s_B = self.p_A, self.p_B  # the liquid states: the pressures while no cavity is open
         self.cavity_volume_A = self.cavity_volume_B = 0.0
         self._fault = 0
@@ -137,7 +137,7 @@ class Cylinder(Model):
     @cython.exceptval(check=False)
     def _kernel(self, t: cython.double, h: cython.double) -> cython.int:
         """Integrate piston and chambers from ``t`` to ``t + h`` (any ``h > 0``: the RK4
-        substeps follow the stiffness), locating every mode change (:mod:`models.piston`).
+        substeps follow the stiffness), locating every mode change (:mod:`models.cylinder.piston`).
         What it cannot take (a non-finite input, a port with no C-type component connected,
         dynamics too fast for the step, a non-finite state) it leaves in ``_fault`` for
         :meth:`_after_kernel`; a non-finite output or a chamber below vacuum it flags."""

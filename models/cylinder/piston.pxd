@@ -1,4 +1,4 @@
-# The C declarations of models/piston.py (Cython's augmenting .pxd).
+# The C declarations of models/cylinder/piston.py (Cython's augmenting .pxd).
 
 from models.cylinder.friction cimport PistonFriction
 from models.numerics cimport Crossing, crossing, substep_count

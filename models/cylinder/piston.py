@@ -1,7 +1,7 @@
 """The cylinder's equations over one step: the piston and its chambers, with the mode changes.
 
 :class:`PistonDynamics` holds what :class:`~models.cylinder.Cylinder` needs to integrate one
-communication step (the equations of :mod:`models.cylinder`'s docstring): the state ``y = (x, v,
+communication step (the equations of :mod:`models.cylinder.model`'s docstring): the state ``y = (x, v,
 s_A, s_B)`` (with cavitation the chambers' liquid states ``s``, whose pressures are ``max(s,
 p_v)``), the waves of the step interpolated linearly, the friction law, the stops. It integrates
 by RK4 substeps that follow the stiffness and restarts at each mode change (break-away, velocity
@@ -44,7 +44,7 @@ class PistonDynamics(Crossing):
     params : CylinderParameters
         The cylinder's checked parameters.
     friction : PistonFriction
-        Its friction law (:mod:`models.cylinder_friction`).
+        Its friction law (:mod:`models.cylinder.friction`).
     air : EntrainedAir or None
         Its oil's bulk modulus law with entrained air, or ``None`` (the constant ``bulk_modulus``).
     floor : float or None

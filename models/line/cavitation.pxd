@@ -1,4 +1,4 @@
-# The C declarations of models/line_cavitation.py (Cython's augmenting .pxd).
+# The C declarations of models/line/cavitation.py (Cython's augmenting .pxd).
 
 from models.line.friction cimport SteadyFriction
 from models.numerics cimport numpy_sum

@@ -13,11 +13,11 @@ Qu)`` with the flows at the end of the step). Eliminating the flows, ``P = (CP +
 (Qd - Qu)``, so the node is a compliance ``C = 2 h/B`` behind the liquid pressure ``(CP + CM)/2``,
 and :func:`models.cavitation.vapour_cavity` gives ``P`` and ``V'``, with the collapse that
 closes the cavity within the step (mass exact, :mod:`models.cavitation`). The cavity lives on
-the Courant-1 grid of :mod:`models.line`, where every node is computed at every step from its
+the Courant-1 grid of :mod:`models.line.moc`, where every node is computed at every step from its
 neighbours one step earlier (the usual DVCM is written on the staggered grid of ``2 dt``; its
 volume equation is the same with ``h`` for ``2 dt``).
 
-The nodes are stored as in :class:`~models.line_friction.SteadyFriction`, the characteristic
+The nodes are stored as in :class:`~models.line.friction.SteadyFriction`, the characteristic
 values ``u = CP`` and ``w = CM`` that arrived, and besides them the pressure ``P``, the cavity
 volume ``V`` and ``e = 2 alpha (P - (u + w)/2)`` (``alpha = Zc/B``); a node sends ``P + Bm Qd =
 w + alpha (u - w) + e`` to the right and ``P - Bm Qu = u - alpha (u - w) + e`` to the left. At a
@@ -49,7 +49,7 @@ if TYPE_CHECKING:  # pragma: no cover - types only
 
 @cython.cclass
 class VapourCavities(SteadyFriction):
-    """DVCM at the interior nodes, on the steady scheme (:class:`~models.line_friction.SteadyFriction`).
+    """DVCM at the interior nodes, on the steady scheme (:class:`~models.line.friction.SteadyFriction`).
 
     Parameters
     ----------
@@ -150,7 +150,7 @@ def _restored(cls, state, fields):
 
 @cython.cclass
 class SteadyFrictionCavities(VapourCavities):
-    """DVCM with steady laminar friction (:class:`~models.line_friction.SteadyFriction`)."""
+    """DVCM with steady laminar friction (:class:`~models.line.friction.SteadyFriction`)."""
 
 
 @cython.cclass

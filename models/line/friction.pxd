@@ -1,4 +1,4 @@
-# The C declarations of models/line_friction.py for the compiled line (Cython's augmenting .pxd).
+# The C declarations of models/line/friction.py for the compiled line (Cython's augmenting .pxd).
 
 cdef class LineFriction:
     cdef dict __dict__

@@ -18,12 +18,12 @@ characteristic) in ``B = Zc + R dx/2`` and ``Bm = Zc - R dx/2``:
 - :class:`NoFriction`: the same with ``R = 0`` (``B = Bm = Zc``, a lossless line).
 - :class:`UnsteadyFriction`: the steady part plus Zielke's frequency-dependent part, ``R Q +
   (R/2) int W dQ/dt``, with the weighting function ``W`` a sum of exponentials
-  (:mod:`models.friction`). The nodes are stored as ``P``, ``Q`` with the terms' states; the
+  (:mod:`models.line.weighting`). The nodes are stored as ``P``, ``Q`` with the terms' states; the
   published impedance grows by the implicit part of the friction (see
   :meth:`UnsteadyFriction.advance`).
 
 A new friction law is one more class with ``advance``, ``node_pressure`` and the impedance
-``Zc`` it publishes, and one entry in :data:`models.line_unsteady.LINE_FRICTIONS` (with
+``Zc`` it publishes, and one entry in :data:`models.line.unsteady.LINE_FRICTIONS` (with
 :class:`UnsteadyFriction` there).
 """
 
@@ -57,10 +57,10 @@ class LineFriction:
     Zc : float
         [Pa*s/m^3] the characteristic impedance both ends publish.
     cavity_volume : float
-        [m^3] the vapour cavities' total volume (0: these strategies have none, models.line_cavitation).
+        [m^3] the vapour cavities' total volume (0: these strategies have none, models.line.cavitation).
     """
 
-    # C fields (line_friction.pxd): B, Bm, Zc and wave_a, wave_b [Pa], the waves of the last
+    # C fields (friction.pxd): B, Bm, Zc and wave_a, wave_b [Pa], the waves of the last
     # advance, where the compiled step leaves them; cavity_volume [m^3] (0 but with cavities).
 
     def __init__(self, params: LineParameters):
@@ -148,7 +148,7 @@ class SteadyFriction(LineFriction):
         with the steady ``initial_flow`` Q0 and its friction drop (``u = P + B Q0``, ``w = P - B Q0``).
     """
 
-    # C fields (line_friction.pxd): alpha, and _u, _w, the compiled step's views of u and w.
+    # C fields (friction.pxd): alpha, and _u, _w, the compiled step's views of u and w.
 
     def __init__(self, params: LineParameters):
         super().__init__(params)

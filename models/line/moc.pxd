@@ -1,4 +1,4 @@
-# The C declarations of models/line.py (Cython's augmenting .pxd).
+# The C declarations of models/line/moc.py (Cython's augmenting .pxd).
 
 from models.interface cimport KERNEL_CHECK, KERNEL_DONE, KERNEL_PYTHON, Model
 from models.line.friction cimport LineFriction

@@ -30,16 +30,16 @@ deviation ``c/c0 - 1`` is published.
 
 ``friction: unsteady`` adds Zielke's frequency-dependent part of laminar wall friction (the
 thesis has only the steady "average" part): ``R Q`` becomes ``R Q + (R/2) int W dQ/dt``, the
-weighting function W a sum of exponentials evaluated recursively (:mod:`models.friction`). The
+weighting function W a sum of exponentials evaluated recursively (:mod:`models.line.weighting`). The
 nodes are then stored as ``P``, ``Q`` with the terms' states (see
-:class:`~models.line_unsteady.UnsteadyFriction`); ports, step and waves are as above, with ``Zc``
+:class:`~models.line.unsteady.UnsteadyFriction`); ports, step and waves are as above, with ``Zc``
 grown by the implicit part of the friction.
 
 ``initial_flow`` starts the line in a steady flow ``Q0`` (towards ``b``): the nodes' pressures fall
 from ``initial_pressure`` at ``a`` by the discrete steady drop ``R x Q0`` (``P_i - P_{i-1} = (Bm - B)
 Q0``, exactly steady under the scheme), as a water hammer by a valve closure starts.
 ``cavitation: dvcm`` adds the discrete vapour cavity model at the interior nodes (no pressure
-below ``vapour_pressure``, absolute; Wylie & Streeter 1993 ch. 8; :mod:`models.line_cavitation`),
+below ``vapour_pressure``, absolute; Wylie & Streeter 1993 ch. 8; :mod:`models.line.cavitation`),
 with ``friction: steady`` or ``none``; ``cavity_volume`` is the cavities' total volume.
 
 Where the thesis is wrong (DESIGN section 6): its programs set the wave speed from the grid,
@@ -76,7 +76,7 @@ class Line(Model):
     """MOC line with C-type ports ``a`` and ``b`` (see the module docstring).
 
     The interior nodes are kept by the line's wall friction strategy
-    (:mod:`models.line_friction`), which the step asks to move the waves on. Without unsteady
+    (:mod:`models.line.friction`), which the step asks to move the waves on. Without unsteady
     friction they are stored as the two characteristic values that arrived at them, ``u = CP``
     and ``w = CM``; then ``P = (u + w)/2``, ``Q = (u - w)/(2B)``, and the values a node sends on
     are ``P + Bm Q = w + alpha (u - w)`` to the right and ``P - Bm Q = u - alpha (u - w)`` to
@@ -121,8 +121,8 @@ class Line(Model):
                      else "its thesis_grid_step" if p.thesis_grid_step > 0
                      else f"length/(sections*c0) = {p.length:.6g} m/({n}*{p.wave_speed:.6g} m/s)")
         self.friction = line_friction(p) if p.cavitation == "none" else line_cavities(p)
-        """The wall friction strategy, which keeps the interior nodes (:mod:`models.line_friction`;
-        with ``cavitation: dvcm`` its cavities too, :mod:`models.line_cavitation`)."""
+        """The wall friction strategy, which keeps the interior nodes (:mod:`models.line.friction`;
+        with ``cavitation: dvcm`` its cavities too, :mod:`models.line.cavitation`)."""
         self.B, self.Bm = self.friction.B, self.friction.Bm
         self.Zc_a = self.Zc_b = self.friction.Zc
         p0 = float(p.initial_pressure)

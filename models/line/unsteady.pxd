@@ -1,4 +1,4 @@
-# The C declarations of models/line_unsteady.py (Cython's augmenting .pxd).
+# The C declarations of models/line/unsteady.py (Cython's augmenting .pxd).
 
 from models.line.friction cimport LineFriction
 from models.numerics cimport numpy_sum

@@ -1,9 +1,9 @@
 """Zielke's unsteady friction of a line (``friction: unsteady``), and the registry of the line's
 friction strategies (:data:`LINE_FRICTIONS`).
 
-See :mod:`models.line_friction` for the strategies' common part and the steady ones; this is the
+See :mod:`models.line.friction` for the strategies' common part and the steady ones; this is the
 third: the steady part plus Zielke's frequency-dependent part, ``R Q + (R/2) int W dQ/dt``, with
-the weighting function ``W`` a sum of exponentials (:mod:`models.friction`).
+the weighting function ``W`` a sum of exponentials (:mod:`models.line.weighting`).
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ class UnsteadyFriction(LineFriction):
     """Steady plus Zielke's unsteady laminar friction, with the weighting ``weights``.
 
     Nodes ``0..N`` are stored as pressure ``P`` and flow ``Q`` (towards b), and per node the
-    states ``y`` of the weighting function's terms (:mod:`models.friction`); the impedance the
+    states ``y`` of the weighting function's terms (:mod:`models.line.weighting`); the impedance the
     ends publish grows by the implicit part, ``Bu = B + g sum(b_k)``.
 
     Parameters
@@ -83,7 +83,7 @@ class UnsteadyFriction(LineFriction):
         Raises
         ------
         ValueError
-            If ``params.weighting`` is not one of :data:`models.friction.WEIGHTINGS`.
+            If ``params.weighting`` is not one of :data:`models.line.weighting.WEIGHTINGS`.
         """
         return cls(params, weighting(params.weighting, params.dimensionless_step))
 

@@ -1,4 +1,4 @@
-"""The parameters of a servovalve (:mod:`models.valve`): its flow gain, spool, laps, leakage, port
+"""The parameters of a servovalve (:mod:`models.valve.servovalve`): its flow gain, spool, laps, leakage, port
 volumes and oil, with the flow coefficients and metering edges derived from them and the rules
 they must meet together.
 """
@@ -101,7 +101,7 @@ class ServovalveParameters(Parameters):
         return self.discharge_coefficient * self.orifice_width * self.spool_gain * i * math.sqrt(2 / self.density)
 
     def edges(self) -> Edges:
-        """The four metering edges of the full metering (:mod:`models.metering`).
+        """The four metering edges of the full metering (:mod:`models.valve.metering`).
 
         Returns
         -------

@@ -1,4 +1,4 @@
-# The C declarations of models/valve_ports.py (Cython's augmenting .pxd).
+# The C declarations of models/valve/ports.py (Cython's augmenting .pxd).
 
 from models.numerics cimport orifice_conductance, orifice_flow, substep_count
 

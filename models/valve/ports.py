@@ -21,7 +21,7 @@ from ..numerics import MAX_SUBSTEPS
 if not cython.compiled:  # compiled: cimported (ports.pxd)
     from ..numerics import orifice_conductance, orifice_flow, substep_count
 
-_MAX_SUBSTEPS = MAX_SUBSTEPS  # a C int compiled (valve_ports.pxd)
+_MAX_SUBSTEPS = MAX_SUBSTEPS  # a C int compiled (ports.pxd)
 
 
 @cython.cclass
