@@ -9,7 +9,7 @@ the same values), so that every interior node and every port is seen at every st
 
 The discrete mass balance. With the line's step ``h``, its impedance ``Zc`` (``A L/beta = N h/Zc``
 exact), ``B = Zc + R dx/2``, ``Bm = Zc - R dx/2``, the C+ and C- relations of every node (two
-flows ``Qu``, ``Qd`` at a cavity, :mod:`models.line_cavitation`) and ``p = c - B q`` at both ends
+flows ``Qu``, ``Qd`` at a cavity, :mod:`models.line.cavitation`) and ``p = c - B q`` at both ends
 give, summed over the nodes (the interior ones move on from their neighbours one step earlier,
 the end ones from the wave published a step earlier),
 

@@ -92,7 +92,7 @@ def test_a_valve_port_drained_by_its_line_holds_vapour_pressure_and_its_cavity_i
     """A closed valve's port A (0.5 in^3) drained by a line whose wave is far below vacuum: the
     port falls to p_v, stays there exactly, and the cavity grows by the line's flow: with D the
     volume drained less what the liquid gave by expanding from 0 to p_v (V |p_v|/beta), the
-    cavity is V (1 - exp(-D/V)) (= D to first order; the form of models.metering's cavity), within
+    cavity is V (1 - exp(-D/V)) (= D to first order; the form of models.valve.metering's cavity), within
     1 % of that expansion volume (the RK4 substep across the kink at p_v; measured 0.5 %)."""
     z = 1e12
     valve, r = closed_valve(400, -5e6, z, cavitation="dvcm")

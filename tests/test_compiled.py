@@ -8,6 +8,7 @@ their sources as soon as one changes.
 from __future__ import annotations
 
 import ctypes
+import importlib
 import os
 import shutil
 import subprocess
@@ -34,7 +35,7 @@ def test_an_install_with_a_compiler_runs_the_compiled_models():
     if os.environ.get(_compiled.PURE_ENVIRONMENT, "") not in ("", "0"):
         pytest.skip("SERVO_LINE_PURE is set")
     assert _compiled.status() == {name: "compiled" for name in _compiled.MODULES}
-    assert all(Path(getattr(models, name).__file__).suffix == ".so" for name in _compiled.MODULES)
+    assert all(Path(importlib.import_module(f"models.{name}").__file__).suffix == ".so" for name in _compiled.MODULES)
 
 
 def _double(address: int) -> ctypes.c_double:
@@ -144,8 +145,8 @@ print(0.999 * stroke < max(abs(r[6]) for r in a) <= stroke, max(r[7] for r in a)
 
 @compiled
 def test_the_full_metering_compiled_gives_its_sources_results_bit_for_bit():
-    """The valve's full metering and its moving spools (models.metering, models.valve_edges,
-    models.spool), compiled and from their sources: the same numbers to the bit, with the spool
+    """The valve's full metering and its moving spools (models.valve.metering, models.valve.edges,
+    models.valve.spool), compiled and from their sources: the same numbers to the bit, with the spool
     at its stop (free, it would overshoot the stroke by half) and a cavity open (the script above)."""
     outputs = []
     for pure in (False, True):
@@ -161,18 +162,18 @@ def test_the_full_metering_compiled_gives_its_sources_results_bit_for_bit():
 
 @compiled
 def test_a_changed_source_runs_from_its_source_and_says_so(tmp_path):
-    """A copy of the package whose line.py gained a comment: every module from its source (the
+    """A copy of the package whose line/moc.py gained a comment: every module from its source (the
     compiled ones share their types), with a warning naming the module."""
     copy = tmp_path / "models"
     shutil.copytree(ROOT / "models", copy, ignore=shutil.ignore_patterns("__pycache__"))
-    (copy / "line.py").write_text((copy / "line.py").read_text() + "\n# edited\n")
+    (copy / "line" / "moc.py").write_text((copy / "line" / "moc.py").read_text() + "\n# edited\n")
     probe = ("import warnings; warnings.simplefilter('always'); import models, models._compiled as c; "
-             "print(c.status()['line'], models.line.__file__.endswith('.py'))")
+             "print(c.status()['line.moc'], models.line.moc.__file__.endswith('.py'))")
     done = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True, text=True,
                           env={**os.environ, "PYTHONPATH": str(tmp_path)})
     assert done.returncode == 0, done.stderr
-    assert "pure (line changed since compiled) True" in done.stdout
-    assert "line changed since compiled" in done.stderr and "pip install -e ." in done.stderr
+    assert "pure (line.moc changed since compiled) True" in done.stdout
+    assert "line.moc changed since compiled" in done.stderr and "pip install -e ." in done.stderr
 
 
 def test_the_compiled_loop_on_two_threads_gives_the_serial_results_bit_for_bit(monkeypatch):

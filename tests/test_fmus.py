@@ -36,7 +36,7 @@ def test_build_fmus_builds_every_fmu_from_a_clean_tree(tmp_path):
     assert build_fmus.up_to_date(dest)
     with zipfile.ZipFile(dest / "Line.fmu") as z:
         names = z.namelist()
-    assert "resources/models/line.py" in names and "resources/fmus/_component.py" in names
+    assert "resources/models/line/moc.py" in names and "resources/fmus/_component.py" in names
     assert not [n for n in names if "__pycache__" in n]
 
 

@@ -1,4 +1,4 @@
-"""Unsteady (frequency-dependent) laminar friction in the MOC line (models.friction,
+"""Unsteady (frequency-dependent) laminar friction in the MOC line (models.line.weighting,
 models.line) against Zielke's exact weighting function and the exact laminar line."""
 
 from __future__ import annotations

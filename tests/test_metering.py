@@ -1,4 +1,4 @@
-"""The servovalve's null region (models.metering): lap, dead band, null leakage, their linearisation.
+"""The servovalve's null region (models.valve.metering, models.valve.edges): lap, dead band, null leakage, their linearisation.
 
 The valve is driven directly through its port inputs where that is exact (a port of no volume
 that sees an impedance ``Zc = 1e30`` is blocked: its pressure is solved algebraically with a
@@ -95,7 +95,7 @@ def _valve_at(current, **params):
 
 def test_defaults_take_the_critical_centres_own_code_and_the_full_metering_agrees_with_it():
     """Lap and leakage 0, P and T unconnected: the valve steps with the critical centre's code
-    (no step of its own chosen at start). The full metering (models.metering) on the same valve
+    (no step of its own chosen at start). The full metering (models.valve.metering) on the same valve
     computes the same to round-off (1e-12): two implementations of one law."""
     default = Servovalve(ServovalveParameters())
     default.i, default.c_A, default.c_B, default.Zc_A, default.Zc_B = 5e-3, 1.7e6, 1.7e6, 2.9e10, 2.9e10
@@ -164,7 +164,7 @@ def test_null_leakage_is_the_parameter_at_supply_and_tank_pressure(underlap):
 
 def test_the_linear_models_flow_pressure_coefficient_includes_the_underlap():
     """models.linear.operating_point at null with an underlap, no friction (P_L = 0): the
-    open-centre valve's null coefficients (module docstring of models.metering)
+    open-centre valve's null coefficients (module docstring of models.valve.edges)
     K_i = 2 Cd w Ki sqrt(Ps/rho) and K_c = Cd w u sqrt(Ps/rho)/Ps to 1e-12; the pressure gain
     they give a blocked load, K_i/K_c, is the co-simulated valve's (1 %; measured 0.0035 %);
     with the defaults (K_c = 0 at null) nothing changed."""

@@ -1,4 +1,4 @@
-"""The servovalve's spool (models/spool.py): its frequency response against the analytic transfer
+"""The servovalve's spool (models/valve/spool.py): its frequency response against the analytic transfer
 functions, the 10-inch system with a 100 Hz spool against the linearised network, the hysteresis
 loop, the null bias, the stroke limit, the thesis's arithmetic kept bit for bit, bad parameters,
 and the spool-bandwidth sweep."""

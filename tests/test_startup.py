@@ -69,9 +69,9 @@ def test_an_fmu_holds_its_builds_package_with_the_imports_renamed(fmu_dir):
     slave, files = _packed(fmu_dir / "Line.fmu")
     package = build_fmus.package_name(json.loads((fmu_dir / build_fmus.MANIFEST).read_text())["sources"])
     assert slave == f"{package}.fmus.line_slave"
-    for sub in ("models/line.py", "fmus/_component.py", "fmus/cylinder_slave.py", "pythonfmu/fmi2slave.py"):
+    for sub in ("models/line/moc.py", "fmus/_component.py", "fmus/cylinder_slave.py", "pythonfmu/fmi2slave.py"):
         assert f"resources/{package}/{sub}" in files
-    assert f"resources/{package}/models/{build_fmus.BYTECODE}/line.{sys.implementation.cache_tag}.pyc" in files
+    assert f"resources/{package}/models/line/{build_fmus.BYTECODE}/moc.{sys.implementation.cache_tag}.pyc" in files
     for name, data in files.items():
         if name.endswith(".py"):
             tops = _absolute_imports(data.decode())

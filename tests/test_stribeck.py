@@ -1,4 +1,4 @@
-"""Stribeck friction of the cylinder (models/cylinder_friction.py) against its analytic curve, in-process.
+"""Stribeck friction of the cylinder (models/cylinder/friction.py) against its analytic curve, in-process.
 
 The cylinder is driven through its port inputs as in test_models_valve_cylinder.py: a port that
 sees a wave ``c`` through an impedance ``Zc`` takes the flow ``q = (c - p)/Zc``. The Stribeck
