@@ -328,6 +328,11 @@ class ComponentSlave(Fmi2Slave):
         self._host.restore(pickle.loads(state[len(header):]))
         self._stale = False
 
+    def _fmu_state_started(self) -> bool:
+        """Whether the state set last had ended initialisation (the binary's calling-sequence state
+        after ``fmi2SetFMUstate``: a step may follow)."""
+        return self._host.started
+
     @classmethod
     def _fmu_state_to_bytes(cls, state: bytes) -> bytes:
         """``fmi2SerializeFMUstate``: a state is its own serialised form."""

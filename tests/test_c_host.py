@@ -181,6 +181,7 @@ def line_step(folder: Path) -> float:
     probe = Scenario(folder, 0.0, 0, LINE_PARAMETERS, {}, [])
     slave = probe.instantiate()
     step = slave.getReal([probe.vr("communication_step")])[0]
+    slave.exitInitializationMode()  # FMI 2.0 terminates an instance once initialisation has ended
     slave.terminate()
     slave.freeInstance()
     beta, rho = (float(probe.variables[n].start) for n in ("bulk_modulus", "density"))
@@ -265,3 +266,33 @@ def test_the_c_hosts_timing_mode_steps_as_its_rows_do(host, unzipped, tmp_path):
 def test_the_c_hosts_usage_names_the_timing_mode(host):
     done = subprocess.run([str(host), "--time"], check=False, capture_output=True, text=True, timeout=60, env={})
     assert done.returncode == 2 and "usage:" in done.stderr and "[--time] FMU_DIR" in done.stderr
+
+
+CALL_ORDER_SOURCE = HOST_SOURCE.parent / "call_order.c"
+STATES = ("instantiated", "initialization mode", "step complete", "step failed", "terminated", "error")
+
+
+def test_every_fmi_function_in_every_state_answers_as_fmi_2_says(unzipped, tmp_path):
+    """tests/c_host/call_order.c: each of the 31 FMI 2.0 co-simulation functions in each of six
+    states (186 pairs), in a new Line instance each, with nothing in the environment: out of
+    order fmi2Error with a message, in order what it means; every function with a NULL instance
+    fmi2Error; after a refused step fmi2LastSuccessfulTime and fmi2Terminated answer. No crash."""
+    import fmpy
+
+    binary = tmp_path / "call_order"
+    done = subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-O2", "-I",
+                           str(Path(fmpy.__file__).parent / "c-code"), "-o", str(binary), str(CALL_ORDER_SOURCE),
+                           "-ldl"], check=False, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and done.stderr.strip() == "", done.stderr
+    line = Scenario(unzipped["Line"], 0.0, 0, {}, {}, [])
+    args = [str(unzipped["Line"]), line.identifier, line.md.guid,
+            *(str(line.vr(name)) for name in ("communication_step", "sections", "a.p", "friction"))]
+    done = subprocess.run([str(binary), *args], check=False, capture_output=True, text=True, timeout=300,
+                          env=host_environment())
+    lines = done.stdout.splitlines()
+    assert done.returncode == 0, "\n".join(line for line in lines if "MISMATCH" in line) + done.stderr[-2000:]
+    assert lines[-1] == "pairs 186, mismatches 0, null-instance calls 0 wrong", lines[-1]
+    pairs = [line for line in lines[:-1] if not line.startswith("after")]
+    assert len(pairs) == 186 and all(any(f" {state}: " in p for state in STATES) for p in pairs)
+    assert "fmi2DoStep step failed: fmi2Error (expected fmi2Error)" in pairs
+    assert "fmi2GetRealStatus step failed: fmi2OK (expected fmi2OK)" in pairs

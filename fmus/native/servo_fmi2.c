@@ -33,10 +33,15 @@
  * so that it still imports when the folder of the first FMU is gone (a host that unzips into a
  * temporary folder and removes it).
  *
- * Status. A refused step is fmi2Discard (the slave's do_step returned False); a Python exception
- * (a parameter rejected when initialisation ends, with the slave's message naming parameter,
- * value and rule) is fmi2Error, after which the host may free or reset the instance; fmi2Fatal
- * only where the instance cannot go on (its Python object could not be made). fmi2FreeInstance is
+ * Status. A refused step is fmi2Discard (the slave's do_step returned False): the instance is then
+ * in FMI 2.0's stepFailed, where fmi2GetRealStatus(fmi2LastSuccessfulTime) gives the end of the
+ * last step taken and fmi2GetBooleanStatus(fmi2Terminated) true (the refusal is final; the slave
+ * logged why). A Python exception in a step or at the end of initialisation (a parameter
+ * rejected, with the slave's message naming parameter, value and rule) is fmi2Error and the error
+ * state, after which the host may read, free or reset the instance; fmi2Fatal only where the
+ * instance cannot go on (its Python object could not be made). Every function checks the state of
+ * FMI 2.0's calling sequence (Phase, below): a call out of order changes nothing, returns
+ * fmi2Error and says which state allows it; a NULL instance is fmi2Error. fmi2FreeInstance is
  * safe after any status. Errors and warnings always reach the logger; other messages only with
  * loggingOn.
  *
@@ -417,7 +422,34 @@ typedef struct {
     char **strings;
     size_t nstrings;
     Kernel kernel;
+    int phase;             /* the state of FMI 2.0's calling sequence (Phase, below) */
+    double last_time;      /* the end of the last step taken (fmi2LastSuccessfulTime) */
+    int wants_to_stop;     /* a step was refused (fmi2Terminated) */
 } Component;
+
+/* ---- FMI 2.0's calling sequence --------------------------------------------------------------
+ * The states of the standard's co-simulation state machine (FMI 2.0.4, section 4.2.4) an instance
+ * can be in here (fmi2DoStep is never asynchronous: no stepInProgress, no stepCanceled), and which
+ * of them each function may be called in. A call out of order changes nothing and returns
+ * fmi2Error, saying what was called, in which state, and where it may be. */
+typedef enum {
+    INSTANTIATED = 1,
+    INITIALIZATION_MODE = 2,
+    STEP_COMPLETE = 4,
+    STEP_FAILED = 8,
+    TERMINATED = 16,
+    ERROR_STATE = 32,
+    FATAL_STATE = 64
+} Phase;
+
+#define PHASES 7
+#define ANY_PHASE (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR_STATE)
+#define READABLE (INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR_STATE)
+#define WRITABLE (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE)
+#define STATUS_READABLE (STEP_COMPLETE | STEP_FAILED | TERMINATED)
+
+static const char *PHASE_NAMES[PHASES] = {"instantiated", "initialization mode", "step complete", "step failed",
+                                          "terminated", "error", "fatal"};
 
 static void say(const fmi2CallbackFunctions *cb, const char *name, fmi2Status status, const char *category,
                 const char *message) {
@@ -434,7 +466,44 @@ static void logf_(Component *c, fmi2Status status, const char *format, ...) {
     va_start(args, format);
     vsnprintf(message, sizeof message, format, args);
     va_end(args);
-    say(&c->callbacks, c->name, status, status >= fmi2Error ? "logStatusError" : "logAll", message);
+    say(c ? &c->callbacks : NULL, c ? c->name : NULL, status, status >= fmi2Error ? "logStatusError" : "logAll",
+        message);
+}
+
+static const char *phase_name(int phase) {
+    int i;
+    for (i = 0; i < PHASES; i++) {
+        if (phase == 1 << i) return PHASE_NAMES[i];
+    }
+    return "unknown";
+}
+
+/* Whether c may take `function` in its state (one of `phases`); if not, logged (fmi2Error). */
+static int in_phase(Component *c, const char *function, int phases) {
+    char allowed[256] = "";
+    size_t used = 0;
+    int i;
+    if (c == NULL) return 0;
+    if (c->phase & phases) return 1;
+    for (i = 0; i < PHASES; i++) {
+        if (phases & (1 << i)) {
+            used += (size_t)snprintf(allowed + used, sizeof allowed - used, "%s%s", used ? ", " : "", PHASE_NAMES[i]);
+            if (used >= sizeof allowed) break;
+        }
+    }
+    logf_(c, fmi2Error, "%s may not be called in the state '%s' (FMI 2.0 allows it in: %s)", function,
+          phase_name(c->phase), allowed);
+    return 0;
+}
+
+/* The state after a call that returned `status`: `next` if it succeeded, error or fatal if it
+ * failed so, else unchanged; the status. */
+static fmi2Status moved(Component *c, fmi2Status status, int next) {
+    if (c == NULL) return status;
+    if (status <= fmi2Warning && next) c->phase = next;
+    if (status == fmi2Error) c->phase = ERROR_STATE;
+    if (status == fmi2Fatal) c->phase = FATAL_STATE;
+    return status;
 }
 
 static char *copy(const char *s) {
@@ -573,7 +642,7 @@ static void bind_kernel(Component *c) {
 /* The variables of vr[] in the kernel, or NULL if Python must answer (one of them is not). */
 static int kernel_has(const Component *c, const fmi2ValueReference vr[], size_t n) {
     size_t k;
-    if (c == NULL || c->kernel.owner == NULL) return 0;
+    if (c == NULL || c->kernel.owner == NULL || (n > 0 && vr == NULL)) return 0;
     for (k = 0; k < n; k++) {
         if (vr[k] >= c->kernel.size || c->kernel.address[vr[k]] == NULL) return 0;
     }
@@ -783,6 +852,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     py.PyGILState_Release(gil);
+    c->phase = INSTANTIATED;
     return c;
 }
 
@@ -802,9 +872,20 @@ fmi2Status fmi2SetDebugLogging(fmi2Component component, fmi2Boolean loggingOn, s
     Component *c = (Component *)component;
     (void)n;
     (void)categories;
-    if (c == NULL) return fmi2Error;
+    if (!in_phase(c, "fmi2SetDebugLogging", ANY_PHASE)) return fmi2Error;
     c->logging_on = loggingOn;
     return fmi2OK;
+}
+
+/* Whether a get or set of n values may go on: in one of `phases`, with the arrays it needs. */
+static int may_access(Component *c, const char *what, int phases, const fmi2ValueReference vr[], size_t n,
+                      const void *values) {
+    if (!in_phase(c, what, phases) || c->slave == NULL) return 0;
+    if (n > 0 && (vr == NULL || values == NULL)) {
+        logf_(c, fmi2Error, "%s: %lu values with no value reference or value array (NULL)", what, (unsigned long)n);
+        return 0;
+    }
+    return 1;
 }
 
 /* Call fn(args) (a new reference to args is taken over); the result or NULL (logged as an
@@ -852,18 +933,23 @@ fmi2Status fmi2SetupExperiment(fmi2Component component, fmi2Boolean toleranceDef
     Component *c = (Component *)component;
     PyGILState_STATE gil;
     PyObject *args;
-    if (c == NULL || c->slave == NULL) return fmi2Error;
+    fmi2Status status;
+    if (!in_phase(c, "fmi2SetupExperiment", INSTANTIATED) || c->slave == NULL) return fmi2Error;
     gil = py.PyGILState_Ensure();
     args = py.PyTuple_New(3);
     py.PyTuple_SetItem(args, 0, py.PyFloat_FromDouble(startTime));
     py.PyTuple_SetItem(args, 1, stopTimeDefined ? py.PyFloat_FromDouble(stopTime) : none());
     py.PyTuple_SetItem(args, 2, toleranceDefined ? py.PyFloat_FromDouble(tolerance) : none());
     py.PyGILState_Release(gil);
-    return call_method(c, "setup_experiment", args);
+    status = moved(c, call_method(c, "setup_experiment", args), 0);
+    if (status == fmi2OK) c->last_time = startTime;
+    return status;
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    return call_method((Component *)c, "enter_initialization_mode", NULL);
+fmi2Status fmi2EnterInitializationMode(fmi2Component component) {
+    Component *c = (Component *)component;
+    if (!in_phase(c, "fmi2EnterInitializationMode", INSTANTIATED)) return fmi2Error;
+    return moved(c, call_method(c, "enter_initialization_mode", NULL), INITIALIZATION_MODE);
 }
 
 static fmi2Status with_kernel(Component *c, fmi2Status status) {
@@ -875,22 +961,30 @@ static fmi2Status with_kernel(Component *c, fmi2Status status) {
     return status;
 }
 
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    return with_kernel((Component *)c, call_method((Component *)c, "exit_initialization_mode", NULL));
+fmi2Status fmi2ExitInitializationMode(fmi2Component component) {
+    Component *c = (Component *)component;
+    if (!in_phase(c, "fmi2ExitInitializationMode", INITIALIZATION_MODE)) return fmi2Error;
+    return moved(c, with_kernel(c, call_method(c, "exit_initialization_mode", NULL)), STEP_COMPLETE);
 }
 
-fmi2Status fmi2Terminate(fmi2Component c) { return call_method((Component *)c, "terminate", NULL); }
+fmi2Status fmi2Terminate(fmi2Component component) {
+    Component *c = (Component *)component;
+    if (!in_phase(c, "fmi2Terminate", STEP_COMPLETE | STEP_FAILED)) return fmi2Error;
+    return moved(c, call_method(c, "terminate", NULL), TERMINATED);
+}
 
 fmi2Status fmi2Reset(fmi2Component component) {
     Component *c = (Component *)component;
     PyGILState_STATE gil;
     int failed;
-    if (c == NULL || c->cls == NULL) return fmi2Error;
+    if (!in_phase(c, "fmi2Reset", ANY_PHASE) || c->cls == NULL) return fmi2Error;
     gil = py.PyGILState_Ensure();
     release_slave(c);
     failed = make_slave(c);
     py.PyGILState_Release(gil);
-    return failed ? fmi2Fatal : fmi2OK;
+    c->last_time = 0.0;
+    c->wants_to_stop = 0;
+    return moved(c, failed ? fmi2Fatal : fmi2OK, INSTANTIATED);
 }
 
 /* A Python tuple of the value references, kept per instance for vr arrays seen before (a master
@@ -936,7 +1030,7 @@ static fmi2Status get_values(Component *c, PyObject *fn, const char *what, const
     PyObject *args, *result, *item;
     size_t k;
     fmi2Status status = fmi2OK;
-    if (c == NULL || c->slave == NULL) return fmi2Error;
+    if (!may_access(c, what, READABLE, vr, n, values)) return fmi2Error;
     if (n == 0) return fmi2OK;
     gil = py.PyGILState_Ensure();
     args = py.PyTuple_New(1);
@@ -981,7 +1075,7 @@ static fmi2Status set_values(Component *c, PyObject *fn, const char *what, const
     PyGILState_STATE gil;
     PyObject *args, *list, *result;
     size_t k;
-    if (c == NULL || c->slave == NULL) return fmi2Error;
+    if (!may_access(c, what, WRITABLE, vr, n, values)) return fmi2Error;
     if (n == 0) return fmi2OK;
     gil = py.PyGILState_Ensure();
     list = py.PyList_New((Py_ssize_t)n);
@@ -1002,7 +1096,7 @@ static fmi2Status set_values(Component *c, PyObject *fn, const char *what, const
 
 fmi2Status fmi2GetReal(fmi2Component component, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
     Component *c = (Component *)component;
-    if (kernel_has(c, vr, n)) {
+    if (kernel_has(c, vr, n) && (c->phase & READABLE) && value != NULL) {
         size_t k;
         c->kernel.refresh(c->kernel.model);
         for (k = 0; k < n; k++) value[k] = *c->kernel.address[vr[k]];
@@ -1023,7 +1117,7 @@ fmi2Status fmi2GetBoolean(fmi2Component component, const fmi2ValueReference vr[]
 
 fmi2Status fmi2SetReal(fmi2Component component, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
     Component *c = (Component *)component;
-    if (kernel_has(c, vr, n)) {
+    if (kernel_has(c, vr, n) && (c->phase & WRITABLE) && value != NULL) {
         size_t k;
         for (k = 0; k < n; k++) *c->kernel.address[vr[k]] = value[k];
         return fmi2OK;
@@ -1049,7 +1143,7 @@ fmi2Status fmi2GetString(fmi2Component component, const fmi2ValueReference vr[],
     PyObject *args, *result;
     size_t k;
     fmi2Status status = fmi2OK;
-    if (c == NULL || c->slave == NULL) return fmi2Error;
+    if (!may_access(c, "fmi2GetString", READABLE, vr, n, value)) return fmi2Error;
     if (n == 0) return fmi2OK;
     gil = py.PyGILState_Ensure();
     args = py.PyTuple_New(1);
@@ -1085,7 +1179,7 @@ fmi2Status fmi2SetString(fmi2Component component, const fmi2ValueReference vr[],
     PyGILState_STATE gil;
     PyObject *args, *list, *result;
     size_t k;
-    if (c == NULL || c->slave == NULL) return fmi2Error;
+    if (!may_access(c, "fmi2SetString", WRITABLE, vr, n, value)) return fmi2Error;
     if (n == 0) return fmi2OK;
     gil = py.PyGILState_Ensure();
     list = py.PyList_New((Py_ssize_t)n);
@@ -1107,10 +1201,14 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
     int accepted;
     int code = 0;
     (void)noSetFMUStatePriorToCurrentPoint;
-    if (c == NULL || c->slave == NULL) return fmi2Error;
-    if (c->kernel.owner != NULL) {
+    if (c != NULL && c->kernel.owner != NULL && c->phase == STEP_COMPLETE) {
         code = c->kernel.step(c->kernel.model, currentCommunicationPoint, communicationStepSize);
-        if (code == 0) return fmi2OK;
+        if (code == 0) {
+            c->last_time = currentCommunicationPoint + communicationStepSize;
+            return fmi2OK;
+        }
+    } else if (!in_phase(c, "fmi2DoStep", STEP_COMPLETE) || c->slave == NULL) {
+        return fmi2Error;
     }
     gil = py.PyGILState_Ensure();
     args = py.PyTuple_New(code ? 3 : 2);
@@ -1126,12 +1224,18 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
     }
     if (result == NULL) {
         py.PyGILState_Release(gil);
-        return fmi2Error;
+        return moved(c, fmi2Error, 0);
     }
     accepted = py.PyObject_IsTrue(result);
     py.Py_DecRef(result);
     py.PyGILState_Release(gil);
-    return accepted > 0 ? fmi2OK : fmi2Discard;
+    if (accepted > 0) {
+        c->last_time = currentCommunicationPoint + communicationStepSize;
+        return fmi2OK;
+    }
+    c->wants_to_stop = 1; /* a refused step is final: the slave said why; the master should terminate */
+    c->phase = STEP_FAILED;
+    return fmi2Discard;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {
@@ -1139,24 +1243,61 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
     return fmi2Error;
 }
 
-static fmi2Status no_status(Component *c, const char *what) {
-    if (c != NULL) logf_(c, fmi2Discard, "%s: there is no pending asynchronous step", what);
+/* The fmi2Get*Status functions (FMI 2.0.4, section 4.2.3): after a step (taken or refused) or
+ * fmi2Terminate, fmi2LastSuccessfulTime is the end of the last step taken and fmi2Terminated
+ * whether a step was refused (then the master should terminate: the slave logged why). Steps are
+ * never asynchronous, so fmi2DoStepStatus and fmi2PendingStatus have no answer: fmi2Discard. */
+static int status_call(Component *c, const char *what, const void *value) {
+    if (!in_phase(c, what, STATUS_READABLE)) return 0;
+    if (value == NULL) {
+        logf_(c, fmi2Error, "%s: no value to write to (NULL)", what);
+        return 0;
+    }
+    return 1;
+}
+
+static fmi2Status no_status(Component *c, const char *what, fmi2StatusKind s) {
+    static const char *kinds[] = {"fmi2DoStepStatus", "fmi2PendingStatus", "fmi2LastSuccessfulTime",
+                                  "fmi2Terminated"};
+    const char *kind = (int)s >= 0 && (int)s < 4 ? kinds[s] : "an unknown status kind";
+    logf_(c, fmi2Discard, "%s(%s): no such status here (steps are never asynchronous; fmi2GetRealStatus gives "
+          "fmi2LastSuccessfulTime, fmi2GetBooleanStatus fmi2Terminated)", what, kind);
     return fmi2Discard;
 }
 
-/* The five fmi2Get*Status functions differ only in the type of the value they would return. */
-#define NO_STATUS_FUNCTION(name, type)                                                  \
-    fmi2Status name(fmi2Component c, const fmi2StatusKind s, type *value) {             \
-        (void)s;                                                                         \
-        (void)value;                                                                     \
-        return no_status((Component *)c, #name);                                         \
-    }
-NO_STATUS_FUNCTION(fmi2GetStatus, fmi2Status)
-NO_STATUS_FUNCTION(fmi2GetRealStatus, fmi2Real)
-NO_STATUS_FUNCTION(fmi2GetIntegerStatus, fmi2Integer)
-NO_STATUS_FUNCTION(fmi2GetBooleanStatus, fmi2Boolean)
-NO_STATUS_FUNCTION(fmi2GetStringStatus, fmi2String)
-#undef NO_STATUS_FUNCTION
+fmi2Status fmi2GetStatus(fmi2Component component, const fmi2StatusKind s, fmi2Status *value) {
+    Component *c = (Component *)component;
+    if (!status_call(c, "fmi2GetStatus", value)) return fmi2Error;
+    return no_status(c, "fmi2GetStatus", s);
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fmi2Real *value) {
+    Component *c = (Component *)component;
+    if (!status_call(c, "fmi2GetRealStatus", value)) return fmi2Error;
+    if (s != fmi2LastSuccessfulTime) return no_status(c, "fmi2GetRealStatus", s);
+    *value = c->last_time;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component component, const fmi2StatusKind s, fmi2Integer *value) {
+    Component *c = (Component *)component;
+    if (!status_call(c, "fmi2GetIntegerStatus", value)) return fmi2Error;
+    return no_status(c, "fmi2GetIntegerStatus", s);
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2StatusKind s, fmi2Boolean *value) {
+    Component *c = (Component *)component;
+    if (!status_call(c, "fmi2GetBooleanStatus", value)) return fmi2Error;
+    if (s != fmi2Terminated) return no_status(c, "fmi2GetBooleanStatus", s);
+    *value = c->wants_to_stop ? fmi2True : fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component component, const fmi2StatusKind s, fmi2String *value) {
+    Component *c = (Component *)component;
+    if (!status_call(c, "fmi2GetStringStatus", value)) return fmi2Error;
+    return no_status(c, "fmi2GetStringStatus", s);
+}
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                        const fmi2Integer order[], const fmi2Real value[]) {
@@ -1196,7 +1337,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component component, fmi2FMUstate *state) {
     Component *c = (Component *)component;
     PyGILState_STATE gil;
     PyObject *fn, *result;
-    if (c == NULL || c->slave == NULL || state == NULL) return fmi2Error;
+    if (!in_phase(c, "fmi2GetFMUstate", ANY_PHASE) || c->slave == NULL || state == NULL) return fmi2Error;
     gil = py.PyGILState_Ensure();
     fn = method(c, "_get_fmu_state");
     result = call(c, "fmi2GetFMUstate", fn, NULL);
@@ -1211,20 +1352,38 @@ fmi2Status fmi2GetFMUstate(fmi2Component component, fmi2FMUstate *state) {
 
 fmi2Status fmi2SetFMUstate(fmi2Component component, fmi2FMUstate state) {
     Component *c = (Component *)component;
-    PyObject *args;
+    PyObject *args, *fn, *started;
     PyGILState_STATE gil;
-    if (c == NULL || state == NULL) return fmi2Error;
+    fmi2Status status;
+    if (!in_phase(c, "fmi2SetFMUstate", ANY_PHASE) || c->slave == NULL || state == NULL) return fmi2Error;
     gil = py.PyGILState_Ensure();
     args = py.PyTuple_New(1);
     py.Py_IncRef((PyObject *)state);
     py.PyTuple_SetItem(args, 0, (PyObject *)state);
     py.PyGILState_Release(gil);
-    return with_kernel(c, call_method(c, "_set_fmu_state", args));
+    status = with_kernel(c, call_method(c, "_set_fmu_state", args));
+    if (status != fmi2OK) return status;
+    /* the state says whether initialisation had ended: then a step may follow; else the instance
+     * is before it (in initialisation mode if it was there) */
+    gil = py.PyGILState_Ensure();
+    fn = method(c, "_fmu_state_started");
+    started = fn ? py.PyObject_CallObject(fn, NULL) : NULL;
+    if (started == NULL || py.PyObject_IsTrue(started) > 0) {
+        c->phase = STEP_COMPLETE;
+    } else if (c->phase != INITIALIZATION_MODE) {
+        c->phase = INSTANTIATED;
+    }
+    if (fn) py.Py_DecRef(fn);
+    if (started) py.Py_DecRef(started);
+    py.PyErr_Clear();
+    py.PyGILState_Release(gil);
+    c->wants_to_stop = 0;
+    return status;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component component, fmi2FMUstate *state) {
     PyGILState_STATE gil;
-    (void)component;
+    if (!in_phase((Component *)component, "fmi2FreeFMUstate", ANY_PHASE)) return fmi2Error;
     if (state == NULL || *state == NULL) return fmi2OK;
     gil = py.PyGILState_Ensure();
     py.Py_DecRef((PyObject *)*state);
@@ -1247,7 +1406,7 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component component, fmi2FMUstate stat
     PyObject *bytes;
     char *data;
     Py_ssize_t n = 0;
-    if (c == NULL || state == NULL || size == NULL) return fmi2Error;
+    if (!in_phase(c, "fmi2SerializedFMUstateSize", ANY_PHASE) || state == NULL || size == NULL) return fmi2Error;
     gil = py.PyGILState_Ensure();
     bytes = state_bytes(c, state);
     if (bytes != NULL && py.PyBytes_AsStringAndSize(bytes, &data, &n) == 0) *size = (size_t)n;
@@ -1264,7 +1423,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component component, fmi2FMUstate state, fm
     char *data;
     Py_ssize_t n = 0;
     fmi2Status status = fmi2Error;
-    if (c == NULL || state == NULL || serialized == NULL) return fmi2Error;
+    if (!in_phase(c, "fmi2SerializeFMUstate", ANY_PHASE) || state == NULL || serialized == NULL) return fmi2Error;
     gil = py.PyGILState_Ensure();
     bytes = state_bytes(c, state);
     if (bytes != NULL && py.PyBytes_AsStringAndSize(bytes, &data, &n) == 0) {
@@ -1287,7 +1446,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component component, const fmi2Byte seria
     Component *c = (Component *)component;
     PyGILState_STATE gil;
     PyObject *fn, *args, *result;
-    if (c == NULL || serialized == NULL || state == NULL) return fmi2Error;
+    if (!in_phase(c, "fmi2DeSerializeFMUstate", ANY_PHASE) || serialized == NULL || state == NULL) return fmi2Error;
     gil = py.PyGILState_Ensure();
     fn = py.PyObject_GetAttrString(c->cls, "_fmu_state_from_bytes");
     args = py.PyTuple_New(1);
