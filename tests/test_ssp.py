@@ -55,6 +55,9 @@ def test_package_holds_the_system(packages):
     assert int(line["sections"].value) == 4
     assert float(line["time_step"].value) == info["step"] == pytest.approx(5.70087712549569e-05, rel=1e-15)
     assert info["steps"] == len(result.time) - 1
+    # one parameter set for the whole scenario: a master that applies sets by name needs one name
+    assert {values.name for c in components.values() for b in c.parameterBindings
+            for values in b.parameterValues} == {"step_response"}
 
 
 def test_one_section_lines_and_volumes_are_exported_with_a_warning(fmu_dir, tmp_path):

@@ -6,7 +6,9 @@ The package is the system and nothing else (recording and analyses stay in the o
 
 - ``SystemStructure.ssd``: one ``Component`` per instance, its FMU under ``resources/``; every
   parameter resolved as ``orchestrate run`` sets it (SI, the sections and ``time_step`` the step
-  choice gave the lines) as an inline ``ParameterBinding``; a ``Connector`` for every variable a
+  choice gave the lines) as an inline ``ParameterBinding``, every component's in a
+  ``ParameterSet`` named after the scenario (a master that applies sets by name applies the
+  whole scenario with that one name); a ``Connector`` for every variable a
   connection uses and every recorded output; every port connection as the plain variable
   connections of DESIGN section 2 (``X.p``, ``X.q`` from the Q-type side, ``X.c``, ``X.Zc``
   back, no sign change); the ``DefaultExperiment`` with start and stop time, and the step, which
@@ -134,7 +136,7 @@ def system_structure(system: System, step: float, parameters: dict[str, dict]) -
             used[name].add(variable)
 
     for name, inst in system.instances.items():
-        _component(elements, name, inst, used[name], parameters[name])
+        _component(elements, name, inst, used[name], parameters[name], system.scenario.path.stem)
 
     connections = ET.SubElement(node, _tag("ssd", "Connections"))
     for link in system.links:
@@ -152,8 +154,9 @@ def system_structure(system: System, step: float, parameters: dict[str, dict]) -
     return root
 
 
-def _component(elements: ET.Element, name: str, inst, used: set[str], parameters: dict) -> None:
-    """An instance's ``Component``: its connected or recorded signals and its parameter values."""
+def _component(elements: ET.Element, name: str, inst, used: set[str], parameters: dict, set_name: str) -> None:
+    """An instance's ``Component``: its connected or recorded signals and its parameter values, in
+    the ``ParameterSet`` named ``set_name`` (the scenario's, the same in every component)."""
     component = ET.SubElement(elements, _tag("ssd", "Component"),
                               {"name": name, "type": "application/x-fmu-sharedlibrary",
                                "source": f"resources/{inst.type.fmu.name}"})
@@ -167,7 +170,7 @@ def _component(elements: ET.Element, name: str, inst, used: set[str], parameters
     bindings = ET.SubElement(component, _tag("ssd", "ParameterBindings"))
     binding = ET.SubElement(bindings, _tag("ssd", "ParameterBinding"))
     values = ET.SubElement(binding, _tag("ssd", "ParameterValues"))
-    parameter_set = ET.SubElement(values, _tag("ssv", "ParameterSet"), {"version": "1.0", "name": f"{name}"})
+    parameter_set = ET.SubElement(values, _tag("ssv", "ParameterSet"), {"version": "1.0", "name": set_name})
     listed = ET.SubElement(parameter_set, _tag("ssv", "Parameters"))
     for pname in inst.type.parameters:
         var, value = inst.type.variables[pname], parameters[pname]
