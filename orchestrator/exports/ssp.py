@@ -13,7 +13,8 @@ The package is the system and nothing else (recording and analyses stay in the o
   connections of DESIGN section 2 (``X.p``, ``X.q`` from the Q-type side, ``X.c``, ``X.Zc``
   back, no sign change); the ``DefaultExperiment`` with start and stop time, and the step, which
   SSP 1.0 has no element for, in the Open Simulation Platform's annotation
-  (``osp:FixedStepAlgorithm baseStepSize``) that libcosim reads. ``export.json`` beside the
+  (``osp:FixedStepAlgorithm baseStepSize``) that libcosim reads, and in OpenModelica's
+  (``oms:FixedStepMaster stepSize`` on the system) that OMSimulator reads. ``export.json`` beside the
   ``.ssd`` says the same for a master that reads neither (FMPy's SSP master takes the step and
   the parameters as arguments).
 - ``resources/<Type>.fmu``: each FMU the system uses, once.
@@ -43,11 +44,13 @@ SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 OSP = "http://opensimulationplatform.com/SSP/OSPAnnotations"
-NAMESPACES = {"ssd": SSD, "ssc": SSC, "ssv": SSV, "osp": OSP}
+OMS = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
+NAMESPACES = {"ssd": SSD, "ssc": SSC, "ssv": SSV, "osp": OSP, "oms": OMS}
 SSD_NAME = "SystemStructure.ssd"
 INFO_NAME = "export.json"
 
-# libcosim reads the SSD with a parser that matches these prefixes literally ("ssd:System").
+# libcosim and OMSimulator read the SSD with parsers that match these prefixes literally
+# ("ssd:System", "oms:FixedStepMaster").
 for _prefix, _uri in NAMESPACES.items():
     ET.register_namespace(_prefix, _uri)
 
@@ -143,6 +146,7 @@ def system_structure(system: System, step: float, parameters: dict[str, dict]) -
         ET.SubElement(connections, _tag("ssd", "Connection"),
                       {"startElement": link.src[0], "startConnector": link.src[1],
                        "endElement": link.dst[0], "endConnector": link.dst[1]})
+    _fixed_step_master(node, step)
 
     _units(root, system)
     experiment = ET.SubElement(root, _tag("ssd", "DefaultExperiment"),
@@ -152,6 +156,18 @@ def system_structure(system: System, step: float, parameters: dict[str, dict]) -
     algorithm = ET.SubElement(annotation, _tag("osp", "Algorithm"))
     ET.SubElement(algorithm, _tag("osp", "FixedStepAlgorithm"), {"baseStepSize": _number(step)})
     return root
+
+
+def _fixed_step_master(system_node: ET.Element, step: float) -> None:
+    """OpenModelica's annotation of the system that OMSimulator reads for its type and step: a
+    weakly coupled system stepped by its fixed-step master (``oms:FixedStepMaster``) at ``step``."""
+    annotations = ET.SubElement(system_node, _tag("ssd", "Annotations"))
+    annotation = ET.SubElement(annotations, _tag("ssc", "Annotation"), {"type": "org.openmodelica"})
+    information = ET.SubElement(ET.SubElement(annotation, _tag("oms", "Annotations")),
+                                _tag("oms", "SimulationInformation"))
+    ET.SubElement(information, _tag("oms", "FixedStepMaster"),
+                  {"description": "oms-ma", "stepSize": _number(step), "absoluteTolerance": "0.0001",
+                   "relativeTolerance": "0.0001"})
 
 
 def _component(elements: ET.Element, name: str, inst, used: set[str], parameters: dict, set_name: str) -> None:
