@@ -288,7 +288,7 @@ ROUNDING_STEP = 1e-9
 whole number of steps, 4.3e-17 s in OMSimulator): a fixed-step component takes it as a no-op."""
 
 
-def require_step(h: float, required: float, why: str, remedy: str) -> bool:
+def require_step(h: float, required: float, why: str, remedy: str, fit=None) -> bool:
     """Whether to take a step ``h`` of a component with the fixed step ``required``.
 
     Parameters
@@ -301,12 +301,16 @@ def require_step(h: float, required: float, why: str, remedy: str) -> bool:
         Where ``required`` comes from, for the message.
     remedy : str
         How else to make them agree, for the message.
+    fit : callable, optional
+        For a component that has not advanced yet: ``fit(h)`` fits it to a shorter step ``h``
+        (a host that steps at a fixed step of its own) and returns whether it could. A longer
+        step is refused: fitting to it would coarsen what the user set up.
 
     Returns
     -------
     bool
-        ``True`` if they agree within the tolerances, ``False`` for a rounding leftover of at
-        most :data:`ROUNDING_STEP` (a no-op).
+        ``True`` if they agree within the tolerances or the component fitted itself to ``h``,
+        ``False`` for a rounding leftover of at most :data:`ROUNDING_STEP` (a no-op).
 
     Raises
     ------
@@ -317,6 +321,8 @@ def require_step(h: float, required: float, why: str, remedy: str) -> bool:
         return True
     if 0.0 <= h <= ROUNDING_STEP:
         return False
+    if fit is not None and h < required and fit(h):
+        return True
     raise StepError(f"step {h:.9g} s differs from the step this component needs, {required:.9g} s ({why}); "
                     f"set the master's step to {required:.9g} s, or {remedy}")
 

@@ -18,6 +18,10 @@ at the mean of the port pressures of the last communication point (``initial_pre
 start), so ``Zc`` follows the pressure one step late; the element's capacitance is then
 ``V/beta_e(p)``, exact for the pressure held over the step.
 
+A host that steps at a fixed step of its own, shorter than ``time_step``, gets a volume that fits
+itself to it before its first step, as if ``time_step`` were that step (``Zc`` changes from that step
+on, noted as a warning); a longer step, or any other step after the first, is refused.
+
 Replacing each line by a volume holding the line's oil (Appendix D, the "lumped mass line")
 is this component with ``volume = pi D^2 L / 4``.
 """
@@ -96,6 +100,12 @@ class Volume(Model):
             If a parameter is not positive.
         """
         super().__init__(params)
+        self._stepped = False
+        self._discretise()
+        self._why = "its time_step; Zc = beta*h/V depends on it"
+
+    def _discretise(self) -> None:
+        """The step and impedance of :attr:`params` (the inputs are not touched)."""
         p = self.params
         self.h = p.time_step
         self._air = air_law(p)
@@ -106,6 +116,27 @@ class Volume(Model):
         if self._air is not None:
             self._liquid, self._fraction = self._air.liquid, self._air.air_fraction
             self._exponent, self._atmospheric = self._air.exponent, self._air.atmospheric
+
+    def _fit(self, h: float) -> bool:
+        """Before its first step, fit the volume to a host's shorter step ``h`` [s], as if
+        ``time_step = h`` had been set (``Zc = beta h/V``); note the new ``Zc`` in :attr:`warnings`.
+
+        Returns
+        -------
+        bool
+            Whether it fitted (always, for a step ``0 < h``).
+        """
+        p = self.params
+        fitted, zc = p.replace(time_step=h), self.Zc_a
+        if fitted.problems():
+            return False
+        self.params = fitted
+        self._discretise()
+        self._why = "the host's first step, to which it fitted Zc = beta*h/V"
+        self.warnings.append(f"fitted to the host's step {h:.9g} s before its first step (its own time_step was "
+                             f"{p.time_step:.9g} s): the outputs a.Zc, b.Zc = beta*h/V are {self.Zc_a:.6g} Pa.s/m3 "
+                             f"from this step on (were {zc:.6g})")
+        return True
 
     @property
     def c_a(self) -> float:
@@ -136,6 +167,7 @@ class Volume(Model):
         :meth:`_refresh`); anything else is :meth:`_after_kernel`'s."""
         if h != self.h or not isfinite(self.p_a + self.q_a + self.p_b + self.q_b):
             return KERNEL_PYTHON
+        self._stepped = True
         if self._has_air:
             self.Zc_a = self.Zc_b = effective_bulk_modulus(0.5 * (self.p_a + self.p_b), self._liquid, self._fraction,
                                                            self._exponent, self._atmospheric) * self._step_per_volume
@@ -150,11 +182,12 @@ class Volume(Model):
         StepError
             If ``h`` is not the volume's step or an input is not finite.
         """
-        if not require_step(h, self.h, "its time_step; Zc = beta*h/V depends on it",
-                            "set time_step to the master's step"):
+        if not require_step(h, self.h, self._why, "set time_step to the master's step",
+                            None if self._stepped else self._fit):
             return
         if not math.isfinite(self.p_a + self.q_a + self.p_b + self.q_b):
             raise non_finite_inputs(self, t)
+        self._stepped = True
         if self._air is not None:  # the stiffness at this communication point's pressure, for the next step
             self.Zc_a = self.Zc_b = self._air(0.5 * (self.p_a + self.p_b)) * self._step_per_volume
 

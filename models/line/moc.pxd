@@ -6,5 +6,5 @@ from models.line.friction cimport LineFriction
 cdef class Line(Model):
     cdef public double p_a, q_a, p_b, q_b, Zc_a, Zc_b, _c_a, _c_b, _p_ends, p_mid, cavity_volume, h, B, Bm
     cdef public int sections
-    cdef public bint _fast
+    cdef public bint _fast, _stepped
     cdef LineFriction _steady

@@ -28,6 +28,13 @@ step), the effective wave speed becomes ``c = L/(N h)``. The line keeps its capa
 ``A L / beta`` exact and adjusts ``Zc = beta / (A c)`` (Hopsan's hose does the same); the
 deviation ``c/c0 - 1`` is published.
 
+A host that steps at a fixed step of its own (fmuCheck, Simulink, Dymola) may first step the line
+at a shorter step ``h`` than its own: before its first step the line then fits itself to it, as if
+``time_step = h`` and ``sections = max(1, round(L/(c0 h)))`` had been set, which keeps the wave
+speed within ``1/(2 N)`` of ``c0``, and notes what it fitted as a warning (its ``Zc`` changes from
+that step on). A longer step, one longer than ``L/c0``, one that would break a parameter's rule and
+any other step after the first are refused as before.
+
 ``friction: unsteady`` adds Zielke's frequency-dependent part of laminar wall friction (the
 thesis has only the steady "average" part): ``R Q`` becomes ``R Q + (R/2) int W dQ/dt``, the
 weighting function W a sum of exponentials evaluated recursively (:mod:`models.line.weighting`). The
@@ -114,6 +121,17 @@ class Line(Model):
         """
         super().__init__(params)
         p = self.params
+        self._stepped = False
+        self._discretise()
+        self.p_a = self.p_b = float(p.initial_pressure)
+        if p.initial_flow != 0.0:  # steady flow: the ends' flows
+            q0, self.p_b = float(p.initial_flow), float(p.initial_node_pressures()[-1])
+            self.q_a, self.q_b = -q0, q0
+
+    def _discretise(self) -> None:
+        """The sections, step, friction strategy and starting waves of :attr:`params` (the inputs
+        are not touched: :meth:`_fit` keeps those a host has set)."""
+        p = self.params
         n = p.sections
         self.sections = n
         self.h = p.communication_step
@@ -126,13 +144,11 @@ class Line(Model):
         self.B, self.Bm = self.friction.B, self.friction.Bm
         self.Zc_a = self.Zc_b = self.friction.Zc
         p0 = float(p.initial_pressure)
-        self.p_a = self.p_b = p0
         self._c_a = self._c_b = self._p_ends = p0
-        if p.initial_flow != 0.0:  # steady flow: the ends' flows and the waves leaving the end nodes
-            q0, self.p_b = float(p.initial_flow), float(p.initial_node_pressures()[-1])
-            self.q_a, self.q_b = -q0, q0
-            self._c_a, self._c_b = p0 - self.Zc_a * q0, self.p_b + self.Zc_b * q0
-            self._p_ends = 0.5 * (p0 + self.p_b)
+        if p.initial_flow != 0.0:  # steady flow: the waves leaving the end nodes
+            q0, pb = float(p.initial_flow), float(p.initial_node_pressures()[-1])
+            self._c_a, self._c_b = p0 - self.Zc_a * q0, pb + self.Zc_b * q0
+            self._p_ends = 0.5 * (p0 + pb)
         # bound once: with one section the line is entirely in the waves and has no interior
         self._advance = self._hold_ends if n == 1 else self.friction.advance
         self._fast = type(self.friction) in KERNEL_FRICTIONS + KERNEL_CAVITIES
@@ -140,6 +156,33 @@ class Line(Model):
         self._steady = self.friction if self._fast else None
         self.p_mid = self._mid_pressure()
         self.cavity_volume = self.friction.cavity_volume
+
+    def _fit(self, h: float) -> bool:
+        """Before its first step, fit the line to a host's shorter step ``h`` [s], as if ``time_step
+        = h`` and ``sections = round(L/(c0 h))`` had been set (:meth:`LineParameters.sections_for`;
+        ``|c/c0 - 1| <= 1/(2 N)``); note what it fitted in :attr:`warnings`.
+
+        Returns
+        -------
+        bool
+            Whether it fitted: not for a step longer than the wave travel time, nor where those
+            parameters would be refused (the thesis's grid, more than ``MAX_SECTIONS`` sections).
+        """
+        p = self.params
+        if h > p.wave_travel_time:
+            return False
+        fitted = p.replace(time_step=h, sections=p.sections_for(h))
+        if fitted.problems():
+            return False
+        self.params, zc = fitted, self.Zc_a
+        self._discretise()
+        self._why = f"the host's first step, to which it fitted {fitted.sections} sections"
+        self.warnings.append(f"fitted to the host's step {h:.9g} s before its first step (its own was "
+                             f"{p.communication_step:.9g} s, {p.sections} sections): {fitted.sections} sections, "
+                             f"wave speed {fitted.effective_wave_speed:.6g} m/s, {100 * fitted.wave_speed_deviation:+.3g} "
+                             f"% off c0 = {p.wave_speed:.6g} m/s; the outputs a.Zc, b.Zc are "
+                             f"{self.Zc_a:.6g} Pa.s/m3 from this step on (were {zc:.6g})")
+        return True
 
     @property
     def unsteady(self) -> bool:
@@ -205,6 +248,7 @@ class Line(Model):
         if not isfinite(pa + qa + pb + qb):
             return KERNEL_PYTHON
         n: cython.int = self.sections
+        self._stepped = True
         if n == 1:  # _hold_ends: the waves follow from the inputs
             self._p_ends = 0.5 * (pa + pb)
             self.p_mid = self._p_ends
@@ -231,7 +275,8 @@ class Line(Model):
         if code == KERNEL_CHECK:
             raise non_finite_outputs(self, t, h)
         if h != self.h and not require_step(h, self.h, self._why, "set the line's time_step to the master's step "
-                                            "(and sections to about wave_travel_time/step)"):
+                                            "(and sections to about wave_travel_time/step)",
+                                            None if self._stepped else self._fit):
             return
         pa, qa, pb, qb = self.p_a, self.q_a, self.p_b, self.q_b
         if not math.isfinite(pa + qa + pb + qb):
@@ -239,6 +284,7 @@ class Line(Model):
         self._c_a, self._c_b = c_a, c_b = self._advance(pa, qa, pb, qb)
         self.p_mid = self._mid_pressure()
         self.cavity_volume = self.friction.cavity_volume
+        self._stepped = True
         if not math.isfinite(c_a + c_b):
             raise non_finite_outputs(self, t, h)
 

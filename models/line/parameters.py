@@ -86,6 +86,12 @@ class LineParameters(Parameters):
         """[s] the Courant step ``L/(N c0)`` (the thesis's grid step when that is on)."""
         return self.wave_travel_time / self.sections
 
+    def sections_for(self, step: float) -> int:
+        """The sections that make the line's step ``step`` [s] nearest its Courant step: ``N =
+        max(1, round(wave_travel_time / step))``, so that ``|c/c0 - 1| <= 1/(2 N)`` for a step of at
+        most the wave travel time."""
+        return max(1, round(self.wave_travel_time / step))
+
     @property
     def communication_step(self) -> float:
         """[s] the step the line runs at: ``time_step`` if set, else the natural step."""
@@ -151,7 +157,7 @@ class LineParameters(Parameters):
         else:
             dev = self.wave_speed_deviation
         if abs(dev) > MAX_WAVE_SPEED_DEVIATION:
-            best = max(1, round(self.wave_travel_time / self.time_step))
+            best = self.sections_for(self.time_step)
             remedy = (f"use sections = {best} for this step" if best <= MAX_SECTIONS else
                       f"this step would need {best:.3g} sections (at most {MAX_SECTIONS}): use a longer step")
             found.append(Problem("time_step", self.time_step, "s",

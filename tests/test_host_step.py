@@ -1,0 +1,124 @@
+"""A host that steps at a fixed step of its own (fmuCheck at its default step, Simulink, Dymola).
+
+A Line or a Volume first stepped at a shorter constant step than its own fits itself to it before
+it has advanced, exactly as if ``time_step`` (and the line's sections) had been set to it, and says
+so once; a later step of another size, a step longer than its own or than the line's wave travel
+time is refused with the message it gives today. Through the built FMUs, fmuCheck at its own
+default step (stopTime/500, no ``-h``) runs every FMU clean.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+
+import numpy as np
+import pytest
+
+from models import Line, LineParameters, StepError, Volume, VolumeParameters
+from models.line.parameters import MAX_SECTIONS
+from fmus import SLAVES
+from test_foreign_hosts import EMPTY, FMUCHECK, default_experiment, needs
+
+H = 2e-5
+"""[s] the host's step: shorter than the default line's 57.0 us (fmuCheck's default is 19.95 us)."""
+INPUTS = ("p_a", "q_a", "p_b", "q_b")
+OUTPUTS = ("c_a", "c_b", "Zc_a", "Zc_b")
+
+
+def drive(model, steps: int, h: float) -> np.ndarray:
+    """Step ``model`` from ``t = 0`` by ``h`` [s] with inputs that change every step; its outputs after each."""
+    model.start(0.0)
+    rows = []
+    for n in range(steps):
+        for i, attr in enumerate(INPUTS):
+            scale = 1e5 if attr.startswith("p") else 1e-6
+            setattr(model, attr, scale * math.sin(0.3 * n + i))
+        model.step(n * h, h)
+        rows.append([getattr(model, attr) for attr in OUTPUTS + (("p_mid",) if isinstance(model, Line) else ())])
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("changes", [{}, {"friction": "unsteady"}, {"friction": "none", "cavitation": "dvcm"},
+                                     {"initial_flow": 1e-6}, {"length": 0.03, "sections": 1}])
+def test_a_line_fits_itself_to_a_hosts_shorter_step_as_if_time_step_were_it(changes):
+    params = LineParameters(**changes)
+    line = Line(params)
+    fitted = drive(line, 60, H)
+    sections = max(1, round(params.wave_travel_time / H))
+    reference = drive(Line(params.replace(time_step=H, sections=sections)), 60, H)
+    np.testing.assert_array_equal(fitted, reference)  # bit for bit
+    assert line.sections == sections and line.h == H
+    assert len(line.warnings) == 1 and f"fitted to the host's step {H:.9g} s" in line.warnings[0]
+    assert f"{sections} sections" in line.warnings[0] and "% off c0" in line.warnings[0]
+    deviation = params.wave_travel_time / (sections * H) - 1
+    assert abs(deviation) <= 1 / (2 * sections)  # the bound the docs state
+    assert f"{100 * deviation:+.3g} %" in line.warnings[0]
+
+
+@pytest.mark.parametrize("changes", [{}, {"air_fraction": 0.01}])
+def test_a_volume_fits_itself_to_a_hosts_shorter_step_with_its_zc(changes):
+    params = VolumeParameters(**changes)
+    volume = Volume(params)
+    fitted = drive(volume, 40, H)
+    np.testing.assert_array_equal(fitted, drive(Volume(params.replace(time_step=H)), 40, H))  # bit for bit
+    assert volume.h == H and len(volume.warnings) == 1
+    zc = Volume(params.replace(time_step=H)).Zc_a  # Zc = beta h/V, beta at initial_pressure
+    assert f"fitted to the host's step {H:.9g} s" in volume.warnings[0] and f"{zc:.6g} Pa.s/m3" in volume.warnings[0]
+
+
+@pytest.mark.parametrize("model", [Line(LineParameters()), Volume(VolumeParameters())])
+def test_after_the_fit_another_step_is_refused_as_today(model):
+    model.step(0.0, H)
+    with pytest.raises(StepError, match=rf"step 1\.9e-05 s differs from the step this component needs, "
+                                        rf"{H:.9g} s \(the host's first step, to which it fitted"):
+        model.step(H, 1.9e-5)
+    model.step(H, H)
+    assert len(model.warnings) == 1
+
+
+def test_a_model_that_has_advanced_refuses_a_shorter_step():
+    line = Line(LineParameters())
+    line.step(0.0, line.h)
+    with pytest.raises(StepError, match=r"needs, 5\.70087713e-05 s .*length/\(sections\*c0\)"):
+        line.step(line.h, H)
+    assert line.warnings == [] and line.sections == 4
+
+
+@pytest.mark.parametrize("params, h", [
+    (LineParameters(length=0.2, sections=1, time_step=1.4 * 0.2 / LineParameters().wave_speed),
+     1.2 * 0.2 / LineParameters().wave_speed),  # shorter than its own, longer than its travel time
+    (LineParameters(), LineParameters().wave_travel_time / (2 * MAX_SECTIONS)),  # too many sections
+    (LineParameters(thesis_grid_step=1e-4), 5e-5),  # the thesis's grid runs at its own step
+])
+def test_a_line_that_cannot_fit_refuses_with_todays_message(params, h):
+    line = Line(params)
+    with pytest.raises(StepError, match=rf"step {h:.9g} s differs from the step this component needs, "
+                                        rf"{line.h:.9g} s \({re.escape(line._why)}\)"):
+        line.step(0.0, h)
+    assert line.warnings == [] and line.h == params.communication_step
+
+
+def test_a_rounding_leftover_first_is_no_fit():
+    line = Line(LineParameters())
+    line.step(0.0, 1e-12)
+    assert line.h == LineParameters().natural_step and line.warnings == []
+
+
+@needs(FMUCHECK)
+@pytest.mark.parametrize("name", sorted(SLAVES))
+def test_the_compliance_checker_at_its_own_default_step_runs_every_fmu_clean(name, fmu_dir, tmp_path):
+    fmu = fmu_dir / f"{name}.fmu"
+    _, stop = default_experiment(fmu)
+    done = subprocess.run([str(FMUCHECK), "-k", "cs", "-l", "4", "-o", str(tmp_path / "out.csv"), str(fmu)],
+                          env=EMPTY, cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    text = done.stdout + done.stderr
+    assert done.returncode == 0, text[-3000:]
+    assert "[ERROR]" not in text and "[FATAL]" not in text, text[-3000:]
+    assert "Simulation finished successfully" in text, text[-3000:]
+    rows = np.genfromtxt(tmp_path / "out.csv", delimiter=",", skip_header=1, ndmin=2)
+    # fmuCheck's default step is stopTime/500; it adds it up (t += h) and may take one step more or less
+    assert abs(len(rows) - 1 - 500) <= 1 and np.all(np.isfinite(rows))
+    if name in ("Line", "Volume"):
+        assert f"fitted to the host's step {stop / 500:.9g} s" in text, text[-3000:]
