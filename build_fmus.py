@@ -338,7 +338,7 @@ def build_all(dest: Path = DEFAULT_DEST, say: Callable[[str], None] = print,
     with _locked(dest), _stage(dest) as stage:
         # Hashed before anything is read: sources edited during the build leave the manifest stale.
         sources = sources_hash()
-        ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.so", "*.c", "_compiled.json")  # (the install's)
+        ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.so", "*.c", "*.pxd", "_compiled.json")  # (install's)
         shutil.copytree(ROOT / "models", stage / "models", ignore=ignore)
         (stage / "fmus").mkdir()
         for name in ("__init__.py", "_component.py", "_model_description.py"):

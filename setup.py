@@ -22,6 +22,7 @@ OPENMP = ["-fopenmp"]
 """The loop steps a large system's instances on several threads (OpenMP); a compiler without it
 builds the loop without, serial."""
 DIRECTIVES = COMPILED["DIRECTIVES"]
+FLAGS = COMPILED["C_FLAGS"]
 
 
 def extensions():
@@ -31,11 +32,12 @@ def extensions():
     except ImportError:
         print("servo-line: Cython not found: the models run on the pure path (slower)", file=sys.stderr)
         return []
-    modules = [Extension(f"models.{name}", [f"models/{name.replace('.', '/')}.py"]) for name in COMPILED["MODULES"]]
-    modules += [Extension(f"orchestrator.core.{name}", [f"orchestrator/core/{name}.py"], extra_compile_args=OPENMP,
-                          extra_link_args=OPENMP) for name in LOOP]
+    modules = [Extension(f"models.{name}", [f"models/{name.replace('.', '/')}.py"], extra_compile_args=FLAGS)
+               for name in COMPILED["MODULES"]]
+    modules += [Extension(f"orchestrator.core.{name}", [f"orchestrator/core/{name}.py"],
+                          extra_compile_args=FLAGS + OPENMP, extra_link_args=OPENMP) for name in LOOP]
     try:
-        return cythonize(modules, compiler_directives=DIRECTIVES, quiet=True)
+        return cythonize(modules, compiler_directives=DIRECTIVES, quiet=True, nthreads=os.cpu_count() or 1)
     except Exception as e:  # Cython's errors are printed above it
         print(f"servo-line: Cython could not translate the models ({e}): they run on the pure path (slower)",
               file=sys.stderr)
@@ -54,10 +56,10 @@ class OptionalBuildExt(build_ext):
         try:
             super().build_extension(ext)
         except Exception:
-            if ext.extra_compile_args != OPENMP:
+            if ext.extra_link_args != OPENMP:
                 raise
             print(f"servo-line: {ext.name} without OpenMP: it steps every instance on one thread", file=sys.stderr)
-            ext.extra_compile_args, ext.extra_link_args = [], []
+            ext.extra_compile_args, ext.extra_link_args = FLAGS, []
             super().build_extension(ext)
 
     def run(self):

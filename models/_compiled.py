@@ -37,6 +37,11 @@ MANIFEST = "_compiled.json"
 DIRECTIVES = {"language_level": 3, "boundscheck": False, "wraparound": False, "cdivision": True, "cpow": True,
               "initializedcheck": False}
 """Cython's directives for the compiled modules (setup.py and the FMUs' build use these)."""
+C_FLAGS = ["-O2", "-g0"]
+"""The C compiler's flags for the compiled modules (after Python's own, so these win): -O2 as the
+measuring stick is built, no debugging information. Against Python's default -O3 -g they halve the
+compilation (the generated C is large), and the arithmetic is the same: IEEE at every -O level
+without -ffast-math, and the baseline x86-64 has no fused multiply-add to contract into."""
 PURE_ENVIRONMENT = "SERVO_LINE_PURE"
 """Set to ``1``: every module runs on the pure path."""
 
@@ -113,14 +118,14 @@ def status() -> dict[str, str]:
     return dict(_status)
 
 
-
 def compile_package(folder: str, package: str, say=print, cache: str | None = None) -> bool:
     """Compile the modules of :data:`MODULES` of a copy of this package under another name.
 
     For the FMUs (``build_fmus.py``): ``folder`` is the copy, imported as ``package`` (its imports
     of ``models`` renamed already); the augmenting ``.pxd`` files are written beside it with their
     cimports renamed the same way, the modules compiled in place (by Cython, then the C
-    compiler, without debugging information), the manifest written and the C files removed.
+    compiler, without debugging information), the manifest written, and the C and ``.pxd`` files
+    removed (an FMU needs neither).
     ``cache``: a folder that keeps the compiled modules of each package name (the name is the
     sources' hash), so that another build of the same sources copies them instead.
 
@@ -131,13 +136,25 @@ def compile_package(folder: str, package: str, say=print, cache: str | None = No
         the copy runs on the pure path.
     """
     import re
-    import shutil
 
+    written = []
     for pxd in sorted(_files(_here, ".pxd")):
         with open(os.path.join(_here, pxd)) as f:
             text = re.sub(r"^(from\s+)models\.", rf"\1{package}.", f.read(), flags=re.M)
-        with open(os.path.join(folder, pxd), "w") as f:
+        written.append(os.path.join(folder, pxd))
+        with open(written[-1], "w") as f:
             f.write(text)
+    try:
+        return _compiled_or_kept(folder, package, say, cache)
+    finally:
+        for path in written:
+            os.remove(path)
+
+
+def _compiled_or_kept(folder: str, package: str, say, cache: str | None) -> bool:
+    """:func:`compile_package`'s compilation, or the cached modules of the same package copied."""
+    import shutil
+
     kept = os.path.join(cache, package) if cache else None
     if kept and _complete(kept):
         for name in _files(kept, ""):
@@ -178,12 +195,13 @@ def _compile_in(folder: str, package: str, say) -> bool:
 
     root = os.path.dirname(os.path.dirname(folder)) if package.count(".") else os.path.dirname(folder)
     paths = [os.path.join(*package.split("."), *name.split(".")) + ".py" for name in MODULES]
-    script = ("import sys\nfrom setuptools import Extension, setup\nfrom Cython.Build import cythonize\n"
+    script = ("import os, sys\nfrom setuptools import Extension, setup\nfrom Cython.Build import cythonize\n"
               f"directives = {DIRECTIVES!r}\n"
-              f"modules = [Extension(p[:-3].replace('/', '.'), [p], extra_compile_args=['-g0'], "
+              f"modules = [Extension(p[:-3].replace('/', '.'), [p], extra_compile_args={C_FLAGS!r}, "
               f"extra_link_args=['-s']) for p in {paths!r}]\n"
-              "setup(ext_modules=cythonize(modules, compiler_directives=directives, quiet=True), "
-              "script_args=['build_ext', '--inplace', '-j', '2', '-t', sys.argv[1]])\n")
+              "cores = str(os.cpu_count() or 1)\n"
+              "setup(ext_modules=cythonize(modules, compiler_directives=directives, quiet=True, nthreads=int(cores)), "
+              "script_args=['build_ext', '--inplace', '-j', cores, '-t', sys.argv[1]])\n")
     with tempfile.TemporaryDirectory(prefix="servo-line-compile-") as temporary:
         done = subprocess.run([sys.executable, "-c", script, temporary], cwd=root, capture_output=True, text=True)
     for name in MODULES:
