@@ -320,6 +320,7 @@ def _remote_client(scheduler: str, timeout: float | None):
 def _local_cluster(workers: int, scratch: Path):
     """A local cluster of ``workers`` processes, its client, and this process's other children (not
     to be killed with the workers); interrupted while it starts, it is closed again."""
+    import logging
     from multiprocessing import resource_tracker
 
     import dask
@@ -332,8 +333,11 @@ def _local_cluster(workers: int, scratch: Path):
     resource_tracker.ensure_running()  # here: starting it unblocks SIGINT in the thread that starts it
     before = {p.pid for p in psutil.Process().children()} | {getattr(resource_tracker._resource_tracker, "_pid", None)}
     with interrupt.shielded(), _sigint_blocked(), dask.config.set({"temporary-directory": str(scratch)}):
+        # the workers' own log records off: a run killed or interrupted leaves them talking to no one,
+        # and what fails in a task reaches this process with its future
         cluster = LocalCluster(n_workers=0, threads_per_worker=1, processes=True, dashboard_address=None,
                                local_directory=str(scratch), env={"TMPDIR": str(scratch)},
+                               silence_logs=logging.CRITICAL,
                                scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})  # its HTTP routes: any free port
     try:
         interrupt.check()
