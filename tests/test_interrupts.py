@@ -22,6 +22,9 @@ import pytest
 
 from conftest import ROOT, SCENARIOS
 
+# The runs and sweeps killed here leave their semaphores to the resource tracker for a moment: the
+# tests that watch /dev/shm (test_sweep_options) run on the same xdist worker, not beside them.
+pytestmark = pytest.mark.xdist_group("signals")
 TRIES = int(os.environ.get("SERVO_INTERRUPT_TRIES", "2"))
 PULSE = SCENARIOS / "pulse_test.yaml"
 

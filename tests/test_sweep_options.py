@@ -265,6 +265,7 @@ def _shm_mapped() -> set[str]:
     return mapped
 
 
+@pytest.mark.xdist_group("signals")  # its /dev/shm check must not see test_interrupts' killed sweeps
 @pytest.mark.parametrize("signum, delay", [(signal.SIGINT, 0.3), (signal.SIGTERM, 1.0)])
 def test_a_signal_while_the_cluster_starts_ends_the_sweep_at_once_and_leaves_nothing(signum, delay, tmp_path, fmu_dir):
     """SIGINT to the whole process group (a Ctrl-C at the terminal), SIGTERM to the command alone,
