@@ -1265,24 +1265,12 @@ static fmi2Status no_status(Component *c, const char *what, fmi2StatusKind s) {
     return fmi2Discard;
 }
 
-fmi2Status fmi2GetStatus(fmi2Component component, const fmi2StatusKind s, fmi2Status *value) {
-    Component *c = (Component *)component;
-    if (!status_call(c, "fmi2GetStatus", value)) return fmi2Error;
-    return no_status(c, "fmi2GetStatus", s);
-}
-
 fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fmi2Real *value) {
     Component *c = (Component *)component;
     if (!status_call(c, "fmi2GetRealStatus", value)) return fmi2Error;
     if (s != fmi2LastSuccessfulTime) return no_status(c, "fmi2GetRealStatus", s);
     *value = c->last_time;
     return fmi2OK;
-}
-
-fmi2Status fmi2GetIntegerStatus(fmi2Component component, const fmi2StatusKind s, fmi2Integer *value) {
-    Component *c = (Component *)component;
-    if (!status_call(c, "fmi2GetIntegerStatus", value)) return fmi2Error;
-    return no_status(c, "fmi2GetIntegerStatus", s);
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2StatusKind s, fmi2Boolean *value) {
@@ -1293,11 +1281,17 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2StatusKind s,
     return fmi2OK;
 }
 
-fmi2Status fmi2GetStringStatus(fmi2Component component, const fmi2StatusKind s, fmi2String *value) {
-    Component *c = (Component *)component;
-    if (!status_call(c, "fmi2GetStringStatus", value)) return fmi2Error;
-    return no_status(c, "fmi2GetStringStatus", s);
-}
+/* The three that have nothing to give here differ only in the type of the value they would return. */
+#define NO_STATUS_FUNCTION(name, type)                                                 \
+    fmi2Status name(fmi2Component component, const fmi2StatusKind s, type *value) {    \
+        Component *c = (Component *)component;                                          \
+        if (!status_call(c, #name, value)) return fmi2Error;                            \
+        return no_status(c, #name, s);                                                  \
+    }
+NO_STATUS_FUNCTION(fmi2GetStatus, fmi2Status)
+NO_STATUS_FUNCTION(fmi2GetIntegerStatus, fmi2Integer)
+NO_STATUS_FUNCTION(fmi2GetStringStatus, fmi2String)
+#undef NO_STATUS_FUNCTION
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                        const fmi2Integer order[], const fmi2Real value[]) {

@@ -100,12 +100,10 @@ def solve_port(c: cython.double, z: cython.double, k_in: cython.double, p_in: cy
     """
     if k_in == 0.0 and k_out == 0.0:
         return c
-    lo: cython.double = _least(c, p_in, p_out)
-    hi: cython.double = _greatest(c, p_in, p_out)
-    p: cython.double = guess if guess > lo else lo  # min(hi, max(lo, guess))
-    if not p < hi:
-        p = hi
-    scale: cython.double = _greatest(fabs(lo), fabs(hi), dp_t)
+    lo: cython.double = _smaller(_smaller(c, p_in), p_out)
+    hi: cython.double = _larger(_larger(c, p_in), p_out)
+    p: cython.double = _smaller(hi, _larger(lo, guess))
+    scale: cython.double = _larger(_larger(fabs(lo), fabs(hi)), dp_t)
     i: cython.int
     for i in range(100):
         q: cython.double = orifice_flow(k_in, p_in - p, dp_t)
@@ -134,28 +132,9 @@ def solve_port(c: cython.double, z: cython.double, k_in: cython.double, p_in: cy
 @cython.inline
 @cython.nogil
 @cython.exceptval(check=False)
-def _least(a: cython.double, b: cython.double, c: cython.double) -> cython.double:
-    """``min(a, b, c)`` as Python takes it (the first of equals)."""
-    m: cython.double = a
-    if b < m:
-        m = b
-    if c < m:
-        m = c
-    return m
-
-
-@cython.cfunc
-@cython.inline
-@cython.nogil
-@cython.exceptval(check=False)
-def _greatest(a: cython.double, b: cython.double, c: cython.double) -> cython.double:
-    """``max(a, b, c)`` as Python takes it (the first of equals)."""
-    m: cython.double = a
-    if b > m:
-        m = b
-    if c > m:
-        m = c
-    return m
+def _smaller(a: cython.double, b: cython.double) -> cython.double:
+    """``min(a, b)`` as Python takes it (``a`` unless ``b`` is smaller)."""
+    return b if b < a else a
 
 
 @cython.cfunc
@@ -163,7 +142,7 @@ def _greatest(a: cython.double, b: cython.double, c: cython.double) -> cython.do
 @cython.nogil
 @cython.exceptval(check=False)
 def _larger(a: cython.double, b: cython.double) -> cython.double:
-    """``max(a, b)`` as Python takes it."""
+    """``max(a, b)`` as Python takes it (``a`` unless ``b`` is larger)."""
     return b if b > a else a
 
 
