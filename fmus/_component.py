@@ -24,7 +24,7 @@ Data for hosts that read it (the orchestrator does), besides what people read:
   description's ``LogCategories``) as JSON: ``{"parameter", "value", "unit", "rule", "message"}``;
 - a variable whose unit is a template in terms of the signal unit ``M`` (a controller's ``Kp``
   [A/M]; the model declares it by starting the description with ``[A/M]``) is listed in the
-  model description's ``VendorAnnotations``, ``<Tool name="servo-line"><UnitTemplates>`` with a
+  model description's ``VendorAnnotations``, ``<Tool name="servo-line"><Metadata><UnitTemplates>`` with a
   ``<Template variable="Kp" unit="A/M"/>`` each (:mod:`fmus._model_description`).
 
 FMU state: the slave can get, set and serialise its state (``canGetAndSetFMUstate``,
@@ -127,10 +127,16 @@ class ComponentSlave(Fmi2Slave):
 
         for f in cls.Parameters.declarations():
             kind = _PYTHON_TYPES[f.type if isinstance(f.type, str) else f.type.__name__]
-            variable = {float: Real, int: Integer, str: String, bool: Boolean}[kind](
-                f.name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                description=f.metadata["description"],
-                getter=self._value_getter(f.name), setter=self._value_setter(f.name, kind))
+            choices = f.metadata["rule"].choices
+            if choices:  # a choice: an FMI Integer numbering the names from 1 (fmus._model_description)
+                variable = Integer(f.name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                                   description=f.metadata["description"], getter=self._item_getter(f.name, choices),
+                                   setter=self._item_setter(f.name, choices))
+            else:
+                variable = {float: Real, int: Integer, str: String, bool: Boolean}[kind](
+                    f.name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                    description=f.metadata["description"],
+                    getter=self._value_getter(f.name), setter=self._value_setter(f.name, kind))
             self._register(variable, f.metadata["unit"] if kind is float else None)
         for v in cls.CALCULATED:
             self._register(Real(v.name, causality=Fmi2Causality.calculatedParameter,
@@ -164,6 +170,23 @@ class ComponentSlave(Fmi2Slave):
     def _value_setter(self, name: str, kind: type):
         def setter(value):
             self._host.values[name] = kind(value)
+            self._stale = not self._host.started
+        return setter
+
+    def _item_getter(self, name: str, choices: tuple[str, ...]):
+        """A choice parameter's number, 1 to n in the order of ``choices``, from its name (a
+        number set out of range stays as it was set, for the rule to reject)."""
+        def getter():
+            value = self._host.values[name]
+            return choices.index(value) + 1 if value in choices else value
+        return getter
+
+    def _item_setter(self, name: str, choices: tuple[str, ...]):
+        """Sets a choice parameter's name from its number; a number that names no choice is kept
+        as it is, so that ``fmi2ExitInitializationMode`` rejects it with the valid names."""
+        def setter(value):
+            item = int(value)
+            self._host.values[name] = choices[item - 1] if 1 <= item <= len(choices) else item
             self._stale = not self._host.started
         return setter
 
@@ -369,5 +392,6 @@ class ComponentSlave(Fmi2Slave):
         root = super().to_xml(options)
         variables = list(self.vars.values())
         bounds = {f.name: f.metadata["rule"] for f in self._parameters_type.declarations()}
-        completed(root, variables, self._units, bounds, self.model_class.FEEDTHROUGH)
+        choices = {name: rule.choices for name, rule in bounds.items() if rule.choices}
+        completed(root, variables, self._units, bounds, self.model_class.FEEDTHROUGH, choices)
         return root

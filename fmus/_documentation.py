@@ -104,7 +104,11 @@ def _variables(slave: ComponentSlave, xml: Element) -> list[dict]:
         port = variable["name"].rpartition(".")[0]
         variable["port"] = port if port in ports else ""
         if variable["name"] in fields:
-            variable["rule"] = fields[variable["name"]].metadata["rule"].text.removeprefix("must be ")
+            rule = fields[variable["name"]].metadata["rule"]
+            variable["rule"] = rule.text.removeprefix("must be ")
+            if rule.choices:  # an Integer numbering names: the names with their numbers
+                variable["choices"] = rule.choices
+                variable["rule"] = "one of " + ", ".join(f"{n} = {c}" for n, c in enumerate(rule.choices, start=1))
         if causality == "calculatedParameter":
             variable["value"] = float(getters[variable["name"]]())
         found.append(variable)
@@ -197,6 +201,8 @@ def _start(v: dict) -> str:
         return ""
     if v["type"] == "Real":
         return _e(f"{float(v['start']):.6g}")
+    if v.get("choices"):
+        return f'{_code(v["choices"][int(v["start"]) - 1])} ({_e(v["start"])})'
     return _code(v["start"]) if v["type"] == "String" else _e(v["start"])
 
 
@@ -302,6 +308,8 @@ def _md_start(v: dict) -> str:
         return ""
     if v["type"] == "Real":
         return f"{float(v['start']):.6g}"
+    if v.get("choices"):
+        return f"`{v['choices'][int(v['start']) - 1]}` ({v['start']})"
     return f"`{v['start']}`" if v["type"] == "String" else _md(v["start"])
 
 

@@ -3,12 +3,20 @@ templates, the model structure (see :mod:`fmus._component`).
 
 - every real variable's unit, with ``UnitDefinitions`` by SI base units (:data:`UNITS`);
 - each parameter's bounds as ``min``/``max`` where its rule has inclusive ones;
-- the unit templates as a vendor annotation, ``<Tool name="servo-line"><UnitTemplates>`` with a
+- the unit templates as a vendor annotation, ``<Tool name="servo-line"><Metadata><UnitTemplates>`` with a
   ``<Template variable="Kp" unit="A/M"/>`` each: a model declares one by starting a variable's
   description with it in brackets (``"[A/M] proportional gain Kp"``), M being the unit of the
   measurement the controller or source is connected to;
 - ``ModelStructure``: the outputs with their dependencies (only the declared feed-through) and
-  the ``InitialUnknowns``.
+  the ``InitialUnknowns``;
+- each choice parameter (a rule of names, :func:`models.parameters.one_of`) as an FMI Integer,
+  its names numbered from 1 in the rule's order: the variable's ``declaredType`` is the
+  ``SimpleType`` ``<model>.<parameter>`` (``min`` 1, ``max`` n, the numbering in its
+  description), and the vendor annotation lists the names, ``<Metadata><Choices><Choice variable="kind">``
+  with an ``<Item name="step" value="2"/>`` each, for hosts that read it (the orchestrator sets
+  a scenario's name as its number). Not an FMI Enumeration, which would be the natural type:
+  libcosim ignores Enumeration variables ("FMI 2.0 Enumeration variable type not supported"), so
+  no SSP could set one there, and OMSimulator 3.0 sets no String parameter from an SSP.
 """
 
 from __future__ import annotations
@@ -46,7 +54,8 @@ UNITS: dict[str, dict[str, int]] = {
 }
 
 
-def completed(root: Element, variables: list, units: dict[str, str], bounds: dict, feedthrough: dict) -> Element:
+def completed(root: Element, variables: list, units: dict[str, str], bounds: dict, feedthrough: dict,
+              choices: dict[str, tuple[str, ...]] | None = None) -> Element:
     """Write into pythonfmu's model description ``root`` what it leaves out.
 
     Parameters
@@ -61,16 +70,26 @@ def completed(root: Element, variables: list, units: dict[str, str], bounds: dic
         Each parameter's rule (``minimum``, ``maximum``: inclusive bounds or None).
     feedthrough : dict of str to tuple of str
         Each output that depends on inputs, and those inputs.
+    choices : dict of str to tuple of str, optional
+        Each choice parameter (registered as an Integer) and its names, numbered from 1.
 
     Returns
     -------
     Element
         ``root``, completed.
     """
+    choices = choices or {}
     for element, variable in zip(root.find("ModelVariables"), variables):
         unit = units.get(variable.name)
         if unit is not None:
             element.find("Real").set("unit", unit)
+        if variable.name in choices:
+            typed = element.find("Integer")
+            typed.set("declaredType", _type_name(root, variable.name))
+            typed.set("min", "1")
+            typed.set("max", str(len(choices[variable.name])))
+            element.set("description", f"{element.get('description', '')} ({_numbering(choices[variable.name])})")
+            continue
         rule = bounds.get(variable.name)
         typed = element.find("Real") if element.find("Real") is not None else element.find("Integer")
         if rule is not None and typed is not None:  # the rule's inclusive bounds, for hosts
@@ -82,20 +101,46 @@ def completed(root: Element, variables: list, units: dict[str, str], bounds: dic
         unit = SubElement(definitions, "Unit", name=name)
         SubElement(unit, "BaseUnit", {key: str(value) for key, value in UNITS[name].items()})
     root.insert(list(root).index(root.find("CoSimulation")) + 1, definitions)
-    _unit_templates(root, variables)
+    if choices:
+        types = Element("TypeDefinitions")
+        for name, names in choices.items():
+            simple = SubElement(types, "SimpleType", name=_type_name(root, name), description=f"{name}: {_numbering(names)}")
+            SubElement(simple, "Integer", min="1", max=str(len(names)))
+        root.insert(list(root).index(definitions) + 1, types)
+    _vendor_annotation(root, variables, choices)
     _model_structure(root, variables, feedthrough)
     return root
 
 
-def _unit_templates(root: Element, variables: list) -> None:
-    """The unit templates as a vendor annotation, before the model variables (FMI 2.0's order)."""
+def _numbering(names: tuple[str, ...]) -> str:
+    """``"1 = steady, 2 = none, 3 = unsteady"``."""
+    return ", ".join(f"{value} = {item}" for value, item in enumerate(names, start=1))
+
+
+def _type_name(root: Element, parameter: str) -> str:
+    """The ``SimpleType`` of a choice parameter: ``Line.friction``."""
+    return f"{root.get('modelName')}.{parameter}"
+
+
+def _vendor_annotation(root: Element, variables: list, choices: dict[str, tuple[str, ...]]) -> None:
+    """The unit templates and the choices' names as a vendor annotation, before the model
+    variables (FMI 2.0's order)."""
     found = [(v.name, m.group(1)) for v in variables if (m := _TEMPLATE.match(v.description or ""))]
-    if not found:
+    if not found and not choices:
         return
     annotations = Element("VendorAnnotations")
-    templates = SubElement(SubElement(annotations, "Tool", name=TOOL), "UnitTemplates")
-    for name, unit in found:
-        SubElement(templates, "Template", variable=name, unit=unit)
+    # FMI 2.0 allows one element in a Tool annotation: the one that holds ours.
+    tool = SubElement(SubElement(annotations, "Tool", name=TOOL), "Metadata")
+    if found:
+        templates = SubElement(tool, "UnitTemplates")
+        for name, unit in found:
+            SubElement(templates, "Template", variable=name, unit=unit)
+    if choices:
+        listed = SubElement(tool, "Choices")
+        for name, names in choices.items():
+            choice = SubElement(listed, "Choice", variable=name)
+            for value, item in enumerate(names, start=1):
+                SubElement(choice, "Item", name=item, value=str(value))
     root.insert(list(root).index(root.find("ModelVariables")), annotations)
 
 

@@ -30,12 +30,16 @@ class Rule:
         What the rule asks, e.g. ``"must be > 0"``.
     minimum, maximum : float or None, optional
         The inclusive bounds the rule implies, if any (an FMU declares them as ``min``/``max``).
+    choices : tuple of str, optional
+        The values allowed, where the rule is a choice among names (:func:`one_of`): an FMU
+        declares such a parameter as an FMI Enumeration whose items are these, numbered from 1.
     """
 
     test: Callable[[Any], bool]
     text: str
     minimum: float | None = None
     maximum: float | None = None
+    choices: tuple[str, ...] = ()
 
     def __call__(self, value: Any) -> bool:
         return bool(self.test(value))
@@ -119,9 +123,9 @@ def one_of(*choices: str) -> Rule:
     Returns
     -------
     Rule
-        ``"must be one of 'a', 'b'"``.
+        ``"must be one of 'a', 'b'"``, with ``choices``.
     """
-    return Rule(lambda v: v in choices, "must be one of " + ", ".join(repr(c) for c in choices))
+    return Rule(lambda v: v in choices, "must be one of " + ", ".join(repr(c) for c in choices), choices=choices)
 
 
 def param(default: Any, unit: str, description: str, rule: Rule = FINITE) -> Any:

@@ -190,10 +190,17 @@ def compiled_step_reference_us(n: int) -> float:
     return (time.perf_counter() - started) / n * 1e6
 
 
-def line_spec(md) -> str:
-    """The C host's spec file of the Line: :data:`LINE`, :data:`LINE_INPUTS`, :data:`LINE_OUTPUTS`."""
+def line_spec(md, folder: Path) -> str:
+    """The C host's spec file of the Line unzipped in ``folder``: :data:`LINE` (a choice as its
+    number), :data:`LINE_INPUTS`, :data:`LINE_OUTPUTS`."""
+    from xml.etree import ElementTree
+
+    from .core.annotations import choices_in, metadata
+
+    choices = choices_in(metadata(ElementTree.parse(folder / "modelDescription.xml").getroot()))
     v = {variable.name: variable for variable in md.modelVariables}
-    lines = [f"{v[name].type.lower()} {v[name].valueReference} {value}" for name, value in LINE.items()]
+    lines = [f"{v[name].type.lower()} {v[name].valueReference} {choices[name][value] if name in choices else value}"
+             for name, value in LINE.items()]
     lines += [f"input {v[name].valueReference} {value!r}" for name, value in LINE_INPUTS.items()]
     return "\n".join(lines + [f"output {v[name].valueReference}" for name in LINE_OUTPUTS]) + "\n"
 
@@ -207,7 +214,7 @@ def host_run(host: Path, line: Path, n: int) -> tuple[float, float]:
     from models import LineParameters
 
     md, spec = read_model_description(str(line)), line.parent / "line.spec"
-    spec.write_text(line_spec(md))
+    spec.write_text(line_spec(md, line))
     environment = {k: os.environ[k] for k in ("SERVO_LINE_PYTHON",) if k in os.environ}
     out = _run([str(host), "--time", str(line), md.coSimulation.modelIdentifier, md.guid,
                 repr(LineParameters(**LINE).communication_step), str(n), str(spec)], env=environment)

@@ -133,3 +133,14 @@ connections:
   - [line.b, end.port]
 record: [source.port.p, source.port.q, end.port.p, end.port.q]
 """
+
+
+def fmi_value(folder: Path, name: str, value):
+    """A parameter value as the unzipped FMU ``folder`` takes it: a choice's name (``"steady"``)
+    as its number (the FMU's vendor annotation lists them), anything else as it is."""
+    from xml.etree import ElementTree
+
+    from orchestrator.core.annotations import choices_in, metadata
+
+    choices = choices_in(metadata(ElementTree.parse(Path(folder) / "modelDescription.xml").getroot()))
+    return choices[name][value] if name in choices else value

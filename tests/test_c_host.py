@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import fmi_value
 from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
 
@@ -94,7 +95,7 @@ class Scenario:
 
     def typed_parameters(self):
         for name, value in self.parameters.items():
-            yield self.variables[name].type, self.vr(name), value
+            yield self.variables[name].type, self.vr(name), fmi_value(self.folder, name, value)
 
     # --- the C host -----------------------------------------------------------------------------
     def spec(self) -> str:
@@ -286,7 +287,7 @@ def test_every_fmi_function_in_every_state_answers_as_fmi_2_says(unzipped, tmp_p
     assert done.returncode == 0 and done.stderr.strip() == "", done.stderr
     line = Scenario(unzipped["Line"], 0.0, 0, {}, {}, [])
     args = [str(unzipped["Line"]), line.identifier, line.md.guid,
-            *(str(line.vr(name)) for name in ("communication_step", "sections", "a.p", "friction"))]
+            *(str(line.vr(name)) for name in ("communication_step", "sections", "a.p"))]
     done = subprocess.run([str(binary), *args], check=False, capture_output=True, text=True, timeout=300,
                           env=host_environment())
     lines = done.stdout.splitlines()

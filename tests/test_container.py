@@ -42,7 +42,7 @@ def test_the_container_is_a_valid_fmu_with_the_scenarios_outputs_and_parameters(
     parameters = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
     assert float(parameters["line_a.length"].start) == pytest.approx(0.254) and parameters["line_a.length"].unit == "m"
     assert float(parameters["line_a.time_step"].start) == STEP
-    assert parameters["signal.kind"].type == "String" and parameters["signal.kind"].start == "step"
+    assert parameters["signal.kind"].type == "Integer" and parameters["signal.kind"].start == "2"  # a choice: step
     assert md.defaultExperiment.stepSize == repr(STEP)
     with zipfile.ZipFile(servo_fmu) as z:
         names = z.namelist()

@@ -21,7 +21,7 @@ def _model_description(fmu: Path) -> ElementTree.Element:
 
 def test_unit_templates_travel_as_a_vendor_annotation(fmu_dir):
     """The controller's Kp is [A/M] (A per unit of the measurement): the model description says so in
-    VendorAnnotations/Tool[servo-line]/UnitTemplates, placed where FMI 2.0 wants it (after the
+    VendorAnnotations/Tool[servo-line]/Metadata/UnitTemplates, placed where FMI 2.0 wants it (after the
     default experiment, before the variables), and the catalog reads exactly that."""
     from orchestrator.core.catalog import read_component_type
 
@@ -30,7 +30,7 @@ def test_unit_templates_travel_as_a_vendor_annotation(fmu_dir):
     assert order.index("DefaultExperiment") < order.index("VendorAnnotations") < order.index("ModelVariables")
     tool, = root.findall("VendorAnnotations/Tool")
     assert tool.get("name") == "servo-line"
-    declared = {t.get("variable"): t.get("unit") for t in tool.findall("UnitTemplates/Template")}
+    declared = {t.get("variable"): t.get("unit") for t in tool.findall("Metadata/UnitTemplates/Template")}
     assert declared["Kp"] == "A/M" and declared["Ki"] == "A/(M*s)" and declared["Kd"] == "A*s/M"
     assert declared["reference"] == "M" and "sample_time" not in declared
     assert read_component_type(fmu_dir / "PIDController.fmu").unit_templates == declared

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import SCENARIOS
+from conftest import SCENARIOS, fmi_value
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
@@ -114,7 +114,7 @@ class Fmu:
         for key, value in case.parameters.items():
             vr = [self.vars[key].valueReference]
             {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
-             "String": self.fmu.setString}[self.vars[key].type](vr, [value])
+             "String": self.fmu.setString}[self.vars[key].type](vr, [fmi_value(folder, key, value)])
         self.fmu.exitInitializationMode()
         self.h = case.step or self.real(["communication_step"])[0]
         self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output"]

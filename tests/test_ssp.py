@@ -16,6 +16,7 @@ import pytest
 
 from conftest import SCENARIOS
 from test_cli import orchestrate
+from test_foreign_hosts import EMPTY, HOSTS as FOREIGN_HOSTS, needs
 
 HOSTS = Path(__file__).resolve().parent / "hosts"
 
@@ -109,7 +110,7 @@ def _fmpy_loop(package: Path, stop_time: float, step: float) -> tuple[list[str],
     """FMPy's SSP support (its SSD reader, instantiate_fmu, do_step) with the one change its
     simulate_ssp needs for this system: connectors start at the FMUs' outputs after
     initialisation, not at 0 (see the test below); and the SSD's parameter bindings passed in
-    as FMPy's parameter set, string parameters left out (FMPy cannot set them)."""
+    as FMPy's parameter set (the choices, such as the source's kind, are Integers it sets)."""
     from fmpy import extract
     from fmpy.ssp import simulation as ssp
     from fmpy.ssp.ssd import ParameterSet, find_components, find_connectors, get_connections, read_ssd
@@ -145,21 +146,21 @@ def _fmpy_loop(package: Path, stop_time: float, step: float) -> tuple[list[str],
     return [c.path for c in connectors], np.array(rows)
 
 
-def _fmpy_parameter_set(ssd, parameter_set_type, strings: bool = False):
+def _fmpy_parameter_set(ssd, parameter_set_type):
     parameters = parameter_set_type(name="exported")
     for component in ssd.system.elements:
         for binding in component.parameterBindings:
             for values in binding.parameterValues:
                 for p in values.parameters:
-                    if p.type != "String" or strings:
-                        p.name = f"{component.name}.{p.name}"
-                        parameters.parameters.append(p)
+                    p.name = f"{component.name}.{p.name}"
+                    parameters.parameters.append(p)
     return parameters
 
 
-def test_fmpy_ssp_reproduces_orchestrate_run(packages):
-    # The step response (its string parameters are the FMUs' defaults): bit for bit, every step.
-    path, result = packages["step_response"]
+@pytest.mark.parametrize("name", ["step_response", "pulse_test"])
+def test_fmpy_ssp_reproduces_orchestrate_run(packages, name):
+    # Bit for bit, every step; the pulse test's kind: trapezoid reaches the source as its number.
+    path, result = packages[name]
     info = json.loads(zipfile.ZipFile(path).read("export.json"))
     names, rows = _fmpy_loop(path, info["stop_time"], info["step"])
     assert len(rows) == len(result.time)
@@ -170,9 +171,9 @@ def test_fmpy_ssp_reproduces_orchestrate_run(packages):
 def test_what_fmpy_simulate_ssp_cannot_do(packages):
     # FMPy 0.3.32's simulate_ssp, unchanged: (1) it starts every connector at 0, so the first
     # step gives the valve a wave impedance Zc = 0 on its ports, which it refuses (fmi2Discard);
-    # (2) it cannot set String parameters ("Unsupported type"), so the pulse test's
-    # kind: trapezoid cannot reach the signal source; (3) it reads neither the SSD's parameter
-    # bindings nor a step (SSP 1.0 has no element for one): the caller passes both.
+    # (2) it reads neither the SSD's parameter bindings nor a step (SSP 1.0 has no element for
+    # one): the caller passes both. (It cannot set String parameters, "Unsupported type": the
+    # choices, the pulse test's kind: trapezoid among them, are Integers so that it can.)
     from fmpy.ssp.simulation import simulate_ssp
     from fmpy.ssp.ssd import ParameterSet, read_ssd
 
@@ -181,7 +182,40 @@ def test_what_fmpy_simulate_ssp_cannot_do(packages):
     with pytest.raises(Exception, match="fmi2DoStep failed with status 2"):
         simulate_ssp(str(path), stop_time=10 * info["step"], step_size=info["step"],
                      parameter_set=_fmpy_parameter_set(read_ssd(str(path)), ParameterSet))
-    path, _ = packages["pulse_test"]
-    with pytest.raises(Exception, match="Unsupported type: String"):
-        simulate_ssp(str(path), stop_time=10 * info["step"], step_size=info["step"],
-                     parameter_set=_fmpy_parameter_set(read_ssd(str(path)), ParameterSet, strings=True))
+
+
+OMSIMULATOR_RUNS = "OMSimulator PACKAGE.ssp --stopTime=STOP --resultFile=out.csv"
+"""How an exported SSP runs in OMSimulator 3.0 (the README's): its command line sets every SSP's
+stop time (1 s unless --stopTime), not the SSP's own default experiment, so the exported stop
+(the end of the last whole step: a fixed-step line refuses a shorter last step) is passed. Its
+temporary folder, in the working directory, it removes."""
+
+
+OMSIMULATOR = FOREIGN_HOSTS / "omsimulator" / "OMSimulator"
+
+
+@needs(OMSIMULATOR)
+@pytest.mark.parametrize("name", ["step_response", "pulse_test"])
+def test_omsimulator_runs_the_ssp_as_orchestrate_run(packages, name, tmp_path):
+    # OMSimulator 3.0 (../shared/hosts), nothing in the environment: its fixed-step master from
+    # the SSD's oms annotation, the parameters from the inline bindings (the choices as Integers),
+    # the connections unit-checked (a generic signal's connector without a unit).
+    path, result = packages[name]
+    info = json.loads(zipfile.ZipFile(path).read("export.json"))
+    command = OMSIMULATOR_RUNS.replace("PACKAGE.ssp", str(path)).replace("STOP", repr(info["exported_stop_time"]))
+    done = subprocess.run([str(OMSIMULATOR), *command.split()[1:]], env=EMPTY, cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    text = done.stdout + done.stderr
+    assert done.returncode == 0, text[-3000:]
+    assert not [line for line in text.splitlines() if line.startswith("error:")], text[-3000:]
+    with open(tmp_path / "out.csv") as f:
+        header = [h.strip().strip('"') for h in f.readline().split(",")]
+    rows = np.genfromtxt(tmp_path / "out.csv", delimiter=",", skip_header=1, ndmin=2)
+    # OMSimulator writes a row before and after each step's exchange, with the same time: the last one
+    time, last = np.unique(rows[::-1, 0], return_index=True)
+    velocity = rows[::-1][last, header.index(f"{name}.{name}.cylinder.v")]
+    assert len(time) == len(result.time) and np.allclose(time, result.time, rtol=1e-11, atol=1e-15)
+    peak = np.max(np.abs(result["cylinder.v"]))
+    worst = np.max(np.abs(velocity - result["cylinder.v"])) / peak
+    print(f"{name}: OMSimulator's cylinder.v within {worst:.2e} of the peak of orchestrate run's")
+    assert worst <= 1e-9  # its CSV has 12 significant digits

@@ -15,22 +15,21 @@ choosing the step:
 
 A unit-generic component (a source, a controller) declares the unit of each such variable as a
 template in terms of the signal unit ``M`` in its model description's vendor annotation
-(:data:`TOOL`): ``<Tool name="servo-line"><UnitTemplates><Template variable="Kp" unit="A/M"/>``.
+(:mod:`.annotations`): ``<Tool name="servo-line"><Metadata><UnitTemplates><Template variable="Kp" unit="A/M"/>``.
+A choice parameter (a line's ``friction``, a source's ``kind``) is an FMI Integer whose names the
+same annotation lists (``<Metadata><Choices><Choice variable="kind"><Item name="step" value="2"/>``):
+a scenario gives the name, the FMU gets the number.
 """
 
 from __future__ import annotations
 
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from xml.etree import ElementTree
 
 from models.interface import OPTIONAL_PORT_IMPEDANCE
 
+from .annotations import read_choices, read_unit_templates
 from .units import Unit
-
-TOOL = "servo-line"
-"""The tool name of our FMUs' vendor annotation."""
 
 PORT_VARIABLES = ("p", "q", "c", "Zc")
 
@@ -50,10 +49,13 @@ class Variable:
     unit : Unit or None
         Its unit as the model description defines it, ``None`` if it declares none.
     start : object
-        The start value (float for a Real, int for an Integer), or ``None``.
+        The start value (float for a Real, int for an Integer, the name for a choice), or ``None``.
     description : str
     minimum, maximum : float or None
         The bounds the model description declares (``min``, ``max``), if any.
+    items : dict[str, int]
+        A choice parameter's names -> its values (an Integer whose names the vendor annotation
+        lists, :func:`read_choices`); empty for the others.
     """
 
     name: str
@@ -65,6 +67,8 @@ class Variable:
     minimum: float | None = None
     maximum: float | None = None
     """The bounds the model description declares (``min``, ``max``), if any."""
+    items: dict[str, int] = field(default_factory=dict, hash=False)
+    """A choice's names -> values (a scenario gives the name, the FMU takes the value)."""
 
 
 @dataclass(frozen=True)
@@ -331,6 +335,7 @@ def read_component_type(fmu: Path) -> ComponentType:
     ComponentType
     """
     md = model_description(fmu)
+    choices = read_choices(fmu)
     units = {}
     for u in md.unitDefinitions:
         b = u.baseUnit
@@ -347,8 +352,12 @@ def read_component_type(fmu: Path) -> ComponentType:
             start = float(start)
         elif v.type == "Integer" and start is not None:
             start = int(start)
+        items = choices.get(v.name, {}) if v.type == "Integer" else {}
+        if items:  # a choice: its start by name
+            start = next((name for name, value in items.items() if value == start), start)
         bounds = [float(b) if b is not None else None for b in (v.min, v.max)]
-        variables[v.name] = Variable(v.name, v.causality, v.type, unit, start, v.description or "", *bounds)
+        variables[v.name] = Variable(v.name, v.causality, v.type, unit, start, v.description or "", *bounds,
+                                     items=items)
     ports = {}
     for name in variables:
         port, _, var = name.rpartition(".")
@@ -370,31 +379,3 @@ def read_component_type(fmu: Path) -> ComponentType:
             d.name for d in deps if d.causality == "input")
     return ComponentType(md.modelName, Path(fmu), md.description or "", variables, ports, feedthrough,
                          read_unit_templates(fmu))
-
-
-def read_unit_templates(fmu: Path) -> dict[str, str]:
-    """The unit templates of an FMU's vendor annotation (:data:`TOOL`); none for another tool's FMU.
-
-    Parameters
-    ----------
-    fmu : Path
-        The ``.fmu`` file.
-
-    Returns
-    -------
-    dict[str, str]
-        Variable name -> unit template (``"A/M"``); empty if the FMU or its model description
-        cannot be read, or has no such annotation.
-    """
-    try:
-        with zipfile.ZipFile(fmu) as archive:
-            root = ElementTree.fromstring(archive.read("modelDescription.xml"))
-    except (OSError, KeyError, zipfile.BadZipFile, ElementTree.ParseError):
-        return {}
-    templates = {}
-    for tool in root.findall("VendorAnnotations/Tool"):
-        if tool.get("name") == TOOL:
-            for t in tool.findall("UnitTemplates/Template"):
-                if t.get("variable") and t.get("unit"):
-                    templates[t.get("variable")] = t.get("unit")
-    return templates

@@ -206,6 +206,7 @@ class FmuInstance(FmuStateCalls):
         self._warnings: list[str] = []
         self._rejections: list[dict] = []
         self._variables = {v.name: v for v in md.modelVariables}
+        self._choices = {name: v.items for name, v in instance.type.variables.items() if v.items}
         self._key = next(_next_key)
         _LOGS[self._key] = self.log
         _WARNINGS[self._key] = self._warnings
@@ -226,7 +227,8 @@ class FmuInstance(FmuStateCalls):
 
     # --- set-up ---------------------------------------------------------------------------
     def set_parameters(self, values: dict[str, Any]) -> None:
-        """``fmi2Set<Type>`` of each parameter, as the variable's type (Real, Integer, Boolean, String) takes it.
+        """``fmi2Set<Type>`` of each parameter, as the variable's type (Real, Integer, Boolean, String) takes it,
+        a choice's name as its number (``fmi2SetInteger``).
 
         Parameters
         ----------
@@ -238,6 +240,8 @@ class FmuInstance(FmuStateCalls):
             vr = [v.valueReference]
             if v.type == "Real":
                 self._fmu.setReal(vr, [float(value)])
+            elif name in self._choices:  # a choice: the scenario's name, as the FMU numbers it
+                self._fmu.setInteger(vr, [self._choices[name][value]])
             elif v.type == "Integer":
                 self._fmu.setInteger(vr, [int(value)])
             elif v.type == "Boolean":

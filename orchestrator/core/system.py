@@ -89,17 +89,7 @@ class Instance:
         return self.given.get(parameter, self.where)
 
     def unit(self, variable: str) -> Unit | None:
-        """The unit of a variable, a templated one in the instance's signal unit.
-
-        Parameters
-        ----------
-        variable : str
-
-        Returns
-        -------
-        Unit or None
-            ``None`` for a variable without a unit.
-        """
+        """The unit of a variable, a templated one in the instance's signal unit (None: it has none)."""
         return resolved_unit(self.type, variable, self.signal_unit)
 
     def unit_of(self, variable: str) -> str:
@@ -338,6 +328,10 @@ def _convert(t: ComponentType, pname: str, value: Value, signal_unit: Unit | Non
                         else f" (its unit is {template}, M being the unit of the measurement, but nothing with a unit "
                              f"is connected to {t.name}'s inputs, so its values are plain numbers)")
             problems.append(Problem(value.where, f"{e}{hint}"))
+    elif v.items:  # a choice, kept by name: the FMU backend sets its number
+        if isinstance(raw, str) and raw in v.items:
+            return raw
+        problems.append(Problem(value.where, f"{short_repr(raw)}: must be one of {', '.join(map(repr, v.items))}"))
     elif v.type == "Integer":
         if isinstance(raw, int) and not isinstance(raw, bool):
             if FMI_INTEGER[0] <= raw <= FMI_INTEGER[1]:

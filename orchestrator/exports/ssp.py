@@ -54,7 +54,8 @@ INFO_NAME = "export.json"
 for _prefix, _uri in NAMESPACES.items():
     ET.register_namespace(_prefix, _uri)
 
-_SSV_TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String", "Enumeration": "Integer"}
+_SSV_TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String"}
+"""The SSV element of each FMI type's value (a choice parameter is an Integer: its number)."""
 
 
 @dataclass(frozen=True)
@@ -64,16 +65,21 @@ class Exported:
     path: Path
     step: float
     stop_time: float
+    """The exported stop time: the end of the last whole step (:func:`stop_time`)."""
     components: dict[str, str]
     """Instance -> FMU type."""
     connections: int
     warnings: tuple[str, ...]
 
+    steps: int = 0
+    """The whole steps to :attr:`stop_time` (the end of the last one, at or after the scenario's)."""
+
     def summary(self) -> str:
         """What was written, on one line, for people."""
         return (f"{len(self.components)} components, {self.connections} connections, step {self.step:.9g} s "
                 f"(libcosim, which truncates to whole ns: {int(self.step * 1e9)} ns), stop time "
-                f"{self.stop_time:g} s -> {self.path}")
+                f"{self.stop_time:.9g} s ({self.steps} steps; OMSimulator: --stopTime={self.stop_time!r}) "
+                f"-> {self.path}")
 
 
 def _tag(prefix: str, name: str) -> str:
@@ -123,6 +129,18 @@ def feedthrough_warnings(system: System, parameters: dict[str, dict]) -> list[st
             f"by one step, so its results will differ from orchestrate run"]
 
 
+def steps(system: System, step: float) -> int:
+    """The master's steps from the start to the stop time, the last one ending at or after it
+    (as ``orchestrate run`` takes them)."""
+    return max(1, math.ceil((system.stop_time - system.start_time) / step - 1e-9))
+
+
+def stop_time(system: System, step: float) -> float:
+    """The end of the last whole step [s]: the exported stop time, so that a master that steps
+    to it takes whole steps only (a fixed-step line refuses a shorter last one)."""
+    return system.start_time + steps(system, step) * step
+
+
 def system_structure(system: System, step: float, parameters: dict[str, dict]) -> ET.Element:
     """The ``SystemStructureDescription`` element of ``system``."""
     root = ET.Element(_tag("ssd", "SystemStructureDescription"),
@@ -150,7 +168,7 @@ def system_structure(system: System, step: float, parameters: dict[str, dict]) -
 
     _units(root, system)
     experiment = ET.SubElement(root, _tag("ssd", "DefaultExperiment"),
-                               {"startTime": _number(system.start_time), "stopTime": _number(system.stop_time)})
+                               {"startTime": _number(system.start_time), "stopTime": _number(stop_time(system, step))})
     annotations = ET.SubElement(experiment, _tag("ssd", "Annotations"))
     annotation = ET.SubElement(annotations, _tag("ssc", "Annotation"), {"type": "com.opensimulationplatform"})
     algorithm = ET.SubElement(annotation, _tag("osp", "Algorithm"))
@@ -181,8 +199,13 @@ def _component(elements: ET.Element, name: str, inst, used: set[str], parameters
         if vname not in used or var.causality not in ("input", "output"):
             continue
         connector = ET.SubElement(connectors, _tag("ssd", "Connector"), {"name": vname, "kind": var.causality})
-        attributes = {"unit": var.unit.name} if var.type == "Real" and var.unit is not None else {}
-        ET.SubElement(connector, _tag("ssc", var.type if var.type != "Enumeration" else "Integer"), attributes)
+        # A unit-generic variable ("1" in the FMU, [M] in its template: a source's y, a
+        # controller's measurement) has the unit of what it is connected to, which an SSD cannot
+        # give it: its connector declares none, and a master that checks units (OMSimulator)
+        # takes it as it takes a variable without one, not as "1" against "A".
+        generic = inst.type.unit_template(vname) is not None
+        attributes = {"unit": var.unit.name} if var.type == "Real" and var.unit is not None and not generic else {}
+        ET.SubElement(connector, _tag("ssc", var.type), attributes)
     bindings = ET.SubElement(component, _tag("ssd", "ParameterBindings"))
     binding = ET.SubElement(bindings, _tag("ssd", "ParameterBinding"))
     values = ET.SubElement(binding, _tag("ssd", "ParameterValues"))
@@ -192,7 +215,7 @@ def _component(elements: ET.Element, name: str, inst, used: set[str], parameters
         var, value = inst.type.variables[pname], parameters[pname]
         parameter = ET.SubElement(listed, _tag("ssv", "Parameter"), {"name": pname})
         kind = _SSV_TYPES[var.type]
-        attributes = {"value": literal(var.type, value)}
+        attributes = {"value": literal(var.type, var.items[value] if var.items else value)}
         if kind == "Real" and var.unit is not None:
             attributes["unit"] = var.unit.name
         ET.SubElement(parameter, _tag("ssv", kind), attributes)
@@ -221,7 +244,7 @@ def export_ssp(system: System, path: Path, say: Callable[[str], None] = print) -
     ET.indent(root)
     info = {"tool": TOOL, "scenario": str(system.scenario.path), "overrides": list(system.scenario.overrides),
             "start_time": system.start_time, "stop_time": system.stop_time, "step": step,
-            "steps": max(1, math.ceil((system.stop_time - system.start_time) / step - 1e-9)),
+            "steps": steps(system, step), "exported_stop_time": stop_time(system, step),
             "parameters": parameters, "warnings": warnings}
 
     def write(target: Path) -> None:
@@ -235,5 +258,5 @@ def export_ssp(system: System, path: Path, say: Callable[[str], None] = print) -
     write_atomically(path, write)
     for warning in warnings:
         say(f"warning: {warning}")
-    return Exported(path, step, system.stop_time, {n: i.type.name for n, i in system.instances.items()},
-                    len(system.links), tuple(warnings))
+    return Exported(path, step, stop_time(system, step), {n: i.type.name for n, i in system.instances.items()},
+                    len(system.links), tuple(warnings), steps(system, step))

@@ -109,8 +109,8 @@ def _container_configuration(system: System, step: float, parameters: dict[str, 
         add(f"{instance}.{vname}", "output", "continuous", instance, variables[instance][vname])
     for name, inst in system.instances.items():
         for pname in inst.type.parameters:
-            source = variables[name][pname]
-            start = literal(source.type, parameters[name][pname])
+            source, value, items = variables[name][pname], parameters[name][pname], inst.type.variables[pname].items
+            start = literal(source.type, items[value] if items else value)  # a choice as its number
             add(f"{name}.{pname}", "parameter", "fixed", name, source, start=start)
     md.unitDefinitions = sorted(units.values(), key=lambda u: u.name)
     # The container has no inputs, so its outputs depend on none.

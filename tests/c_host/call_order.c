@@ -14,13 +14,14 @@
  *
  * Build: cc -std=c99 -Wall -Wextra -pedantic -I <FMI 2.0 headers> -o call_order call_order.c -ldl
  *
- * Usage: call_order FMU_DIR MODEL_IDENTIFIER GUID VR_STEP VR_SECTIONS VR_INPUT VR_STRING
+ * Usage: call_order FMU_DIR MODEL_IDENTIFIER GUID VR_STEP VR_SECTIONS VR_INPUT
  *
  *   FMU_DIR       the unzipped Line FMU
  *   VR_STEP       value reference of its Real communication_step
  *   VR_SECTIONS   of its Integer sections (set to -1 to reach the error state)
  *   VR_INPUT      of a Real input (a.p)
- *   VR_STRING     of a String parameter (friction)
+ *
+ * The Line has no Boolean or String variable: those four functions are called with none (n = 0).
  *
  * Output: one line per pair, "function state: status (expected ...)", then
  * "pairs P, mismatches M, null-instance calls N". Exit status 0 when M is 0, 1 otherwise, 2 for
@@ -93,7 +94,7 @@ static const char *NAMES[] = {"fmi2Instantiate", "fmi2FreeInstance", "fmi2SetDeb
 
 static char location[4200];
 static const char *identifier, *guid;
-static fmi2ValueReference vr_step, vr_sections, vr_input, vr_string;
+static fmi2ValueReference vr_step, vr_sections, vr_input;
 static int errors_logged = 0;
 static fmi2Byte serialized[1 << 20]; /* the saved state, serialised (fmi2DeSerializeFMUstate's input) */
 static size_t serialized_size = 0;
@@ -133,7 +134,7 @@ static fmi2Status call(int fn, fmi2Component c, fmi2Real step, fmi2FMUstate save
     fmi2Real real = 1e6, out[1];
     fmi2Integer integer = 4, iout[1], order = 1;
     fmi2Boolean boolean = fmi2False, bout[1];
-    fmi2String string = "steady", sout[1];
+    fmi2String string = "", sout[1];
     fmi2Status status;
     fmi2FMUstate state = NULL;
     fmi2Byte buffer[1 << 16];
@@ -149,11 +150,11 @@ static fmi2Status call(int fn, fmi2Component c, fmi2Real step, fmi2FMUstate save
     case 8: return f.getReal(c, &vr_step, 1, out);
     case 9: return f.getInteger(c, &vr_sections, 1, iout);
     case 10: return f.getBoolean(c, NULL, 0, bout);
-    case 11: return f.getString(c, &vr_string, 1, sout);
+    case 11: return f.getString(c, NULL, 0, sout);
     case 12: return f.setReal(c, &vr_input, 1, &real);
     case 13: return f.setInteger(c, &vr_sections, 1, &integer);
     case 14: return f.setBoolean(c, NULL, 0, &boolean);
-    case 15: return f.setString(c, &vr_string, 1, &string);
+    case 15: return f.setString(c, NULL, 0, &string);
     case 16:
         status = f.getFMUstate(c, &state);
         if (state != NULL) f.freeFMUstate(c, &state);
@@ -260,8 +261,8 @@ int main(int argc, char **argv) {
     fmi2Real step;
     fmi2FMUstate saved = NULL;
     fmi2Component keeper;
-    if (argc != 8) {
-        fprintf(stderr, "usage: call_order FMU_DIR MODEL_IDENTIFIER GUID VR_STEP VR_SECTIONS VR_INPUT VR_STRING\n");
+    if (argc != 7) {
+        fprintf(stderr, "usage: call_order FMU_DIR MODEL_IDENTIFIER GUID VR_STEP VR_SECTIONS VR_INPUT\n");
         return 2;
     }
     identifier = argv[2];
@@ -269,7 +270,6 @@ int main(int argc, char **argv) {
     vr_step = (fmi2ValueReference)strtoul(argv[4], NULL, 10);
     vr_sections = (fmi2ValueReference)strtoul(argv[5], NULL, 10);
     vr_input = (fmi2ValueReference)strtoul(argv[6], NULL, 10);
-    vr_string = (fmi2ValueReference)strtoul(argv[7], NULL, 10);
     load(argv[1]);
     keeper = in_state(STEP_COMPLETE, &step); /* its state is the one every fmi2SetFMUstate sets */
     if (keeper == NULL || f.getFMUstate(keeper, &saved) != fmi2OK ||
