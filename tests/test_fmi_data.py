@@ -1,6 +1,6 @@
 """What crosses the FMI boundary as data: a rejected parameter (a JSON log message in its own
-category) and a variable's unit template (a vendor annotation in the model description), never
-read out of log text or descriptions."""
+category), a variable's unit template and a choice parameter's names (the vendor annotation in
+the model description), never read out of log text or descriptions."""
 
 from __future__ import annotations
 
@@ -97,5 +97,61 @@ def test_an_fmu_that_sends_no_data_is_reported_unlocated(fmu_dir, monkeypatch):
             line.initialize()
         (where, message), = failed.value.problems
         assert where is None and "length = -1 m: must be > 0" in message
+    finally:
+        line.close()
+
+
+@pytest.mark.parametrize("name", ["Line", "Servovalve", "Cylinder", "SignalSource", "FlowSource", "PIDController"])
+def test_every_choice_travels_as_a_numbered_integer_with_its_names(fmu_dir, name):
+    """Each choice parameter (a rule of names) is an FMI Integer: declaredType <Model>.<name> with
+    min 1, max n and the numbering, the names as data in the vendor annotation, in the rule's
+    order, and the catalog reads exactly those, with the start value by name."""
+    import models
+    from orchestrator.core.annotations import read_choices
+    from orchestrator.core.catalog import read_component_type
+
+    fmu = fmu_dir / f"{name}.fmu"
+    root = _model_description(fmu)
+    rules = {f.name: f.metadata["rule"].choices for f in models.COMPONENTS[name].Parameters.declarations()
+             if f.metadata["rule"].choices}
+    assert rules and read_choices(fmu) == {p: {c: k for k, c in enumerate(cs, start=1)} for p, cs in rules.items()}
+    types = {t.get("name"): t for t in root.findall("TypeDefinitions/SimpleType")}
+    t = read_component_type(fmu)
+    for parameter, choices in rules.items():
+        element = root.find(f"ModelVariables/ScalarVariable[@name='{parameter}']/Integer")
+        declared = types[element.get("declaredType")]
+        assert element.get("declaredType") == f"{name}.{parameter}"
+        assert (element.get("min"), element.get("max")) == ("1", str(len(choices)))
+        assert declared.find("Integer").get("max") == str(len(choices))
+        assert declared.get("description").endswith(", ".join(f"{k} = {c}" for k, c in enumerate(choices, 1)))
+        default = getattr(models.COMPONENTS[name].Parameters(), parameter)
+        assert element.get("start") == str(choices.index(default) + 1) and t.variables[parameter].start == default
+
+
+def test_a_choice_is_given_by_name_and_a_wrong_one_is_refused_with_the_names(fmu_dir, tmp_path):
+    """A scenario names a choice (the FMU gets its number); a wrong name is a located error listing
+    the valid ones; a number that names no choice, set by a host, fails the FMU's initialisation
+    with the rule."""
+    from test_cli import orchestrate
+
+    from orchestrator.core import fmu_backend, runner
+    from orchestrator.core.errors import InitializationFailed
+
+    scenario = ROOT / "scenarios" / "step_response.yaml"
+    done = orchestrate("validate", scenario, "--set", "line_a.friction=laminar")
+    assert done.returncode == 2 and "line_a.friction=laminar: 'laminar': must be one of 'steady', 'none', " \
+                                   "'unsteady'" in done.stderr, done.stderr
+    system = runner.load(scenario, ["line_a.friction=unsteady"], build=False)
+    assert system.instances["line_a"].parameters["friction"] == "unsteady"
+    line = fmu_backend.FmuBackend().instantiate(system.instances["line_a"])
+    try:
+        vr = line._variables["friction"].valueReference
+        line.set_parameters({"friction": "unsteady"})
+        line.enter_initialization(0.0, 0.1)
+        assert line._fmu.getInteger([vr]) == [3]
+        line._fmu.setInteger([vr], [7])
+        with pytest.raises(InitializationFailed) as failed:
+            line.initialize()
+        assert failed.value.problems == [("friction", "friction = 7: must be one of 'steady', 'none', 'unsteady'")]
     finally:
         line.close()
