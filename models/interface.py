@@ -302,9 +302,9 @@ def require_step(h: float, required: float, why: str, remedy: str, fit=None) -> 
     remedy : str
         How else to make them agree, for the message.
     fit : callable, optional
-        For a component that has not advanced yet: ``fit(h)`` fits it to a shorter step ``h``
-        (a host that steps at a fixed step of its own) and returns whether it could. A longer
-        step is refused: fitting to it would coarsen what the user set up.
+        For a component that has not advanced yet: ``fit(h)`` fits it to the step ``h`` (a host
+        that steps at a fixed step of its own, shorter or longer) and returns whether it could
+        (a line not to a step longer than its wave travel time).
 
     Returns
     -------
@@ -321,7 +321,7 @@ def require_step(h: float, required: float, why: str, remedy: str, fit=None) -> 
         return True
     if 0.0 <= h <= ROUNDING_STEP:
         return False
-    if fit is not None and h < required and fit(h):
+    if fit is not None and fit(h):
         return True
     raise StepError(f"step {h:.9g} s differs from the step this component needs, {required:.9g} s ({why}); "
                     f"set the master's step to {required:.9g} s, or {remedy}")

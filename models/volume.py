@@ -18,9 +18,9 @@ at the mean of the port pressures of the last communication point (``initial_pre
 start), so ``Zc`` follows the pressure one step late; the element's capacitance is then
 ``V/beta_e(p)``, exact for the pressure held over the step.
 
-A host that steps at a fixed step of its own, shorter than ``time_step``, gets a volume that fits
+A host that steps at a fixed step of its own, other than ``time_step``, gets a volume that fits
 itself to it before its first step, as if ``time_step`` were that step (``Zc`` changes from that step
-on, noted as a warning); a longer step, or any other step after the first, is refused.
+on, noted as a warning); any other step after the first is refused.
 
 Replacing each line by a volume holding the line's oil (Appendix D, the "lumped mass line")
 is this component with ``volume = pi D^2 L / 4``.
@@ -118,7 +118,7 @@ class Volume(Model):
             self._exponent, self._atmospheric = self._air.exponent, self._air.atmospheric
 
     def _fit(self, h: float) -> bool:
-        """Before its first step, fit the volume to a host's shorter step ``h`` [s], as if
+        """Before its first step, fit the volume to a host's step ``h`` [s], as if
         ``time_step = h`` had been set (``Zc = beta h/V``); note the new ``Zc`` in :attr:`warnings`.
 
         Returns

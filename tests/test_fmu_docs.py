@@ -92,7 +92,7 @@ def test_the_page_gives_each_parameter_its_default_and_valid_values(fmu_dir, nam
         if v.type == "Real":
             assert float(shown) == pytest.approx(float(v.start), rel=1e-5)
         elif v.declaredType is not None:  # a choice: its name and the number the FMU takes
-            assert shown.endswith(f" ({v.start})") and f"{v.start} = {shown.split(' (')[0]}" in v.declaredType.description
+            assert shown.endswith(f" ({v.start})") and f"{v.start} = {shown.split(' (')[0]}" in v.description
         else:
             assert shown == v.start
         assert text(rows[v.name].find("td[@class='valid-values']"))

@@ -1,10 +1,10 @@
 """A host that steps at a fixed step of its own (fmuCheck at its default step, Simulink, Dymola).
 
-A Line or a Volume first stepped at a shorter constant step than its own fits itself to it before
-it has advanced, exactly as if ``time_step`` (and the line's sections) had been set to it, and says
-so once; a later step of another size, a step longer than its own or than the line's wave travel
-time is refused with the message it gives today. Through the built FMUs, fmuCheck at its own
-default step (stopTime/500, no ``-h``) runs every FMU clean.
+A Line or a Volume first stepped at a constant step other than its own, shorter or longer, fits
+itself to it before it has advanced, exactly as if ``time_step`` (and the line's sections) had
+been set to it, and says so once; a later step of another size, or a step longer than the line's
+wave travel time, is refused with the message it gives today. Through the built FMUs, fmuCheck at
+its own default step (stopTime/500, no ``-h``) runs every FMU clean.
 """
 
 from __future__ import annotations
@@ -40,32 +40,37 @@ def drive(model, steps: int, h: float) -> np.ndarray:
     return np.array(rows)
 
 
-@pytest.mark.parametrize("changes", [{}, {"friction": "unsteady"}, {"friction": "none", "cavitation": "dvcm"},
-                                     {"initial_flow": 1e-6}, {"length": 0.03, "sections": 1}])
-def test_a_line_fits_itself_to_a_hosts_shorter_step_as_if_time_step_were_it(changes):
+LONGER = 1e-4
+"""[s] a host's step longer than the default line's 57.0 us, shorter than its 228 us travel time."""
+
+
+@pytest.mark.parametrize("changes, h", [({}, H), ({"friction": "unsteady"}, H), ({"friction": "none", "cavitation":
+                                        "dvcm"}, H), ({"initial_flow": 1e-6}, H), ({"length": 0.03, "sections": 1}, H),
+                                        ({}, LONGER), ({"friction": "unsteady", "sections": 8}, LONGER)])
+def test_a_line_fits_itself_to_a_hosts_step_as_if_time_step_were_it(changes, h):
     params = LineParameters(**changes)
     line = Line(params)
-    fitted = drive(line, 60, H)
-    sections = max(1, round(params.wave_travel_time / H))
-    reference = drive(Line(params.replace(time_step=H, sections=sections)), 60, H)
+    fitted = drive(line, 60, h)
+    sections = max(1, round(params.wave_travel_time / h))
+    reference = drive(Line(params.replace(time_step=h, sections=sections)), 60, h)
     np.testing.assert_array_equal(fitted, reference)  # bit for bit
-    assert line.sections == sections and line.h == H
-    assert len(line.warnings) == 1 and f"fitted to the host's step {H:.9g} s" in line.warnings[0]
+    assert line.sections == sections and line.h == h
+    assert len(line.warnings) == 1 and f"fitted to the host's step {h:.9g} s" in line.warnings[0]
     assert f"{sections} sections" in line.warnings[0] and "% off c0" in line.warnings[0]
-    deviation = params.wave_travel_time / (sections * H) - 1
+    deviation = params.wave_travel_time / (sections * h) - 1
     assert abs(deviation) <= 1 / (2 * sections)  # the bound the docs state
     assert f"{100 * deviation:+.3g} %" in line.warnings[0]
 
 
-@pytest.mark.parametrize("changes", [{}, {"air_fraction": 0.01}])
-def test_a_volume_fits_itself_to_a_hosts_shorter_step_with_its_zc(changes):
+@pytest.mark.parametrize("changes, h", [({}, H), ({"air_fraction": 0.01}, H), ({}, LONGER)])
+def test_a_volume_fits_itself_to_a_hosts_step_with_its_zc(changes, h):
     params = VolumeParameters(**changes)
     volume = Volume(params)
-    fitted = drive(volume, 40, H)
-    np.testing.assert_array_equal(fitted, drive(Volume(params.replace(time_step=H)), 40, H))  # bit for bit
-    assert volume.h == H and len(volume.warnings) == 1
-    zc = Volume(params.replace(time_step=H)).Zc_a  # Zc = beta h/V, beta at initial_pressure
-    assert f"fitted to the host's step {H:.9g} s" in volume.warnings[0] and f"{zc:.6g} Pa.s/m3" in volume.warnings[0]
+    fitted = drive(volume, 40, h)
+    np.testing.assert_array_equal(fitted, drive(Volume(params.replace(time_step=h)), 40, h))  # bit for bit
+    assert volume.h == h and len(volume.warnings) == 1
+    zc = Volume(params.replace(time_step=h)).Zc_a  # Zc = beta h/V, beta at initial_pressure
+    assert f"fitted to the host's step {h:.9g} s" in volume.warnings[0] and f"{zc:.6g} Pa.s/m3" in volume.warnings[0]
 
 
 @pytest.mark.parametrize("model", [Line(LineParameters()), Volume(VolumeParameters())])
@@ -78,11 +83,12 @@ def test_after_the_fit_another_step_is_refused_as_today(model):
     assert len(model.warnings) == 1
 
 
-def test_a_model_that_has_advanced_refuses_a_shorter_step():
+@pytest.mark.parametrize("h", [H, LONGER])
+def test_a_model_that_has_advanced_refuses_another_step(h):
     line = Line(LineParameters())
     line.step(0.0, line.h)
     with pytest.raises(StepError, match=r"needs, 5\.70087713e-05 s .*length/\(sections\*c0\)"):
-        line.step(line.h, H)
+        line.step(line.h, h)
     assert line.warnings == [] and line.sections == 4
 
 
@@ -91,6 +97,7 @@ def test_a_model_that_has_advanced_refuses_a_shorter_step():
      1.2 * 0.2 / LineParameters().wave_speed),  # shorter than its own, longer than its travel time
     (LineParameters(), LineParameters().wave_travel_time / (2 * MAX_SECTIONS)),  # too many sections
     (LineParameters(thesis_grid_step=1e-4), 5e-5),  # the thesis's grid runs at its own step
+    (LineParameters(), 3e-4),  # longer than its own and than its travel time, 228 us
 ])
 def test_a_line_that_cannot_fit_refuses_with_todays_message(params, h):
     line = Line(params)
@@ -122,3 +129,17 @@ def test_the_compliance_checker_at_its_own_default_step_runs_every_fmu_clean(nam
     assert abs(len(rows) - 1 - 500) <= 1 and np.all(np.isfinite(rows))
     if name in ("Line", "Volume"):
         assert f"fitted to the host's step {stop / 500:.9g} s" in text, text[-3000:]
+
+
+@needs(FMUCHECK)
+@pytest.mark.parametrize("name", ["Line", "Volume"])
+def test_the_compliance_checker_at_a_longer_step_of_its_own_runs_line_and_volume_clean(name, fmu_dir, tmp_path):
+    # -h 0.1 ms, as a Simulink model's fixed step might be: the 10-inch line fits 2 sections (+14 % off c0)
+    done = subprocess.run([str(FMUCHECK), "-k", "cs", "-l", "4", "-h", repr(LONGER), "-o", str(tmp_path / "out.csv"),
+                           str(fmu_dir / f"{name}.fmu")], env=EMPTY, cwd=tmp_path, capture_output=True, text=True,
+                          timeout=120)
+    text = done.stdout + done.stderr
+    assert done.returncode == 0 and "[ERROR]" not in text and "[FATAL]" not in text, text[-3000:]
+    assert f"fitted to the host's step {LONGER:.9g} s" in text, text[-3000:]
+    assert name == "Volume" or "2 sections, wave speed 1270 m/s, +14 % off c0" in text
+    assert np.all(np.isfinite(np.genfromtxt(tmp_path / "out.csv", delimiter=",", skip_header=1, ndmin=2)))

@@ -103,12 +103,15 @@ def test_running_off_the_natural_step_keeps_the_capacitance_and_reports_the_devi
         params.area * params.length / params.bulk_modulus, rel=1e-12)
 
 
-def test_a_step_other_than_the_lines_own_is_refused_with_the_step_it_needs():
+def test_a_step_the_line_cannot_take_is_refused_with_the_step_it_needs():
+    # Longer than the wave travel time (228 us), it cannot fit itself to it (tests/test_host_step.py
+    # for the steps it fits to); a master counting whole nanoseconds is accepted as its own step.
     line = Line(LineParameters())
     line.start(0.0)
     with pytest.raises(StepError, match=r"needs, 5\.70087713e-05 s .*length/\(sections\*c0\)"):
-        line.step(0.0, 1e-4)
-    line.step(0.0, round(line.h, 9))  # a master counting whole nanoseconds is accepted
+        line.step(0.0, 3e-4)
+    line.step(0.0, round(line.h, 9))
+    assert line.warnings == []
 
 
 @pytest.mark.parametrize("changes, names", [
@@ -141,10 +144,11 @@ def test_volume_pressurises_at_beta_q_over_v():
     np.testing.assert_allclose(np.abs(rows[:, 1] - rows[:, 3]), params.impedance * q, rtol=1e-9)
 
 
-def test_volume_refuses_another_step():
+def test_volume_refuses_another_step_once_it_has_advanced():
     volume = Volume(VolumeParameters(time_step=1e-5))
+    volume.step(0.0, 1e-5)
     with pytest.raises(StepError, match="time_step"):
-        volume.step(0.0, 2e-5)
+        volume.step(1e-5, 2e-5)
 
 
 @pytest.mark.parametrize("sections, friction", [(4, "none"), (8, "none"), (3, "none"), (8, "unsteady")])

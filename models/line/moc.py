@@ -29,11 +29,11 @@ step), the effective wave speed becomes ``c = L/(N h)``. The line keeps its capa
 deviation ``c/c0 - 1`` is published.
 
 A host that steps at a fixed step of its own (fmuCheck, Simulink, Dymola) may first step the line
-at a shorter step ``h`` than its own: before its first step the line then fits itself to it, as if
-``time_step = h`` and ``sections = max(1, round(L/(c0 h)))`` had been set, which keeps the wave
-speed within ``1/(2 N)`` of ``c0``, and notes what it fitted as a warning (its ``Zc`` changes from
-that step on). A longer step, one longer than ``L/c0``, one that would break a parameter's rule and
-any other step after the first are refused as before.
+at a step ``h`` other than its own, shorter or longer: before its first step the line then fits
+itself to it, as if ``time_step = h`` and ``sections = max(1, round(L/(c0 h)))`` had been set,
+which keeps the wave speed within ``1/(2 N)`` of ``c0``, and notes what it fitted as a warning
+(its ``Zc`` changes from that step on). A step longer than ``L/c0``, one that would break a
+parameter's rule and any other step after the first are refused as before.
 
 ``friction: unsteady`` adds Zielke's frequency-dependent part of laminar wall friction (the
 thesis has only the steady "average" part): ``R Q`` becomes ``R Q + (R/2) int W dQ/dt``, the
@@ -158,7 +158,7 @@ class Line(Model):
         self.cavity_volume = self.friction.cavity_volume
 
     def _fit(self, h: float) -> bool:
-        """Before its first step, fit the line to a host's shorter step ``h`` [s], as if ``time_step
+        """Before its first step, fit the line to a host's step ``h`` [s], as if ``time_step
         = h`` and ``sections = round(L/(c0 h))`` had been set (:meth:`LineParameters.sections_for`;
         ``|c/c0 - 1| <= 1/(2 N)``); note what it fitted in :attr:`warnings`.
 
