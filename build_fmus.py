@@ -46,12 +46,12 @@ import os
 import py_compile
 import re
 import shutil
-import subprocess
 import sys
 import zipfile
 from pathlib import Path
 from typing import Callable, Iterator
 
+from orchestrator.core import native
 from orchestrator.core.ownership import alive, identity
 
 ROOT = Path(__file__).resolve().parent
@@ -64,11 +64,8 @@ STAGE_PREFIX = ".build-"
 """The build's working folder inside its destination, ``.build-PID``."""
 
 
-NATIVE_SOURCE = ROOT / "fmus" / "native" / "servo_fmi2.c"
+NATIVE_SOURCE = native.SOURCES / "servo_fmi2.c"
 PYTHON_CONFIG = "servo-line-python.txt"
-CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Wno-format-truncation")
-LINK = ("-Wl,--no-as-needed", "-l:libdl.so.2")
-"""libdl by its file (Debian has no libdl.so link): glibc before 2.34 has dlopen there."""
 COMPILED_CACHE = ROOT / "build" / "compiled"  # each build package's compiled models, for the next build of them
 PACKAGE_PREFIX = "servo_line_"
 """The build's package is this and the first :data:`PACKAGE_DIGITS` hex digits of :func:`sources_hash`."""
@@ -88,7 +85,7 @@ the FMU, so that Python's import uses it there and no host compiles the package 
 def source_files() -> list[Path]:
     """The files the FMUs are built from, in a fixed order."""
     files = [p for pattern in ("models/**/*.py", "models/**/*.pxd", "fmus/**/*.py") for p in sorted(ROOT.glob(pattern))]
-    return files + [NATIVE_SOURCE, Path(__file__).resolve()]
+    return files + [NATIVE_SOURCE, Path(native.__file__).resolve(), Path(__file__).resolve()]
 
 
 def pythonfmu_folder() -> Path:
@@ -191,22 +188,15 @@ def expected_fmus(dest: Path = DEFAULT_DEST) -> list[Path]:
 
 
 def compile_binary(folder: Path, say: Callable[[str], None] = print) -> Path | None:
-    """The project's FMI binary compiled into ``folder``, or ``None`` (said) without a C compiler."""
-    import fmpy
-
-    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    """The project's FMI binary compiled into ``folder`` (:mod:`orchestrator.core.native`), or
+    ``None`` (said) without a C compiler."""
+    compiler = native.c_compiler()
     if compiler is None:
         say("warning: no C compiler (cc, or $CC): the FMUs keep pythonfmu 0.7.0's binary, which loads only in a "
             "Python FMI host (FMPy, this orchestrator); other FMI tools need libpython preloaded and may crash at "
             "exit. Install gcc and rebuild (python build_fmus.py --force) for FMUs any FMI tool can load")
         return None
-    headers = Path(fmpy.__file__).parent / "c-code"
-    binary = folder / "servo_fmi2.so"
-    done = subprocess.run([compiler, *CFLAGS, "-I", str(headers), "-o", str(binary), str(NATIVE_SOURCE), *LINK],
-                          capture_output=True, text=True)
-    if done.returncode != 0:
-        raise RuntimeError(f"{compiler} could not compile {NATIVE_SOURCE}:\n{done.stderr}")
-    return binary
+    return native.compile_library(NATIVE_SOURCE, folder / "servo_fmi2.so", compiler)
 
 
 def python_config() -> str:
