@@ -1,6 +1,8 @@
-"""``orchestrate export-fmu`` (issue 6, item 5): a scenario's system as one FMU, FMPy's container
-FMU (0.3.32), which reproduces ``orchestrate run`` bit for bit, in FMPy and in the C host of
-tests/test_c_host.py (no Python process)."""
+"""``orchestrate export-fmu`` (issue 6, item 5; issue 21, item 5): a scenario's system as one FMU
+whose binary is the project's own (fmus/native/system_fmi2.c). It reproduces ``orchestrate run``
+bit for bit, in FMPy and in the C host of tests/test_c_host.py (no Python process); OMSimulator,
+fmuCheck and fmusim run it with nothing set; a component that cannot be instantiated is a logged
+NULL, never a crash; a host's rounding remainder is a no-op, another step is refused."""
 
 from __future__ import annotations
 
@@ -47,6 +49,7 @@ def test_the_container_is_a_valid_fmu_with_the_scenarios_outputs_and_parameters(
     with zipfile.ZipFile(servo_fmu) as z:
         names = z.namelist()
     assert "Container.zip" not in names and "resources/Line/binaries/linux64/Line.so" in names
+    assert "binaries/linux64/servo_line_system.so" in names and "resources/container.json" not in names
 
 
 def test_the_container_reproduces_orchestrate_run_bit_for_bit(servo_fmu):
@@ -89,7 +92,7 @@ def test_volumes_are_exported_with_a_warning(fmu_dir, tmp_path):
 
 
 def test_the_whole_system_runs_in_the_c_host(host, servo_fmu, tmp_path):  # noqa: F811
-    # The container (Rust) and its nested FMUs (Python) in a C program, with the README's recipe.
+    # The system FMU (C) and its nested FMUs (Python) in a C program, with the README's recipe.
     folder = tmp_path / "servo"
     with zipfile.ZipFile(servo_fmu) as z:
         z.extractall(folder)
@@ -101,3 +104,4 @@ def test_the_whole_system_runs_in_the_c_host(host, servo_fmu, tmp_path):  # noqa
     assert rows.shape == (1001, 3)
     assert np.array_equal(rows[:, 1], result["cylinder.v"][:1001])
     assert math.isclose(rows[-1, 0], 1000 * STEP, rel_tol=1e-12)
+

@@ -3,8 +3,9 @@ the FMI Compliance Checker and Reference-FMUs' fmusim (../shared/hosts/, built f
 upstream sources), and a Python host that has its own ``models`` package.
 
 Each FMU runs its default experiment (a whole number of its steps); the system FMU of the step
-response runs in fmusim and gives orchestrate run's piston velocity; a rejected parameter is a
-logged message, a non-zero exit and no crash.
+response runs in fmusim and gives orchestrate run's piston velocity (tests/test_container.py runs
+it in OMSimulator and fmuCheck); a rejected parameter is a logged message, a non-zero exit and no
+crash.
 """
 
 from __future__ import annotations
@@ -105,10 +106,11 @@ def test_the_system_fmu_in_fmusim_gives_orchestrate_runs_velocity(fmu_dir, tmp_p
     names = open(tmp_path / "out.csv").readline().strip().replace('"', "").split(",")
     sim = np.genfromtxt(tmp_path / "out.csv", delimiter=",", skip_header=1)
     ours = np.genfromtxt(tmp_path / "run" / "results.csv", delimiter=",", names=True)
-    v = sim[:, names.index("cylinder.v")]
-    assert len(v) == len(ours["cylinderv"]) == round(stop / step) + 1
-    np.testing.assert_allclose(sim[:, 0], ours["time"], rtol=1e-12, atol=0)
-    np.testing.assert_allclose(v, ours["cylinderv"], rtol=1e-12, atol=1e-12 * np.max(np.abs(ours["cylinderv"])))
+    v, n = sim[:, names.index("cylinder.v")], len(ours["cylinderv"])
+    # It runs the FMU's default experiment, a multiple of 500 steps from the run's stop time on.
+    assert len(v) == round(stop / step) + 1 >= n and sim[-1, 0] == pytest.approx(stop, rel=1e-12)
+    np.testing.assert_allclose(sim[:n, 0], ours["time"], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(v[:n], ours["cylinderv"], rtol=1e-12, atol=1e-12 * np.max(np.abs(ours["cylinderv"])))
 
 
 HOST_WITH_ITS_OWN_MODELS = """

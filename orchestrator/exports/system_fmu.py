@@ -1,46 +1,54 @@
-"""``orchestrate export-fmu``: a scenario's system as one FMU (FMPy's container FMU).
+"""``orchestrate export-fmu``: a scenario's system as one FMI 2.0 co-simulation FMU.
 
     orchestrate export-fmu SCENARIO -o FILE.fmu [--set INSTANCE.PARAM=VALUE ...]
 
-For tools that cannot wire TLM ports by hand: FMPy's container FMU (``fmpy.container_fmu``,
-a compiled FMI 2.0 co-simulation FMU that runs nested FMUs) holds every component FMU, the
-connections, and the master's step as its fixed internal step. At each internal step it steps
-every component from the values set at the previous communication point and only then carries
-the outputs over: the Jacobi exchange of :mod:`orchestrator.core.master`, exact with TLM coupling.
-When initialisation ends it carries the values over once, in the order given: the connections
-are listed in the master's initialisation order (C-type components first, then each component
-after those that feed it), so each component's start outputs are read after its inputs were
-set, as the master does.
+For tools that cannot wire TLM ports by hand. The FMU's binary is the project's own,
+``fmus/native/system_fmi2.c`` (C99, libc and libdl only), compiled here with the system's C
+compiler (:mod:`orchestrator.core.native`, as ``build_fmus.py`` compiles the components' binary).
+It holds every component FMU, unpacked once per type under ``resources/<Type>/``, and reads the
+system from ``resources/servo-line-system.txt`` (:mod:`orchestrator.exports.container` writes it
+and the model description). When it is instantiated it loads and instantiates every component
+FMU; one that cannot be (a missing or broken binary, a failed ``fmi2Instantiate``) makes
+``fmi2Instantiate`` log why, naming the component, and return NULL.
 
-The container's variables: ``time``, every recorded variable of the scenario as an output
-(``cylinder.v``), and every parameter of every component as a parameter (``line_a.length``)
-whose start value is the one ``orchestrate run`` sets (SI; the lines' sections and step as the
-step choice gave them). A host steps it at any multiple of the step (the container refuses
-others).
+At each internal step, the master's step, it steps every component from the values set at the
+previous communication point and only then carries the outputs over: the Jacobi exchange of
+:mod:`orchestrator.core.master`, exact with TLM coupling, and the order of calls of FMPy's
+container FMU (0.3.32), which the export used before, so that the results are the same bit for
+bit. When initialisation ends it carries the values over once, in the master's initialisation
+order (C-type components first, then each component after those that feed it), so that each
+component's start outputs are read after its inputs were set, as the master does.
 
-The container cannot feed an output through within a step: a system with a one-section line or
-a volume (whose waves pass from one port to the other at the same instant) is exported with a
-warning, as for SSP (:mod:`orchestrator.exports.ssp`).
+Its variables: ``time``, every recorded variable of the scenario as an output (``cylinder.v``),
+and every parameter of every component as a parameter (``line_a.length``) whose start value is
+the one ``orchestrate run`` sets (SI; the lines' sections and step as the step choice gave them).
+A host steps it at any whole multiple of the step (``canHandleVariableCommunicationStepSize`` is
+false; another step is refused with both numbers); a step of at most 1e-9 of it, a host's
+rounding remainder at the end of its run, is accepted and does nothing. Its default experiment
+runs a whole number of steps, a multiple of 500 (:data:`~.container.HOST_INTERVALS`), at least
+the scenario's duration.
+
+It cannot feed an output through within a step: a system with a one-section line or a volume
+(whose waves pass from one port to the other at the same instant) is exported with a warning,
+as for SSP (:mod:`orchestrator.exports.ssp`).
 """
 
 from __future__ import annotations
 
-import copy
-import math
-import uuid
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from ..core.master import initialisation_order
+from ..core import native
+from ..core.errors import Location, Problem, ScenarioError
 from ..core.output import temporary
 from ..core.system import System
+from .container import CONFIGURATION, IDENTIFIER, Plan, configuration, model_description, plan
 from .files import checked_output, stamp, write_atomically
-from .ssp import feedthrough_warnings, literal, resolved_parameters
+from .ssp import feedthrough_warnings, resolved_parameters
 
-_CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}
-"""FMI 2 type -> the container's name for it (connections)."""
+SOURCE = native.SOURCES / "system_fmi2.c"
 
 
 @dataclass(frozen=True)
@@ -48,6 +56,7 @@ class ExportedFmu:
     path: Path
     step: float
     stop_time: float
+    """The default experiment's end [s]."""
     outputs: tuple[str, ...]
     parameters: int
     warnings: tuple[str, ...]
@@ -56,110 +65,53 @@ class ExportedFmu:
     def summary(self) -> str:
         """What was written, on one line, for people."""
         return (f"{self.components} components in one FMU, fixed step {self.step:.9g} s (step it at a multiple), "
+                f"default experiment to {self.stop_time:.6g} s ({round(self.stop_time / self.step)} steps), "
                 f"outputs {', '.join(self.outputs)}, {self.parameters} parameters -> {self.path}")
 
 
-def _model_description(system: System, step: float):
-    """The container's model description without its variables: a fixed step, and a default
-    experiment that ends on a whole number of steps."""
-    from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription
-
-    md = ModelDescription(fmiVersion="2.0", modelName=system.scenario.path.stem,
-                          description=system.scenario.description or system.scenario.path.stem)
-    md.guid = md.instantiationToken = "{" + str(uuid.uuid4()) + "}"
-    # It steps at multiples of its internal step only: a fixed communication step, as hosts see it;
-    # its default experiment ends on a whole number of steps (a host's last step is a whole one).
-    md.coSimulation = CoSimulation(modelIdentifier="container_fmu", fixedInternalStepSize=step,
-                                   canHandleVariableCommunicationStepSize=False)
-    steps = max(1, math.ceil((system.stop_time - system.start_time) / step - 1e-9))
-    md.defaultExperiment = DefaultExperiment(startTime=str(system.start_time),
-                                             stopTime=repr(system.start_time + steps * step), stepSize=repr(step))
-    return md
+def _binary(folder: Path, path: Path) -> Path:
+    """The system FMU's binary compiled into ``folder``."""
+    compiler = native.c_compiler()
+    if compiler is None:
+        raise ScenarioError([Problem(Location("-o", None, str(path)), "the system FMU's binary is compiled from C "
+                                     f"({SOURCE.name}) and no C compiler was found ($CC, cc or gcc): install one "
+                                     "(apt-get install gcc) and export again")])
+    return native.compile_library(SOURCE, folder / f"{IDENTIFIER}.so", compiler)
 
 
-def _container_configuration(system: System, step: float, parameters: dict[str, dict]):
-    from fmpy import read_model_description
-    from fmpy.container_fmu.config import Component, Configuration, Connection
-    from fmpy.model_description import BaseUnit, ModelVariable, Unit, Unknown
+def _unpack(z: zipfile.ZipFile, fmu: Path, folder: str) -> None:
+    """Every file of the FMU ``fmu`` into the archive ``z``, under ``folder/``."""
+    with zipfile.ZipFile(fmu) as source:
+        for item in source.infolist():
+            if item.is_dir():
+                continue
+            info = zipfile.ZipInfo(f"{folder}/{item.filename}", item.date_time)
+            info.external_attr, info.compress_type = item.external_attr, zipfile.ZIP_DEFLATED
+            z.writestr(info, source.read(item))
 
-    descriptions = {name: read_model_description(str(inst.type.fmu)) for name, inst in system.instances.items()}
-    components = {name: Component(name=name, filename=Path(inst.type.fmu), modelDescription=descriptions[name])
-                  for name, inst in system.instances.items()}
-    variables = {name: {v.name: v for v in md.modelVariables} for name, md in descriptions.items()}
 
-    md = _model_description(system, step)
-    md.modelVariables.append(ModelVariable(name="time", valueReference=0, type="Real", causality="independent",
-                                           variability="continuous", description="simulation time [s]"))
-    units: dict[str, Unit] = {}
-    mappings = {}
-
-    def add(name: str, causality: str, variability: str, instance: str, source, start=None):
-        variable = ModelVariable(name=name, valueReference=len(md.modelVariables), type=source.type,
-                                 causality=causality, variability=variability, description=source.description)
-        variable.unit = source.unit
-        if start is not None:
-            variable.start = start
-        if source.unit and source.unit not in units:
-            base = next((u.baseUnit for u in descriptions[instance].unitDefinitions if u.name == source.unit), None)
-            units[source.unit] = Unit(name=source.unit, baseUnit=base or BaseUnit())
-        md.modelVariables.append(variable)
-        mappings[variable] = [(components[instance], source)]
-
-    for instance, vname in system.record:
-        add(f"{instance}.{vname}", "output", "continuous", instance, variables[instance][vname])
-    for name, inst in system.instances.items():
-        for pname in inst.type.parameters:
-            source = variables[name][pname]
-            start = literal(source.type, parameters[name][pname])
-            add(f"{name}.{pname}", "parameter", "fixed", name, source, start=start)
-    md.unitDefinitions = sorted(units.values(), key=lambda u: u.name)
-    # The container has no inputs, so its outputs depend on none.
-    outputs = [v for v in md.modelVariables if v.causality == "output"]
-    md.outputs = [Unknown(variable=v, dependencies=[]) for v in outputs]
-    md.initialUnknowns = [Unknown(variable=v) for v in outputs]
-
-    # FMPy 0.3.32 writes a connection's type as the FMI 2 one ("Real"), which its container
-    # refuses ("expected Float64"): the connected variables go in with the container's names.
-    def connector(instance: str, vname: str):
-        variable = copy.copy(variables[instance][vname])
-        variable.type = _CONTAINER_TYPES.get(variable.type, variable.type)
-        return variable
-
-    order = {name: k for k, name in enumerate(initialisation_order(system))}
-    links = sorted(system.links, key=lambda link: order[link.src[0]])
-    connections = [Connection(startElement=components[link.src[0]], startConnectors=[connector(*link.src)],
-                              endElement=components[link.dst[0]], endConnectors=[connector(*link.dst)])
-                   for link in links]
-    return Configuration(parallelDoStep=False, modelDescription=md, components=list(components.values()),
-                         connections=connections, variableMappings=mappings)
+def _write(target: Path, p: Plan, binary: Path) -> None:
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("modelDescription.xml", model_description(p))
+        z.write(binary, f"binaries/linux64/{IDENTIFIER}.so")
+        z.writestr(f"resources/{CONFIGURATION}", configuration(p))
+        for folder, fmu in sorted({c.folder: c.fmu for c in p.components}.items()):
+            _unpack(z, fmu, f"resources/{folder}")
+        stamp(z, target)
 
 
 def export_fmu(system: System, path: Path, say: Callable[[str], None] = print) -> ExportedFmu:
-    """Write ``system`` as the container FMU ``path`` (see the module docstring)."""
-    from fmpy.container_fmu.cli import create_container_fmu
-
+    """Write ``system`` as the system FMU ``path`` (see the module docstring)."""
     path = checked_output(path, ".fmu", "the FMU")
     step, parameters = resolved_parameters(system)
     warnings = feedthrough_warnings(system, parameters)
-    configuration = _container_configuration(system, step, parameters)
-
-    def write(target: Path) -> None:
-        with temporary("container") as tmp:
-            made, unzipped = tmp / "made.fmu", tmp / "unzipped"
-            unzipped.mkdir()  # create_container_fmu empties it first
-            create_container_fmu(configuration, unzipped, made)
-            # FMPy 0.3.32 zips its folder into a file inside that folder, so the FMU holds a stray
-            # partial copy of itself, "Container.zip": left out.
-            with zipfile.ZipFile(made) as source, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as written:
-                for item in source.infolist():
-                    if item.filename != "Container.zip":
-                        written.writestr(item, source.read(item))
-                stamp(written, target)
-
-    write_atomically(path, write)
+    p = plan(system, step, parameters)
+    with temporary("system-fmu") as tmp:
+        binary = _binary(tmp, path)
+        write_atomically(path, lambda target: _write(target, p, binary))
     for warning in warnings:
         say(f"warning: {warning}")
     outputs = tuple(f"{i}.{v}" for i, v in system.record)
-    return ExportedFmu(path, step, system.stop_time, outputs,
+    return ExportedFmu(path, step, p.stop_time, outputs,
                        sum(len(inst.type.parameters) for inst in system.instances.values()), tuple(warnings),
                        len(system.instances))
