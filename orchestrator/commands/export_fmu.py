@@ -1,12 +1,13 @@
-"""``orchestrate export-fmu SCENARIO -o FILE.fmu``: the system as one FMU, FMPy's container FMU
-(:mod:`orchestrator.exports.system_fmu`)."""
+"""``orchestrate export-fmu SCENARIO -o FILE.fmu``: the system as one FMU, whose binary is the
+project's own (:mod:`orchestrator.exports.system_fmu`)."""
 
 from __future__ import annotations
 
 from . import add_output_file, add_scenario_arguments, export
 
 NAME = "export-fmu"
-HELP = "write a scenario's system as one FMU (FMPy's container FMU) for tools that cannot wire TLM ports"
+HELP = ("write a scenario's system as one FMI 2.0 FMU (the project's own binary, which holds the component FMUs) "
+        "for tools that cannot wire TLM ports")
 ORDER = 90
 
 
