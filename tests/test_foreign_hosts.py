@@ -1,6 +1,7 @@
 """The FMUs in FMI hosts that are not Python, with nothing set in the environment (``env -i``):
-the FMI Compliance Checker and Reference-FMUs' fmusim (../shared/hosts/, built from their
-upstream sources), and a Python host that has its own ``models`` package.
+the FMI Compliance Checker, Reference-FMUs' fmusim and OpenModelica's OMSimulator
+(../shared/hosts/, built from their upstream sources), and a Python host that has its own
+``models`` package.
 
 Each FMU runs its default experiment (a whole number of its steps); the system FMU of the step
 response runs in fmusim and gives orchestrate run's piston velocity (tests/test_container.py runs
@@ -134,3 +135,20 @@ def test_a_python_host_with_its_own_models_package_loads_the_line(fmu_dir, tmp_p
     done = subprocess.run([sys.executable, "-c", HOST_WITH_ITS_OWN_MODELS, str(fmu_dir / "Line.fmu"), str(tmp_path)],
                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0 and "stepped 176" in done.stdout, done.stderr[-3000:]
+
+
+OMSIMULATOR = HOSTS / "omsimulator" / "OMSimulator"
+
+
+@needs(OMSIMULATOR)
+@pytest.mark.parametrize("name", sorted(SLAVES))
+def test_omsimulator_runs_every_fmu_alone_with_nothing_set(name, fmu_dir, tmp_path):
+    # OpenModelica's OMSimulator 3.0 with its own defaults: the FMU's default experiment and step
+    fmu = fmu_dir / f"{name}.fmu"
+    step, stop = default_experiment(fmu)
+    done = subprocess.run([str(OMSIMULATOR), str(fmu), "--resultFile=out.csv"], env=EMPTY, cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    text = done.stdout + done.stderr
+    assert done.returncode == 0 and not [x for x in text.splitlines() if x.startswith("error")], text[-3000:]
+    rows = np.genfromtxt(tmp_path / "out.csv", delimiter=",", skip_header=1, ndmin=2)
+    assert rows[-1, 0] == pytest.approx(stop, rel=1e-9) and np.all(np.isfinite(rows))
