@@ -59,20 +59,9 @@ def read_unit_templates(fmu: Path) -> dict[str, str]:
 
 
 def read_choices(fmu: Path) -> dict[str, dict[str, int]]:
-    """The choice parameters of an FMU's vendor annotation (:data:`TOOL`): Integer parameters
-    that a scenario sets by name (``kind: trapezoid``), the FMU by number.
-
-    Parameters
-    ----------
-    fmu : Path
-        The ``.fmu`` file.
-
-    Returns
-    -------
-    dict[str, dict[str, int]]
-        Variable name -> {item name: value}, in the declared order; empty as for
-        :func:`read_unit_templates`.
-    """
+    """The choice parameters of the ``.fmu`` file ``fmu``'s vendor annotation (:data:`TOOL`):
+    Integer parameters that a scenario sets by name (``kind: trapezoid``), the FMU by number.
+    Variable name -> {name: number}, in the declared order; empty as for :func:`read_unit_templates`."""
     return choices_in(_annotation(fmu))
 
 
