@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import ctypes
 import json
+import math
 import operator
 import pickle
 from typing import Any
@@ -249,8 +250,9 @@ class ComponentSlave(Fmi2Slave):
         return ()
 
     # --- life cycle ---------------------------------------------------------------------------
-    def setup_experiment(self, start_time: float, *args: Any) -> None:
+    def setup_experiment(self, start_time: float, stop_time: float | None = None, *args: Any) -> None:
         self._host.start_time = float(start_time)
+        self._host.stop_time = math.inf if stop_time is None else float(stop_time)
         self._stale = not self._host.started
 
     def exit_initialization_mode(self) -> None:

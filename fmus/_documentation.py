@@ -156,9 +156,12 @@ def _step_rule(variables: list[dict]) -> str:
     return ('<p class="step-rule">Fixed step. Every <code>fmi2DoStep</code> must take the step this component '
             f"needs, the calculated parameter <code>communication_step</code> ({_e(step['description'])}; "
             f"{step['value']:.6g} s with the default parameters), within a relative "
-            f"{interface.STEP_RELATIVE_TOLERANCE:g} or {interface.STEP_ABSOLUTE_TOLERANCE:g} s. Another step is "
-            "refused (<code>fmi2Discard</code>) with a message naming the step needed. A master sets "
-            "<code>time_step</code> to its own step before initialisation ends.</p>")
+            f"{interface.STEP_RELATIVE_TOLERANCE:g} or {interface.STEP_ABSOLUTE_TOLERANCE:g} s, or the "
+            "component fits itself to the first step, if it can; after that, a master's last step may be "
+            "shorter (to the stop time it gave, or any shorter step where it gave none), and a step of at most "
+            f"{interface.ROUNDING_STEP:g} s is a no-op. Another step is refused (<code>fmi2Discard</code>) with "
+            "a message naming the step needed. A master sets <code>time_step</code> to its own step before "
+            "initialisation ends.</p>")
 
 
 def _feedthrough(model) -> str:

@@ -38,6 +38,9 @@ class ModelHost:
         Each parameter's value, SI: its default until set.
     start_time : float
         [s] where the model starts.
+    stop_time : float
+        [s] the experiment's stop time, infinite until a host gives one: the model's
+        :attr:`~models.interface.Model.stop_time`, where a fixed-step one takes a shorter last step.
     model : Model
         The model: the provisional one until :attr:`started`.
     inputs_set : set of str
@@ -50,6 +53,7 @@ class ModelHost:
         self.cls = cls
         self.values: dict[str, Any] = {f.name: f.default for f in cls.Parameters.declarations()}
         self.start_time = 0.0
+        self.stop_time = math.inf
         self.model: Model = cls(cls.Parameters())
         self.inputs_set: set[str] = set()
         self.started = False
@@ -84,6 +88,7 @@ class ModelHost:
         model = self.cls(params)
         for attr, value in held.items():
             setattr(model, attr, value)
+        model.stop_time = self.stop_time
         model.start(self.start_time)
         self.model, self._warned = model, 0
 

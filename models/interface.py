@@ -88,6 +88,9 @@ class Model:
         """What the component saw that its physics does not cover (a pressure below vacuum)."""
         self._below_vacuum: set[str] = set()
         self._noted = 0  # the ports the kernel has flagged below vacuum, a bit each
+        self.stop_time = math.inf
+        """[s] The experiment's stop time, where the host gave one (``fmi2SetupExperiment``): a
+        fixed-step component takes a shorter last step that ends there (:func:`is_last_step`)."""
 
     def start(self, t0: float) -> None:
         """Set the outputs for the start time from the inputs held then.
@@ -286,6 +289,32 @@ STEP_ABSOLUTE_TOLERANCE = 1e-9
 ROUNDING_STEP = 1e-9
 """[s] A step this short is a master's rounding at the end of a run (a stop time a hair past a
 whole number of steps, 4.3e-17 s in OMSimulator): a fixed-step component takes it as a no-op."""
+
+
+def is_last_step(t: float, h: float, required: float, stop_time: float) -> bool:
+    """Whether the step from ``t`` by ``h`` [s], shorter than a fixed-step component's step
+    ``required`` and longer than a rounding leftover (:data:`ROUNDING_STEP`), is taken as a
+    master's last: one that ends at the ``stop_time`` it gave in ``fmi2SetupExperiment`` (within
+    the step tolerances), or any such step where it gave none (``inf``): OMSimulator gives none
+    and runs every SSP to 1 s, which a fixed step seldom divides (a last step of 9.14e-6 s of
+    5.70e-5 s for the step response). A component asks once it has stepped (a first step of
+    another size it fits itself to), and then refuses any further step (:func:`refuse_after_last_step`)."""
+    tolerance = max(STEP_RELATIVE_TOLERANCE * required, STEP_ABSOLUTE_TOLERANCE)
+    return ROUNDING_STEP < h < required - tolerance and (stop_time == math.inf or abs(t + h - stop_time) <= tolerance)
+
+
+def refuse_after_last_step(t: float, h: float, ended_at: float) -> None:
+    """Refuse a step from ``t`` by ``h`` [s] (but a rounding leftover) of a component that took
+    a master's shorter last step (:func:`is_last_step`) to ``ended_at`` [s] (NaN: none taken).
+
+    Raises
+    ------
+    StepError
+        Saying where its last step ended.
+    """
+    if ended_at == ended_at and h > ROUNDING_STEP:
+        raise StepError(f"step {h:.9g} s from t = {t:.9g} s after a step shorter than this component's, taken as the "
+                        f"master's last (to {ended_at:.9g} s): its fixed step cannot go on from there")
 
 
 def require_step(h: float, required: float, why: str, remedy: str, fit=None) -> bool:

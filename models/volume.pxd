@@ -5,5 +5,5 @@ from models.oil cimport effective_bulk_modulus
 
 cdef class Volume(Model):
     cdef public double p_a, q_a, p_b, q_b, _c_a, _c_b, Zc_a, Zc_b, h, _step_per_volume
-    cdef public bint _has_air, _stepped
+    cdef public bint _has_air, _stepped, _ended
     cdef public double _liquid, _fraction, _exponent, _atmospheric

@@ -20,7 +20,8 @@ start), so ``Zc`` follows the pressure one step late; the element's capacitance 
 
 A host that steps at a fixed step of its own, other than ``time_step``, gets a volume that fits
 itself to it before its first step, as if ``time_step`` were that step (``Zc`` changes from that step
-on, noted as a warning); any other step after the first is refused.
+on, noted as a warning); any other step after the first is refused, but a master's shorter last
+step (:func:`~models.interface.is_last_step`), which it takes as its own; a step after it is refused.
 
 Replacing each line by a volume holding the line's oil (Appendix D, the "lumped mass line")
 is this component with ``volume = pi D^2 L / 4``.
@@ -36,7 +37,8 @@ from cython.cimports.libc.math import isfinite
 
 from . import constants as k
 from .cavitation import atmospheric_pressure_param
-from .interface import Model, Var, c_port, non_finite_inputs, ports, require_step
+from .interface import (Model, Var, c_port, is_last_step, non_finite_inputs, ports, refuse_after_last_step,
+                        require_step)
 from .line.parameters import LineParameters
 from .oil import air_fraction_param, air_law, polytropic_exponent_param
 from .parameters import GAUGE_PRESSURE, POSITIVE, Parameters, param
@@ -100,7 +102,8 @@ class Volume(Model):
             If a parameter is not positive.
         """
         super().__init__(params)
-        self._stepped = False
+        self._stepped = self._ended = False
+        self._ended_at = math.nan  # where a master's shorter last step ended (is_last_step), taken as its own
         self._discretise()
         self._why = "its time_step; Zc = beta*h/V depends on it"
 
@@ -165,7 +168,7 @@ class Volume(Model):
         """At the volume's own step with finite inputs: with entrained air, the stiffness at this
         communication point's pressure for the next step (the waves follow from the inputs,
         :meth:`_refresh`); anything else is :meth:`_after_kernel`'s."""
-        if h != self.h or not isfinite(self.p_a + self.q_a + self.p_b + self.q_b):
+        if h != self.h or self._ended or not isfinite(self.p_a + self.q_a + self.p_b + self.q_b):
             return KERNEL_PYTHON
         self._stepped = True
         if self._has_air:
@@ -174,7 +177,8 @@ class Volume(Model):
         return KERNEL_DONE
 
     def _after_kernel(self, code: int, t: float, h: float) -> None:
-        """A step of another size (within the tolerance, or a rounding leftover: a no-op), or a
+        """A step of another size (within the tolerance, a host's first step it fits itself to, a
+        master's shorter last step, taken as its own step, or a rounding leftover: a no-op), or a
         non-finite input (:class:`~models.interface.Model`).
 
         Raises
@@ -182,12 +186,16 @@ class Volume(Model):
         StepError
             If ``h`` is not the volume's step or an input is not finite.
         """
-        if not require_step(h, self.h, self._why, "set time_step to the master's step",
-                            None if self._stepped else self._fit):
+        refuse_after_last_step(t, h, self._ended_at)
+        last = self._stepped and is_last_step(t, h, self.h, self.stop_time)
+        if not last and not require_step(h, self.h, self._why, "set time_step to the master's step",
+                                         None if self._stepped else self._fit):
             return
         if not math.isfinite(self.p_a + self.q_a + self.p_b + self.q_b):
             raise non_finite_inputs(self, t)
         self._stepped = True
+        if last:
+            self._ended, self._ended_at = True, t + h
         if self._air is not None:  # the stiffness at this communication point's pressure, for the next step
             self.Zc_a = self.Zc_b = self._air(0.5 * (self.p_a + self.p_b)) * self._step_per_volume
 

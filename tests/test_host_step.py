@@ -4,7 +4,10 @@ A Line or a Volume first stepped at a constant step other than its own, shorter 
 itself to it before it has advanced, exactly as if ``time_step`` (and the line's sections) had
 been set to it, and says so once; a later step of another size, or a step longer than the line's
 wave travel time, is refused with the message it gives today. Through the built FMUs, fmuCheck at
-its own default step (stopTime/500, no ``-h``) runs every FMU clean.
+its own default step (stopTime/500, no ``-h``) runs every FMU clean. A master's last step, shorter
+than the fixed step, to the stop time it gave (or any shorter step where it gave none, as
+OMSimulator, which runs every SSP to 1 s) is taken: a line's outputs interpolated there, and no
+step after it.
 """
 
 from __future__ import annotations
@@ -75,6 +78,7 @@ def test_a_volume_fits_itself_to_a_hosts_step_with_its_zc(changes, h):
 
 @pytest.mark.parametrize("model", [Line(LineParameters()), Volume(VolumeParameters())])
 def test_after_the_fit_another_step_is_refused_as_today(model):
+    model.stop_time = 1.0  # a host that gave its stop time: a shorter step before it is refused at once
     model.step(0.0, H)
     with pytest.raises(StepError, match=rf"step 1\.9e-05 s differs from the step this component needs, "
                                         rf"{H:.9g} s \(the host's first step, to which it fitted"):
@@ -86,6 +90,7 @@ def test_after_the_fit_another_step_is_refused_as_today(model):
 @pytest.mark.parametrize("h", [H, LONGER])
 def test_a_model_that_has_advanced_refuses_another_step(h):
     line = Line(LineParameters())
+    line.stop_time = 1.0
     line.step(0.0, line.h)
     with pytest.raises(StepError, match=r"needs, 5\.70087713e-05 s .*length/\(sections\*c0\)"):
         line.step(line.h, h)
@@ -111,6 +116,83 @@ def test_a_rounding_leftover_first_is_no_fit():
     line = Line(LineParameters())
     line.step(0.0, 1e-12)
     assert line.h == LineParameters().natural_step and line.warnings == []
+
+
+LAST = 9.14341708e-6
+"""[s] OMSimulator's last step of the step response run to its 1 s: shorter than the line's 57.0 us."""
+
+
+def advanced(model, steps: int):
+    """``model`` driven ``steps`` whole steps of its own (:func:`drive`), the experiment's stop
+    time where a last step of :data:`LAST` ends."""
+    model.stop_time = steps * model.h + LAST
+    drive(model, steps, model.h)
+    return model
+
+
+@pytest.mark.parametrize("changes", [{}, {"friction": "unsteady"}, {"friction": "none", "cavitation": "dvcm"},
+                                     {"length": 0.03, "sections": 1}])
+def test_a_shorter_last_step_to_the_stop_time_interpolates_the_lines_outputs(changes):
+    line, whole = advanced(Line(LineParameters(**changes)), 30), advanced(Line(LineParameters(**changes)), 30)
+    t, f = 30 * line.h, LAST / line.h
+    outputs = ("_c_a", "_c_b", "p_mid", "cavity_volume")
+    before = np.array([getattr(whole, attr) for attr in outputs])
+    whole.step(t, whole.h)
+    expected = before + f * (np.array([getattr(whole, attr) for attr in outputs]) - before)
+    line.step(t, LAST)
+    np.testing.assert_allclose([getattr(line, attr) for attr in outputs], expected, rtol=1e-15, atol=1e-18)
+    assert len(line.warnings) == 1 and f"a step of {LAST:.9g} s to {t + LAST:.9g} s" in line.warnings[0]
+    with pytest.raises(StepError, match=rf"step {line.h:.9g} s from t = {t + LAST:.9g} s after a step shorter than "
+                                        r"this component's, taken as the master's last"):
+        line.step(t + LAST, line.h)
+    line.step(t + LAST, 1e-12)  # a rounding leftover after it is still a no-op
+
+
+def test_a_shorter_last_step_to_the_stop_time_is_the_volumes_own():
+    params = VolumeParameters(air_fraction=0.01)
+    volume, whole = advanced(Volume(params), 30), advanced(Volume(params), 30)
+    volume.step(30 * volume.h, LAST)
+    whole.step(30 * whole.h, whole.h)
+    assert [getattr(volume, a) for a in OUTPUTS] == [getattr(whole, a) for a in OUTPUTS] and volume.warnings == []
+    with pytest.raises(StepError, match=r"taken as the master's last"):
+        volume.step(30 * volume.h + LAST, volume.h)
+
+
+@pytest.mark.parametrize("model", [Line, Volume])
+def test_without_a_stop_time_a_shorter_step_is_taken_as_the_last_and_the_next_refused(model):
+    # OMSimulator gives no stop time (fmi2SetupExperiment's stopTimeDefined false) and runs to 1 s
+    m = model(model.Parameters())
+    m.step(0.0, m.h)
+    m.step(m.h, LAST)
+    with pytest.raises(StepError, match=rf"step {m.h:.9g} s from t = {m.h + LAST:.9g} s after a step shorter"):
+        m.step(m.h + LAST, m.h)
+
+
+@pytest.mark.parametrize("model", [Line, Volume])
+def test_a_step_a_rounding_shorter_than_its_own_is_its_own_not_the_last(model):
+    # OMSimulator's steps are the SSP's step within a few ulp: t + h, rounded
+    m = model(model.Parameters())
+    m.step(0.0, m.h)
+    m.step(m.h, m.h * (1 - 4e-16))
+    m.step(2 * m.h, m.h)
+    assert m.warnings == []
+
+
+@pytest.mark.parametrize("model", [Line, Volume])
+def test_a_shorter_first_step_is_fitted_to_not_taken_as_the_last(model):
+    m = model(model.Parameters())
+    m.step(0.0, LAST)
+    m.step(LAST, LAST)
+    assert m.h == LAST and len(m.warnings) == 1 and "fitted to the host's step" in m.warnings[0]
+
+
+@pytest.mark.parametrize("model", [Line, Volume])
+def test_a_shorter_step_that_does_not_end_at_the_stop_time_is_refused_as_today(model):
+    m = model(model.Parameters())
+    m.stop_time = 1.0
+    m.step(0.0, m.h)
+    with pytest.raises(StepError, match=rf"step {LAST:.9g} s differs from the step this component needs"):
+        m.step(m.h, LAST)
 
 
 @needs(FMUCHECK)

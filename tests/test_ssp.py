@@ -185,26 +185,30 @@ def test_what_fmpy_simulate_ssp_cannot_do(packages):
 
 
 OMSIMULATOR_RUNS = "OMSimulator PACKAGE.ssp --stopTime=STOP --resultFile=out.csv"
-"""How an exported SSP runs in OMSimulator 3.0 (the README's): its command line sets every SSP's
-stop time (1 s unless --stopTime), not the SSP's own default experiment, so the exported stop
-(the end of the last whole step: a fixed-step line refuses a shorter last step) is passed. Its
-temporary folder, in the working directory, it removes."""
+"""How an exported SSP runs in OMSimulator 3.0 to the scenario's stop time (the README's): its
+command line sets every SSP's stop time (1 s unless --stopTime), not the SSP's own default
+experiment, so the exported stop (the end of the last whole step) is passed. Its temporary
+folder, in the working directory, it removes."""
 
 
 OMSIMULATOR = FOREIGN_HOSTS / "omsimulator" / "OMSimulator"
 
 
 @needs(OMSIMULATOR)
+@pytest.mark.parametrize("stop", ["exported", "its own"])
 @pytest.mark.parametrize("name", ["step_response", "pulse_test"])
-def test_omsimulator_runs_the_ssp_as_orchestrate_run(packages, name, tmp_path):
+def test_omsimulator_runs_the_ssp_as_orchestrate_run(packages, name, stop, tmp_path):
     # OMSimulator 3.0 (../shared/hosts), nothing in the environment: its fixed-step master from
     # the SSD's oms annotation, the parameters from the inline bindings (the choices as Integers),
-    # the connections unit-checked (a generic signal's connector without a unit).
+    # the connections unit-checked (a generic signal's connector without a unit). With its own
+    # stop, 1 s, its last step is shorter than the lines' (9.14e-6 s of 5.70e-5 s): taken as the
+    # last, the lines' outputs interpolated there (a warning), no error.
     path, result = packages[name]
     info = json.loads(zipfile.ZipFile(path).read("export.json"))
     command = OMSIMULATOR_RUNS.replace("PACKAGE.ssp", str(path)).replace("STOP", repr(info["exported_stop_time"]))
-    done = subprocess.run([str(OMSIMULATOR), *command.split()[1:]], env=EMPTY, cwd=tmp_path, capture_output=True,
-                          text=True, timeout=300)
+    arguments = [a for a in command.split()[1:] if stop == "exported" or not a.startswith("--stopTime")]
+    done = subprocess.run([str(OMSIMULATOR), *arguments], env=EMPTY, cwd=tmp_path, capture_output=True, text=True,
+                          timeout=300)
     text = done.stdout + done.stderr
     assert done.returncode == 0, text[-3000:]
     assert not [line for line in text.splitlines() if line.startswith("error:")], text[-3000:]
@@ -214,8 +218,11 @@ def test_omsimulator_runs_the_ssp_as_orchestrate_run(packages, name, tmp_path):
     # OMSimulator writes a row before and after each step's exchange, with the same time: the last one
     time, last = np.unique(rows[::-1, 0], return_index=True)
     velocity = rows[::-1][last, header.index(f"{name}.{name}.cylinder.v")]
-    assert len(time) == len(result.time) and np.allclose(time, result.time, rtol=1e-11, atol=1e-15)
+    assert np.all(np.isfinite(rows)) and time[-1] == pytest.approx(1.0 if stop == "its own" else info["exported_stop_time"])
+    k = min(len(time), len(result.time))
+    k -= not np.isclose(time[k - 1], result.time[k - 1], rtol=1e-11, atol=1e-15)  # its interpolated 1 s
+    assert k >= len(result.time) - 1 and np.allclose(time[:k], result.time[:k], rtol=1e-11, atol=1e-15)
     peak = np.max(np.abs(result["cylinder.v"]))
-    worst = np.max(np.abs(velocity - result["cylinder.v"])) / peak
-    print(f"{name}: OMSimulator's cylinder.v within {worst:.2e} of the peak of orchestrate run's")
+    worst = np.max(np.abs(velocity[:k] - result["cylinder.v"][:k])) / peak
+    print(f"{name}, {stop} stop: OMSimulator's cylinder.v within {worst:.2e} of the peak of orchestrate run's")
     assert worst <= 1e-9  # its CSV has 12 significant digits

@@ -33,7 +33,10 @@ at a step ``h`` other than its own, shorter or longer: before its first step the
 itself to it, as if ``time_step = h`` and ``sections = max(1, round(L/(c0 h)))`` had been set,
 which keeps the wave speed within ``1/(2 N)`` of ``c0``, and notes what it fitted as a warning
 (its ``Zc`` changes from that step on). A step longer than ``L/c0``, one that would break a
-parameter's rule and any other step after the first are refused as before.
+parameter's rule and any other step after the first are refused as before, but a master's last
+step: shorter than the line's and ending at the stop time the master gave (or, where it gave
+none, as OMSimulator, any shorter step), taken as the line's own step with the outputs
+interpolated linearly to its end and a warning; a step after it is refused.
 
 ``friction: unsteady`` adds Zielke's frequency-dependent part of laminar wall friction (the
 thesis has only the steady "average" part): ``R Q`` becomes ``R Q + (R/2) int W dQ/dt``, the
@@ -68,7 +71,8 @@ import math
 import cython
 from cython.cimports.libc.math import isfinite
 
-from ..interface import Model, Var, c_port, non_finite_inputs, non_finite_outputs, ports, require_step
+from ..interface import (Model, Var, c_port, is_last_step, non_finite_inputs, non_finite_outputs, ports,
+                         refuse_after_last_step, require_step)
 from .cavitation import KERNEL_CAVITIES, line_cavities
 from .unsteady import KERNEL_FRICTIONS, UnsteadyFriction, line_friction
 from .parameters import LineParameters
@@ -122,6 +126,7 @@ class Line(Model):
         super().__init__(params)
         p = self.params
         self._stepped = False
+        self._ended_at = math.nan  # where a shorter last step ended (_last_step)
         self._discretise()
         self.p_a = self.p_b = float(p.initial_pressure)
         if p.initial_flow != 0.0:  # steady flow: the ends' flows
@@ -264,8 +269,9 @@ class Line(Model):
 
     def _after_kernel(self, code: int, t: float, h: float) -> None:
         """The step in Python where the kernel left it (:meth:`step`, :class:`~models.interface.Model`):
-        a step of another size (within the tolerance, or a rounding leftover of at most 1 ns,
-        a no-op), a non-finite input, unsteady friction or cavities.
+        a step of another size (within the tolerance, a host's first step it fits itself to, a
+        master's shorter last step, or a rounding leftover of at most 1 ns, a
+        no-op), a non-finite input, unsteady friction or cavities.
 
         Raises
         ------
@@ -274,6 +280,9 @@ class Line(Model):
         """
         if code == KERNEL_CHECK:
             raise non_finite_outputs(self, t, h)
+        refuse_after_last_step(t, h, self._ended_at)
+        if h != self.h and self._stepped and is_last_step(t, h, self.h, self.stop_time):
+            return self._last_step(t, h)
         if h != self.h and not require_step(h, self.h, self._why, "set the line's time_step to the master's step "
                                             "(and sections to about wave_travel_time/step)",
                                             None if self._stepped else self._fit):
@@ -287,6 +296,20 @@ class Line(Model):
         self._stepped = True
         if not math.isfinite(c_a + c_b):
             raise non_finite_outputs(self, t, h)
+
+    def _last_step(self, t: float, h: float) -> None:
+        """A master's last step, shorter than the line's (:func:`~models.interface.is_last_step`):
+        the line's own step, its outputs interpolated linearly to ``t + h`` between the step's
+        start and end (first order in ``h``: the waves are known only at whole steps); noted in
+        :attr:`warnings`. The grid ends at ``t + h``: a further step is refused."""
+        old = self._c_a, self._c_b, self.p_mid, self.cavity_volume
+        self.step(t, self.h)
+        f = h / self.h
+        new = self._c_a, self._c_b, self.p_mid, self.cavity_volume
+        self._c_a, self._c_b, self.p_mid, self.cavity_volume = (a + f * (b - a) for a, b in zip(old, new))
+        self._fast, self._ended_at = False, t + h  # every further step reaches _after_kernel, which refuses it
+        self.warnings.append(f"a step of {h:.9g} s to {t + h:.9g} s, shorter than the line's {self.h:.9g} s, taken as "
+                             "the master's last: its outputs there interpolated between whole steps; no step after it")
 
     def _kernel_variables(self) -> dict[str, int]:
         return {"p_a": cython.cast(cython.Py_ssize_t, cython.address(self.p_a)),

@@ -87,16 +87,16 @@ class InProcessInstance:
         self._host.values.update(values)
 
     def enter_initialization(self, start_time: float, stop_time: float) -> None:
-        """Note the time the model starts at.
+        """Note the times the model starts and stops at, as an FMU's ``fmi2SetupExperiment``.
 
         Parameters
         ----------
         start_time : float
             The model's start time [s].
         stop_time : float
-            Not needed by the models [s].
+            The experiment's stop time [s] (:attr:`models.host.ModelHost.stop_time`).
         """
-        self._host.start_time = start_time
+        self._host.start_time, self._host.stop_time = start_time, stop_time
 
     def calculated(self, name: str) -> float:
         """A calculated parameter, as the ``Parameters`` class computes it from the values noted.
