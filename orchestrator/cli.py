@@ -91,12 +91,14 @@ def _interrupted(e) -> int:
     folder = Claimed.folder
     if folder is not None and folder.committed is None:
         folder.discard()
-        kept = (f"; {folder.target} is unchanged" if folder.target.exists()
-                else f"; {folder.target} was not created")
+        kept = "; no results written" + (f"; {folder.target} is unchanged" if folder.target.exists()
+                                         else f"; {folder.target} was not created")
+    elif folder is not None:  # a command that keeps what it had (calibrate's last complete iterate)
+        kept = f"; the last complete result is in {folder.committed}"
     else:
-        kept = ""
+        kept = "; no results written"
     done = f" with {Claimed.done}" if Claimed.done else ""
-    say(f"interrupted ({e}){e.where()}{done}; no results written{kept}")
+    say(f"interrupted ({e}){e.where()}{done}{kept}")
     return e.exit_code
 
 

@@ -144,8 +144,8 @@ def choices_text(choices) -> str:
     return ", ".join(str(c) for c in choices) if choices else "none"
 
 
-def read_text(path: Path, what: str) -> str:
-    """The text of ``path``: UTF-8 (a byte-order mark allowed), at most :data:`MAX_FILE_BYTES`.
+def read_text(path: Path, what: str, limit: int = MAX_FILE_BYTES) -> str:
+    """The text of ``path``: UTF-8 (a byte-order mark allowed), at most ``limit`` bytes.
 
     Parameters
     ----------
@@ -153,6 +153,8 @@ def read_text(path: Path, what: str) -> str:
         The file.
     what : str
         What the file is (``"scenario"``), for the messages.
+    limit : int, optional
+        Its largest size in bytes (a measured record's is larger than :data:`MAX_FILE_BYTES`).
 
     Returns
     -------
@@ -174,15 +176,15 @@ def read_text(path: Path, what: str) -> str:
             if kind:
                 raise ScenarioError([Problem(Location(source, None, ""), f"is {kind}, not a file; give the {what} "
                                                                          f"file itself")])
-            data = f.read(MAX_FILE_BYTES + 1)
+            data = f.read(limit + 1)
     except OSError as e:
         raise ScenarioError([Problem(Location(source, None, ""), f"cannot read the {what}: {e.strerror or e}")]) \
             from None
-    if len(data) > MAX_FILE_BYTES:
+    if len(data) > limit:
         size = Path(path).stat().st_size if Path(path).is_file() else len(data)
         raise ScenarioError([Problem(Location(source, None, ""),
                                      f"the {what} is {size / 2**20:.1f} MiB; a {what} is at most "
-                                     f"{MAX_FILE_BYTES // 1024} kiB of text")])
+                                     f"{limit // 1024} kiB of text")])
     for bom, name in ((b"\xff\xfe\x00\x00", "UTF-32"), (b"\x00\x00\xfe\xff", "UTF-32"), (b"\xff\xfe", "UTF-16"),
                       (b"\xfe\xff", "UTF-16")):
         if data.startswith(bom):
