@@ -15,6 +15,7 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 from scipy import signal
 
 from conftest import ROOT, SCENARIOS
@@ -45,6 +46,37 @@ def test_the_rig_records_are_the_thesis_eqs_128_and_129(name, numerator, denomin
     _, step = signal.step(signal.lti([numerator], denominator), T=record.time[after] - record.time[after][0])
     np.testing.assert_allclose(record.columns["velocity"][after], 2.5 * step, rtol=1e-8, atol=1e-12)  # 2.5 mA
     assert not record.columns["velocity"][~after].any()
+
+
+@pytest.mark.parametrize("name, start, zeta, hz", [("10in", 0.035, 1.8, 4.0), ("100in", 0.07, 1.7, 3.2)])
+def test_the_second_order_fit_of_a_rig_record_is_table_viii(name, start, zeta, hz):
+    from orchestrator.analyses.system_identification import second_order_step
+
+    record = calibration.read_record(SCENARIOS / "records" / f"rig_velocity_{name}.csv")
+    model = second_order_step(record.time, record.columns["velocity"], start, 2.5)
+    assert model.damping_ratio == pytest.approx(zeta, abs=1e-6)
+    assert model.natural_frequency_hz == pytest.approx(hz, abs=0.03)  # Table VIII's two digits: 3.979, 3.183 Hz
+    assert model.numerator[0] == pytest.approx(27.0 if name == "10in" else 13.28, rel=1e-6)
+
+
+def test_the_shipped_rig_calibration_fits_both_lines_with_one_parameter_set(tmp_path):
+    out = tmp_path / "rig"
+    done = orchestrate("calibrate", SCENARIOS / "rig_calibration.yaml", "--out", out, "--backend", "in-process")
+    assert done.returncode == 0, done.stderr
+    data = json.loads((out / "calibration.json").read_text())
+    assert data["verdict"] == "good" and [o["case"] for o in data["outputs"]] == ["10 in", "100 in"]
+    assert all(o["nrmse"] <= 0.05 for o in data["outputs"]), data["outputs"]
+    fitted = {p["name"]: p for p in data["parameters"]}
+    assert fitted["valve.spool_natural_frequency"]["value"] == pytest.approx(3.33, rel=0.02)
+    assert fitted["cylinder.friction_coefficient"]["at_bound"]  # the smooth records have no Coulomb friction
+    for o in data["outputs"]:  # Table VIII of the measured (the thesis's own) and of the fitted response
+        measured, model = o["second_order"]["measured"], o["second_order"]["fitted"]
+        assert measured["damping_ratio"] == pytest.approx(1.8 if o["case"] == "10 in" else 1.7, abs=1e-3)
+        assert 1.0 < model["damping_ratio"] < 2.5 and 2.5 < model["natural_frequency_hz"] < 4.5
+    scenario = yaml.safe_load((out / "100 in" / "scenario.yaml").read_text())["components"]
+    for line in ("line_a", "line_b"):  # one value for both lines (also:), the case's length
+        assert scenario[line]["parameters"]["viscosity"] == fitted["line_a.viscosity"]["value"]
+        assert scenario[line]["parameters"]["length"] == "100 in"
 
 
 def synthetic(folder, delay: float = DELAY, truth: dict = TRUTH, noise: float = NOISE, seed: int = 1) -> None:

@@ -10,6 +10,7 @@ A calibration file names one or more cases that share the fitted parameters::
         record: records/rig_velocity_10in.csv  # or {file: FILE, time: COLUMN, units: {COLUMN: UNIT}}
         compare:                               # recorded output: the column it is compared with
           cylinder.v: {column: velocity, weight: 1, window: [0 s, 0.5 s]}
+        step_at: 35 ms                         # optional: the input steps there (a second-order model of each)
     parameters:                                # INSTANCE.PARAMETER: start, bounds, scale
       valve.orifice_width: {start: 0.05 in, bounds: [0.005 in, 0.6 in], scale: log}
       line_a.viscosity: {start: 0.02 Pa*s, bounds: [0.005 Pa*s, 1 Pa*s], scale: log, also: [line_b.viscosity]}
@@ -42,7 +43,7 @@ from ..core.schema import Value
 from ..core.units import Unit, UnitProblem, to_si
 
 KEYS = ("description", "cases", "parameters", "delay", "goal")
-CASE_KEYS = ("scenario", "set", "record", "compare")
+CASE_KEYS = ("scenario", "set", "record", "compare", "step_at")
 RECORD_KEYS = ("file", "time", "units")
 COMPARE_KEYS = ("column", "weight", "window")
 PARAMETER_KEYS = ("start", "bounds", "scale", "also")
@@ -85,6 +86,9 @@ class Case:
     record: Record
     compared: tuple[Compared, ...]
     where: Location
+    step_at: float | None = None
+    """[s] where the case's input steps, if it does: the report then identifies a second-order
+    model of each measured and fitted response (:func:`~orchestrator.analyses.system_identification.second_order_step`)."""
 
     @property
     def end(self) -> float:
@@ -209,8 +213,12 @@ def _cases(data: dict, path: Path, problems: list) -> list[Case]:
         changes = tuple((str(k), Value(v, _at(sets, k, source, prefix + "set."))) for k, v in sets.items())
         record = _record(spec.get("record"), path, _at(spec, "record", source, prefix), problems)
         compared = _compared(spec, record, source, prefix, problems)
+        step_at = None
+        if "step_at" in spec:
+            step_at = _quantity(spec["step_at"], SECOND, _at(spec, "step_at", source, prefix), problems,
+                                "the time the input steps, e.g. 35 ms")
         if record is not None and compared:
-            cases.append(Case(str(label), scenario, changes, record, compared, where))
+            cases.append(Case(str(label), scenario, changes, record, compared, where, step_at))
     return cases
 
 

@@ -54,7 +54,8 @@ def summary(fit: Fit, wall_time: float, backend: str) -> dict:
         largest = float(np.max(np.abs(fitted - t.measured))) if fitted is not None else None
         outputs.append({"case": t.case, "output": t.output, "column": t.column, "unit": t.unit, "weight": t.weight,
                         "samples": len(t.time), "window": [float(t.time[0]), float(t.time[-1])],
-                        "nrmse": _finite(fit.final.nrmse[(t.case, t.output)]), "largest_error": largest})
+                        "nrmse": _finite(fit.final.nrmse[(t.case, t.output)]), "largest_error": largest,
+                        "second_order": _second_order(fit, t, fitted)})
     names = [f.target for f in fit.setup.free]
     correlation = [[_finite(v) for v in row] for row in np.asarray(fit.correlation, dtype=float)]
     poor = fit.poor
@@ -63,6 +64,26 @@ def summary(fit: Fit, wall_time: float, backend: str) -> dict:
             "status": fit.status, "message": fit.message, "parameters": free,
             "correlation": {"names": names, "matrix": correlation}, "outputs": outputs,
             "evaluations": len(fit.history), "runs": fit.runs, "wall_time": wall_time, "backend": backend}
+
+
+def _second_order(fit: Fit, t: Target, fitted) -> dict | None:
+    """The measured and the fitted response's second-order models, where the case's input steps."""
+    from .system_identification import second_order_step
+
+    step_at = next(c.step_at for c in fit.setup.calibration.cases if c.label == t.case)
+    if step_at is None:
+        return None
+    out = {}
+    for name, y in (("measured", t.measured), ("fitted", fitted)):
+        if y is None:
+            continue
+        try:
+            model = second_order_step(t.time, y, step_at, 1.0)
+        except (ValueError, RuntimeError, ArithmeticError):
+            continue
+        out[name] = {"damping_ratio": model.damping_ratio, "natural_frequency_hz": model.natural_frequency_hz,
+                     "numerator": list(model.numerator), "denominator": list(model.denominator)}
+    return out
 
 
 def _finite(v):
@@ -124,8 +145,7 @@ def calibrated_scenario(fit: Fit, label: str) -> str:
     data, _, _ = read_yaml(case.scenario, "scenario")
     data = _plain(data)
     changes = [(target, value.raw) for target, value in case.changes]
-    changes += [(target, f"{fit.values[f.target]!r} {f.unit}" if f.unit not in ("", "1") else fit.values[f.target])
-                for f in fit.setup.parameters for target in f.targets]
+    changes += [(target, fit.values[f.target]) for f in fit.setup.parameters for target in f.targets]  # SI numbers
     for target, raw in changes:
         instance, dot, name = target.partition(".")
         if not dot:
@@ -134,9 +154,11 @@ def calibrated_scenario(fit: Fit, label: str) -> str:
             component = data["components"][instance]
             component["parameters"] = dict(component.get("parameters") or {}, **{name: raw})
     nrmse = ", ".join(f"{output} {100 * e:.3g} %" for (c, output), e in fit.final.nrmse.items() if c == label)
+    fitted = "".join(f"#   {', '.join(f.targets)} = {fit.values[f.target]!r} {f.unit} (+- {fit.errors[f.target]:.3g})\n"
+                     for f in fit.setup.parameters)
     header = (f"# Calibrated by orchestrate calibrate {fit.setup.calibration.path.name} (case {label!r}): "
-              f"{case.scenario.name} with the case's changes and the fitted parameters\n"
-              f"# ({', '.join(f.target for f in fit.setup.parameters)}); NRMSE {nrmse}; the fit: {fit.status}.\n")
+              f"{case.scenario.name} with the case's changes and the fitted parameters, in SI:\n{fitted}"
+              f"# NRMSE {nrmse}; the fit: {fit.status}.\n")
     if "delay" in fit.values:
         header += (f"# The fitted delay, {fit.values['delay'] * 1e3:.4g} ms, is not in the scenario: shift its "
                    f"responses by it.\n")

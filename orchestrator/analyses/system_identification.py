@@ -356,3 +356,29 @@ def least_squares(y: np.ndarray, u: np.ndarray, h: float) -> DiscreteModel:
     phi, target = _regressors(np.asarray(y, dtype=float), np.asarray(u, dtype=float))
     theta, *_ = np.linalg.lstsq(phi, target, rcond=None)
     return DiscreteModel(*map(float, theta), h)
+
+
+def second_order_step(t: np.ndarray, y: np.ndarray, step_time: float, amplitude: float) -> ContinuousModel:
+    """The model ``b/(s^2 + a1 s + a0)`` whose response to a step of ``amplitude`` at ``step_time``
+    fits ``y(t)`` best (least squares on the response itself, the output error): how the thesis
+    identified its rig (Figures 94-95, eqs 128-129). Started from the response's final value and
+    rise; the poles of an overdamped fit are real."""
+    from scipy.optimize import least_squares as fit
+
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    after = t >= step_time
+    gain = float(y[-1]) / amplitude or 1.0
+    rise = t[after][np.argmax(np.abs(y[after]) >= 0.63 * abs(y[-1]))] - step_time if after.any() else 0.1
+    wn0 = 2.0 / max(rise, 1e-6)
+
+    def response(p):  # p = log(wn), log(zeta), gain
+        wn, zeta = math.exp(p[0]), math.exp(p[1])
+        out = np.zeros_like(y)
+        _, out[after] = signal.step(signal.lti([p[2] * wn * wn], [1.0, 2 * zeta * wn, wn * wn]),
+                                    T=t[after] - step_time)
+        return amplitude * out
+
+    found = fit(lambda p: response(p) - y, [math.log(wn0), 0.0, gain], method="lm")
+    wn, zeta, k = math.exp(found.x[0]), math.exp(found.x[1]), float(found.x[2])
+    poles = np.roots([1.0, 2 * zeta * wn, wn * wn]).astype(complex)
+    return ContinuousModel((k * wn * wn,), (1.0, 2 * zeta * wn, wn * wn), tuple(complex(p) for p in poles))

@@ -34,17 +34,23 @@ def dask_batch(args, stack, setup):
     from ..core.parallel import dask_client
 
     client = stack.enter_context(dask_client(args.workers, args.scheduler))
-    tasks = tasks_of(setup, args.backend)
+    tasks = client.scatter(tasks_of(setup, args.backend), broadcast=True)  # the systems sent once
+    workers = len(client.scheduler_info()["workers"])
 
     def batch(runs):
-        return client.gather(client.map(_apply, [tasks[case] for case, _ in runs], [v for _, v in runs], pure=False))
+        chunks = [runs[k::workers] for k in range(min(workers, len(runs)))]  # a task per worker, not per run
+        done = client.gather(client.map(_apply, [tasks] * len(chunks), chunks, pure=False))
+        answers = [None] * len(runs)
+        for k, chunk in enumerate(done):
+            answers[k::workers] = chunk
+        return answers
 
-    say(f"  the runs on {len(client.scheduler_info()['workers'])} Dask workers")
+    say(f"  the runs on {workers} Dask workers")
     return batch
 
 
-def _apply(task, values):
-    return task(values)
+def _apply(tasks, runs):
+    return [tasks[case](values) for case, values in runs]
 
 
 def run(args) -> int:
@@ -72,9 +78,9 @@ def run(args) -> int:
                 + "".join(f"  ({case} failed: {e[:120]})" for case, e in ev.errors.items()))
             Claimed.done = f"{shown['evaluations']} evaluations done"
 
-    start = time.perf_counter()
     with contextlib.ExitStack() as stack:
         batch = dask_batch(args, stack, setup) or calibration_fit.local_batch(setup, args.backend)
+        start = time.perf_counter()  # the fit's time, without the cluster's start
         try:
             fit = calibration_fit.fit(setup, batch, args.max_evaluations, progress)
         except Interrupted as e:
@@ -105,6 +111,9 @@ def report(data: dict) -> None:
         nrmse = f"{100 * o['nrmse']:.3g} %" if o["nrmse"] is not None else "failed"
         largest = f"{o['largest_error'] * scale:.4g} {unit}" if o["largest_error"] is not None else "-"
         print(f"  {o['case']}: {o['output']} NRMSE {nrmse}, largest error {largest}")
+        for name, m in (o["second_order"] or {}).items():
+            print(f"    second-order model of the {name} response: damping {m['damping_ratio']:.3g}, natural "
+                  f"frequency {m['natural_frequency_hz']:.3g} Hz")
     if data["reasons"]:
         print(f"POOR FIT (the goal: NRMSE at most {100 * data['goal_nrmse']:g} %): " + "; ".join(data["reasons"]))
     else:
