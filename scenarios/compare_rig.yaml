@@ -1,20 +1,24 @@
-# The rig (Chapter V): PI against PID against VSS with the rig's 26 ms controller period
-# (thesis Figures 96-101). PI and PID gains are Powell's (rig_position.yaml says where the
-# thesis's are): the PID's from orchestrate tune scenarios/rig_position.yaml --method powell
-# --start '1.77 A/m,176 A/m/s,0.002 A*s/m' (ISE 0.00662557 m^2 s, the PI's 0.00662560).
-# Two VSS: the thesis's law (eq 130-133), which on this model falls into a +-10 mA period-2
-# oscillation 26 mm short of the reference; and a law for the 26 ms period designed here,
-# sigma = 5 x1 + x2, psi1 = 1.5 / 0.5 A/m, delta0 = 1 mA, which reaches the reference and
-# chatters there by +-1.4 mA, sigma changing sign at every sample, as the thesis saw on the rig.
+# The calibrated rig (rig_position.yaml, rig_calibration.yaml) under the thesis's own controllers,
+# the six runs of Chapter V: PI and PID (Ziegler-Nichols' gains, per LVDT volt and 26 ms sample,
+# Figures 96-99) and the VSS of eqs 130-137 (Figures 100-101), each with 10- and 100-inch lines,
+# +-10 mA, the 5.77-inch step. Table VII's rig with gains tuned for it: compare_rig_table_vii.yaml.
 #   orchestrate compare scenarios/compare_rig.yaml
-description: Rig position control, 5.77-inch step, 26 ms period - PI vs PID vs VSS (thesis Figures 96-101)
+description: The calibrated rig under the thesis's PI, PID and VSS, 10- and 100-inch lines, 26 ms (thesis Figures 96-101)
 variable: cylinder.x
 current: valve.i
 cases:
-  PI: {scenario: rig_position.yaml}
-  PID: {scenario: rig_position.yaml, set: {controller.Kp: 2.15 A/m, controller.Ki: 160 A/m/s, controller.Kd: 0.00076 A*s/m}}
-  VSS, eq 130-133: {scenario: rig_position_vss.yaml}
-  VSS, order 2 with delta0:
+  PI 10 in: {scenario: rig_position.yaml}
+  PID 10 in:
+    scenario: rig_position.yaml
+    set: {controller.Kp: 0.0030827 A/m, controller.Ki: 8.4447 A/m/s, controller.Kd: 2.6610e-7 A*s/m}
+  VSS 10 in: {scenario: rig_position_vss.yaml}
+  PI 100 in: {scenario: rig_position.yaml, set: {line_a.length: 100 in, line_b.length: 100 in}}
+  PID 100 in:
+    scenario: rig_position.yaml
+    set: {line_a.length: 100 in, line_b.length: 100 in, controller.Kp: 0.0030827 A/m, controller.Ki: 8.4447 A/m/s,
+          controller.Kd: 2.6610e-7 A*s/m}
+  VSS 100 in:
     scenario: rig_position_vss.yaml
-    set: {controller.order: 2, controller.c1: 5, controller.c2: 0, controller.alpha1: 1.5 A/m, controller.beta1: 0.5 A/m,
-          controller.alpha2: 0, controller.beta2: 0, controller.delta0: 1 mA}
+    set: {line_a.length: 100 in, line_b.length: 100 in, controller.c1: 28, controller.c2: 6,
+          controller.alpha1: 100 mA/(3.8467 in), controller.beta1: -160 mA/(3.8467 in),
+          controller.alpha2: 10 mA*s/(3.8467 in), controller.beta2: -20 mA*s/(3.8467 in)}

@@ -1,23 +1,14 @@
-# VSS position control on the thesis's rig (Chapter V "VSS Position Control", eq 130-133,
-# Figures 100-101): the system of rig_position.yaml (see there) under the variable-structure law
-# of the 10-inch rig, sigma = 44 x1 + 7 x2 + x3, u = psi1 x1 + psi2 x2, psi1 = +-300,
-# psi2 = +-15, in mA and V of the LVDT (1 V = 5.77/1.5 in), sampled every 26 ms, +-10 mA.
-# The 100-inch law (eq 134-137, Appendix R): c1 28, c2 6, alpha1 100, beta1 -160, alpha2 10,
-# beta2 -20. Appendix R clamps with "if current > 15 then current := 10", which lets 10-15 mA
-# through; the clamp here is +-10 mA.
-#
-# The thesis saw chattering at the reference and the sliding surface "pierced", and blamed the
-# 26 ms period among others. On this model (Table VII's valve, 15 times the gain of the thesis's
-# identified eq 128) the law falls into a +-10 mA oscillation of period two samples, sigma
-# changing sign at every sample, 26 mm short of the reference: the 26 ms differences x2, x3 of a
-# plant this fast are no derivatives. The thesis chose c1 = a2 + c2 (c2 - a3) from eq 128
-# (625 + 7 (7 - 90) = 44; eq 129: 400 + 6 (6 - 68) = 28), i.e. gamma2 = 0 of eq 90. A law for
-# the 26 ms period that reaches the reference and chatters there (compare_rig.yaml):
-#   --set controller.order=2 --set controller.c1=5 --set controller.alpha1='1.5 A/m'
-#   --set controller.beta1='0.5 A/m' --set controller.alpha2=0 --set controller.beta2=0
-#   --set controller.c2=0 --set controller.delta0='1 mA'
-description: Rig position control, VSS, 5.77-inch step, 10-inch 5/32 lines, 26 ms period (thesis Figure 100)
-stop_time: 3 s
+# VSS position control on the calibrated rig (Chapter V "VSS Position Control", eq 130-133,
+# Figure 100): the system of rig_position.yaml (the rig calibrated to eqs 128-129, see there) under
+# the thesis's variable-structure law of the 10-inch rig, sigma = 44 x1 + 7 x2 + x3,
+# u = psi1 x1 + psi2 x2, psi1 = +-300, psi2 = +-15, in mA and V of the LVDT (1 V = 5.77/1.5 in),
+# sampled every 26 ms, +-10 mA. The 100-inch law (eq 134-137): --set line_a.length='100 in'
+# --set line_b.length='100 in' --set controller.c1=28 --set controller.c2=6
+# --set controller.alpha1='100 mA/(3.8467 in)' --set controller.beta1='-160 mA/(3.8467 in)'
+# --set controller.alpha2='10 mA*s/(3.8467 in)' --set controller.beta2='-20 mA*s/(3.8467 in)'.
+# Table VII's rig under the same law: rig_position_vss_table_vii.yaml.
+description: Rig position control, the calibrated rig, the thesis's VSS (eq 130-133), 5.77-inch step, 10-inch lines, 26 ms (thesis Figure 100)
+stop_time: 30 s
 step: auto
 
 components:
@@ -44,7 +35,10 @@ components:
     type: Servovalve
     parameters:
       supply_pressure: 500 psi
-      orifice_width: 0.593 in
+      orifice_width: 0.8279 mm      # calibrated (rig_position.yaml)
+      spool_dynamics: second_order
+      spool_natural_frequency: 3.825 Hz
+      spool_damping: 2.027
       density: 0.793e-4 lbf*s^2/in^4
       bulk_modulus: 1.8e5 psi
       port_volume_A: 0.5 in^3
@@ -70,7 +64,7 @@ components:
       bore: 1.976 in
       rod_diameter: 1.378 in
       mass: 400 lb
-      friction_coefficient: 0.1
+      friction_coefficient: 0.0001
       stroke: 6.9 in
       chamber_volume_A: 6 in^3
       chamber_volume_B: 6 in^3

@@ -3,7 +3,8 @@
 # --set line_a.length='100 in' --set line_b.length='100 in' --set signal.start_time='70 ms').
 # The system of rig_position.yaml without its controller (see there for Table VII and what is
 # chosen here), the piston at mid-stroke. Calibrated to the thesis's identified responses (eqs
-# 128, 129) by orchestrate calibrate scenarios/rig_calibration.yaml: rig_velocity_calibrated.yaml.
+# 128, 129) by orchestrate calibrate scenarios/rig_calibration.yaml, which writes each case's
+# calibrated scenario; rig_position.yaml carries the fit.
 description: Rig open loop, 2.5 mA valve-current step at 35 ms, 10-inch 5/32 lines (thesis Figures 90-93), Table VII
 stop_time: 0.6 s
 step: auto

@@ -22,7 +22,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ["step_response.yaml", "pulse_test.yaml", "pid_velocity.yaml", "vss_position.yaml", "lumped_lines.yaml",
-             "rig_position.yaml", "pid_position.yaml"]
+             "rig_position_table_vii.yaml", "pid_position.yaml"]
 MAX_STEPS = 1500
 """Runs are capped here (``--set max_steps``), so that a case that runs stays short."""
 VALUES = [

@@ -59,23 +59,37 @@ def test_the_second_order_fit_of_a_rig_record_is_table_viii(name, start, zeta, h
     assert model.numerator[0] == pytest.approx(27.0 if name == "10in" else 13.28, rel=1e-6)
 
 
-def test_the_shipped_rig_calibration_fits_both_lines_with_one_parameter_set(tmp_path):
-    out = tmp_path / "rig"
-    done = orchestrate("calibrate", SCENARIOS / "rig_calibration.yaml", "--out", out, "--backend", "in-process")
+def shipped(name: str, out):
+    """``orchestrate calibrate scenarios/NAME.yaml`` in-process; its calibration.json and parameters."""
+    done = orchestrate("calibrate", SCENARIOS / f"{name}.yaml", "--out", out, "--backend", "in-process")
     assert done.returncode == 0, done.stderr
     data = json.loads((out / "calibration.json").read_text())
-    assert data["verdict"] == "good" and [o["case"] for o in data["outputs"]] == ["10 in", "100 in"]
-    assert all(o["nrmse"] <= 0.05 for o in data["outputs"]), data["outputs"]
-    fitted = {p["name"]: p for p in data["parameters"]}
-    assert fitted["valve.spool_natural_frequency"]["value"] == pytest.approx(3.33, rel=0.02)
-    assert fitted["cylinder.friction_coefficient"]["at_bound"]  # the smooth records have no Coulomb friction
-    for o in data["outputs"]:  # Table VIII of the measured (the thesis's own) and of the fitted response
+    assert [o["case"] for o in data["outputs"]] == ["10 in", "100 in"] and data["status"] == "converged"
+    for o in data["outputs"]:  # Table VIII of the measured response (the thesis's own), and a fitted one near it
         measured, model = o["second_order"]["measured"], o["second_order"]["fitted"]
         assert measured["damping_ratio"] == pytest.approx(1.8 if o["case"] == "10 in" else 1.7, abs=1e-3)
         assert 1.0 < model["damping_ratio"] < 2.5 and 2.5 < model["natural_frequency_hz"] < 4.5
+    return done.stdout, data, {p["name"]: p for p in data["parameters"]}
+
+
+def test_the_shipped_rig_calibration_is_poor_and_says_why(tmp_path):
+    # one flow gain cannot give both records' steady velocities, 25 % apart (rig_calibration.yaml)
+    stdout, data, fitted = shipped("rig_calibration", tmp_path / "rig")
+    assert data["verdict"] == "poor" and "POOR FIT" in stdout
+    assert [round(100 * o["nrmse"], 1) for o in data["outputs"]] == [12.7, 10.1]
+    assert fitted["valve.spool_natural_frequency"]["value"] == pytest.approx(3.83, rel=0.01)
+    assert fitted["cylinder.friction_coefficient"]["at_bound"]  # the smooth records have no Coulomb friction
+
+
+def test_the_rig_calibration_with_the_lines_viscosity_reaches_the_goal(tmp_path):
+    out = tmp_path / "rig"
+    _, data, fitted = shipped("rig_calibration_line_resistance", out)
+    assert data["verdict"] == "good" and all(o["nrmse"] <= 0.05 for o in data["outputs"]), data["outputs"]
+    viscosity = fitted["line_a.viscosity"]["value"]
+    assert viscosity / (3.47e-6 * 6894.757) == pytest.approx(45, rel=0.05)  # 45 times Table VII's
     scenario = yaml.safe_load((out / "100 in" / "scenario.yaml").read_text())["components"]
     for line in ("line_a", "line_b"):  # one value for both lines (also:), the case's length
-        assert scenario[line]["parameters"]["viscosity"] == fitted["line_a.viscosity"]["value"]
+        assert scenario[line]["parameters"]["viscosity"] == viscosity
         assert scenario[line]["parameters"]["length"] == "100 in"
 
 

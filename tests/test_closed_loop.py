@@ -133,17 +133,17 @@ def test_rig_vss_chatters_and_crosses_the_plane_while_pi_and_pid_settle(fmu_dir,
         text = (SCENARIOS / name).read_text().replace("stop_time: 3 s", "stop_time: 2 s")
         return write_scenario(text, name)
 
-    _, _, vss = run(short("rig_position_vss.yaml"), record=[("controller", "sigma")])
+    _, _, vss = run(short("rig_position_vss_table_vii.yaml"), record=[("controller", "sigma")])
     r = vss.result
     u = r["controller.current"][r.time > 1.6]
     assert np.max(u) == pytest.approx(0.01, rel=1e-9) and np.min(u) == pytest.approx(-0.01, rel=1e-9)
     assert _sigma_crossings_per_second(r, 1.6) > 0.8 / T
     assert 0.02 < vss.figures["steady_error"] < 0.03
-    _, _, vss = run(short("rig_position_vss.yaml"), REDESIGNED_RIG_VSS, record=[("controller", "sigma")])
+    _, _, vss = run(short("rig_position_vss_table_vii.yaml"), REDESIGNED_RIG_VSS, record=[("controller", "sigma")])
     assert vss.figures["settling_time"] is not None and abs(vss.figures["steady_error"]) < 1e-4
     assert vss.figures["chattering"] > 0.05 and _sigma_crossings_per_second(vss.result, 1.6) > 0.8 / T
     for overrides in ([], ["controller.Kp=2.15 A/m", "controller.Ki=160 A/m/s", "controller.Kd=0.00076 A*s/m"]):
-        _, _, ev = run(short("rig_position.yaml"), overrides)
+        _, _, ev = run(short("rig_position_table_vii.yaml"), overrides)
         f = ev.figures
         assert f["settling_time"] is not None and f["settling_time"] < 1.5, overrides
         assert f["chattering"] < 0.1 * vss.figures["chattering"], overrides

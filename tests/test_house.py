@@ -135,8 +135,8 @@ def test_every_command_module_is_a_command():
     names = [m.NAME for m in modules]
     assert len(names) == len(set(names)) == len([p for p in (ROOT / "orchestrator" / "commands").glob("*.py")
                                                  if p.name != "__init__.py"])
-    assert {"run", "identify", "sweep", "tune", "compare", "vss-check", "line-study", "export-ssp", "export-fmu",
-            "validate", "list"} == set(names)
+    assert {"run", "identify", "sweep", "tune", "compare", "calibrate", "vss-check", "line-study", "export-ssp",
+            "export-fmu", "validate", "list"} == set(names)
     for m in modules:
         assert callable(m.add_arguments) and callable(m.run) and m.HELP, m.__name__
 

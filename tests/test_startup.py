@@ -48,7 +48,7 @@ def test_help_imports_no_numerics_plotting_or_fmi():
     assert not modules & {*HEAVY, "numpy", "fmpy", "yaml", "models"}
 
 
-@pytest.mark.parametrize("scenario", ["pulse_test.yaml", "step_response.yaml", "rig_position.yaml"])
+@pytest.mark.parametrize("scenario", ["pulse_test.yaml", "step_response.yaml", "rig_position_table_vii.yaml", "rig_position.yaml"])
 def test_validate_imports_no_plotting_cluster_scipy_or_pint(fmu_dir, scenario):
     """validate sets up the FMUs (FMPy, numpy) and nothing else: every quantity of the shipped
     scenarios is converted without pint, and nothing is plotted or distributed."""

@@ -27,10 +27,7 @@ the FMUs; :func:`resolve` checks the parameters and outputs against the cases' s
 
 from __future__ import annotations
 
-import csv
-import io
 import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,9 +35,10 @@ import numpy as np
 
 from ..core.errors import Location, Problem, ScenarioError
 from ..core.output import name_problem
-from ..core.reading import line_of, read_text, read_yaml, unknown_keys
+from ..core.reading import line_of, read_yaml, unknown_keys
 from ..core.schema import Value
 from ..core.units import Unit, UnitProblem, to_si
+from .records import SECOND, Record, read_record
 
 KEYS = ("description", "cases", "parameters", "delay", "goal")
 CASE_KEYS = ("scenario", "set", "record", "compare", "step_at")
@@ -48,28 +46,14 @@ RECORD_KEYS = ("file", "time", "units")
 COMPARE_KEYS = ("column", "weight", "window")
 PARAMETER_KEYS = ("start", "bounds", "scale", "also")
 SCALES = ("linear", "log")
-SECOND = Unit("s", (("s", 1),))
 RATIO = Unit("1")
-MAX_RECORD_BYTES = 64 << 20
-"""A record's largest size: a million rows of a few columns."""
 DEFAULT_GOAL = 0.05
 """The largest NRMSE of a good fit (5 %)."""
 
 
 @dataclass(frozen=True)
-class Record:
-    """A measured record: ``time`` [s] and each column's values in the unit of ``units``."""
-
-    path: Path
-    time: np.ndarray
-    columns: dict
-    units: dict
-
-
-@dataclass(frozen=True)
 class Compared:
     """A recorded output (``cylinder.v``) compared with a record's column, weighted, in a window [s]."""
-
     output: str
     column: str
     weight: float
@@ -88,7 +72,8 @@ class Case:
     where: Location
     step_at: float | None = None
     """[s] where the case's input steps, if it does: the report then identifies a second-order
-    model of each measured and fitted response (:func:`~orchestrator.analyses.system_identification.second_order_step`)."""
+    model of each measured and fitted response
+    (:func:`~orchestrator.analyses.system_identification.second_order_step`)."""
 
     @property
     def end(self) -> float:
@@ -99,7 +84,6 @@ class Case:
 @dataclass(frozen=True)
 class Free:
     """A parameter to fit (``valve.orifice_width``), its start and bounds in SI, its scale."""
-
     target: str
     start: float
     lower: float
@@ -243,67 +227,6 @@ def _record(spec, path: Path, where: Location, problems: list) -> Record | None:
         return None
 
 
-HEADER = re.compile(r"^\s*(?P<name>[^\[\]]*?)\s*(?:\[(?P<unit>[^\[\]]*)\])?\s*$")
-"""A record's column header: ``velocity [in/s]`` or ``velocity``."""
-
-
-def read_record(file: Path, time: str = "time", units: dict | None = None) -> Record:
-    """Read a record (module docstring): every row checked, the time in seconds.
-
-    Raises
-    ------
-    ScenarioError
-        Locating each problem: the file, a header without a unit, a cell that is not a finite
-        number, a missing time column, time that does not increase.
-    """
-    source, units = str(file), dict(units or {})
-    rows = list(csv.reader(io.StringIO(read_text(file, "record", MAX_RECORD_BYTES))))
-    if len(rows) < 3:
-        raise ScenarioError([Problem(Location(source, None, ""), "a record is a header row and at least two rows "
-                                                                 "of numbers")])
-    names, problems = [], []
-    for k, cell in enumerate(rows[0]):
-        match = HEADER.match(cell)
-        name = match.group("name") if match else cell.strip()
-        if match and match.group("unit") is not None:
-            units.setdefault(name, match.group("unit").strip())
-        names.append(name)
-    if time not in names:
-        raise ScenarioError([Problem(Location(source, 1, ""), f"no time column {time!r}; the columns are "
-                                                              f"{', '.join(map(repr, names))}")])
-    values = np.full((len(rows) - 1, len(names)), np.nan)
-    for i, row in enumerate(rows[1:], start=2):
-        if len(row) != len(names):
-            problems.append(Problem(Location(source, i, ""), f"{len(row)} cells, the header has {len(names)}"))
-            continue
-        for k, cell in enumerate(row):
-            try:
-                values[i - 2, k] = float(cell)
-            except ValueError:
-                pass
-            if not math.isfinite(values[i - 2, k]):
-                problems.append(Problem(Location(source, i, names[k]), f"{cell.strip()[:40]!r} is not a finite number"))
-        if len(problems) > 20:
-            break
-    if problems:
-        raise ScenarioError(problems[:20])
-    t = values[:, names.index(time)] * _factor(units.get(time, "s"), SECOND, Location(source, 1, time))
-    steps = np.diff(t)
-    if not np.all(steps > 0):
-        i = int(np.argmax(~(steps > 0)))
-        raise ScenarioError([Problem(Location(source, i + 3, time), f"time {t[i + 1]:g} s after {t[i]:g} s: the "
-                                                                    f"time must increase from row to row")])
-    return Record(file, t, {n: values[:, k] for k, n in enumerate(names) if n != time}, units)
-
-
-def _factor(unit: str, target: Unit, where: Location) -> float:
-    """How many ``target`` one ``unit`` is (``in/s`` to m/s: 0.0254)."""
-    try:
-        return to_si(f"1 {unit}", target)
-    except UnitProblem as e:
-        raise ScenarioError([Problem(where, f"unit {unit!r}: {e}")]) from None
-
-
 def _compared(spec: dict, record: Record | None, source: str, prefix: str, problems: list) -> tuple[Compared, ...]:
     raw = spec.get("compare")
     where = _at(spec, "compare", source, prefix)
@@ -359,6 +282,7 @@ def _window(item: dict, record: Record, source: str, prefix: str, problems: list
 
 
 def _quantity(raw, unit: Unit, where: Location, problems: list, what: str) -> float | None:
+    """``raw`` in ``unit``'s SI value, or None with the problem added."""
     try:
         return to_si(raw, unit)
     except UnitProblem as e:

@@ -31,7 +31,8 @@ import numpy as np
 
 from ..core.errors import Problem, ScenarioError, SimulationError
 from ..core.interrupt import Interrupted
-from .calibration import Calibration, Case, Free, _factor, checked
+from .calibration import Calibration, Case, Free, checked
+from .records import factor as factor_of
 
 DIFF = 1e-3
 """The Jacobian's difference step on the [0, 1] scale of a parameter."""
@@ -94,8 +95,9 @@ def resolve(calibration: Calibration, fmu_dir=None, say=print) -> Setup:
         units = {_parameter_unit(s, free, target, label, problems) for label, s in systems.items()
                  for target in free.targets}
         if len(units) > 1 and None not in units:
-            problems.append(Problem(free.where, f"{', '.join(free.targets)} have different units "
-                                                f"({', '.join(sorted(u.name for u in units))}): one value cannot set them"))
+            names = ", ".join(sorted(u.name for u in units))
+            problems.append(Problem(free.where, f"{', '.join(free.targets)} have different units ({names}): one "
+                                                f"value cannot set them"))
         elif len(units) == 1 and None not in units:
             converted = checked(free, units.pop(), problems)
             if converted is not None:
@@ -139,7 +141,7 @@ def _targets(case: Case, system, problems: list) -> list[Target]:
                                              f"record's units"))
             continue
         try:
-            factor = _factor(column_unit, unit, c.where) if unit is not None else 1.0
+            factor = factor_of(column_unit, unit, c.where) if unit is not None else 1.0
         except ScenarioError as e:
             problems.append(Problem(c.where, f"column {c.column!r} in {column_unit!r} against {c.output} in "
                                              f"{unit.name}: {e.problems[0].message}"))

@@ -122,8 +122,9 @@ def _history_csv(path: Path, fit: Fit) -> None:
         out = csv.writer(f)
         out.writerow(["evaluation", "cost", *names, *(f"nrmse {case} {output}" for case, output in keys), "errors"])
         for k, ev in enumerate(fit.history, start=1):
-            out.writerow([k, repr(ev.cost), *(repr(ev.values[n]) for n in names), *(repr(ev.nrmse[key]) for key in keys),
-                          " | ".join(f"{c}: {e}" for c, e in ev.errors.items())])
+            errors = " | ".join(f"{c}: {e}" for c, e in ev.errors.items())
+            out.writerow([k, repr(ev.cost), *(repr(ev.values[n]) for n in names),
+                          *(repr(ev.nrmse[key]) for key in keys), errors])
 
 
 def _fit_csv(path: Path, fit: Fit, targets: list[Target]) -> None:
