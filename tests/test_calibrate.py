@@ -233,3 +233,27 @@ def test_a_loaded_calibration_names_every_problem_at_once(tmp_path):
     assert any("descripton: unknown key" in m for m in messages), messages
     assert any("weight: -1: a weight is a number above 0" in m for m in messages), messages
     assert any("no column 'speed'" in m for m in messages), messages
+
+
+def test_interrupted_it_keeps_the_last_complete_iterate(tmp_path):
+    import signal
+
+    synthetic(tmp_path)
+    out = tmp_path / "out"
+    process = subprocess.Popen(ORCHESTRATE + ["calibrate", str(tmp_path / "calibration.yaml"), "--out", str(out),
+                                              "--backend", "in-process"], cwd=ROOT, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    seen = []
+    for line in process.stderr:  # the second evaluation comes after the first Jacobian: an iterate is complete
+        seen.append(line)
+        if line.startswith("    2  cost"):
+            process.send_signal(signal.SIGINT)
+            break
+    stdout, rest = process.communicate(timeout=120)
+    err = "".join(seen) + rest
+    assert process.returncode == 130, err
+    assert f"the last complete result is in {out}" in err and "Traceback" not in err, err
+    data = json.loads((out / "calibration.json").read_text())
+    assert data["status"] == "interrupted" and data["evaluations"] >= 1
+    assert (out / "fit.png").is_file() and (out / "step" / "scenario.yaml").is_file()
+    assert not list(tmp_path.glob(".out.incomplete-*"))
