@@ -23,6 +23,7 @@ writes its files and figures.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Callable
@@ -310,7 +311,7 @@ class _Search:
             if len(self._cache) > 8:
                 self._cache.clear()
             self._cache[key] = self._evaluation(x, self._run([x])[0])
-            self.history.append(self._cache[key])
+            self.history.append(dataclasses.replace(self._cache[key], curves={}))  # the figures, not the curves
             self.progress("evaluation", self._cache[key])
         return self._cache[key]
 
