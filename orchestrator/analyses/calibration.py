@@ -6,7 +6,7 @@ A calibration file names one or more cases that share the fitted parameters::
     cases:
       10 in:
         scenario: rig_velocity.yaml            # relative to this file
-        set: {current.start_time: 35 ms}       # the case's own changes, as --set
+        set: {signal.start_time: 35 ms}        # the case's own changes, as --set
         record: records/rig_velocity_10in.csv  # or {file: FILE, time: COLUMN, units: {COLUMN: UNIT}}
         compare:                               # recorded output: the column it is compared with
           cylinder.v: {column: velocity, weight: 1, window: [0 s, 0.5 s]}
@@ -22,7 +22,8 @@ A record is a CSV file: a header row, then numbers; each column's unit in its he
 compared output is measured in the column's unit, converted to the output's (a unit of another
 dimension is refused), within its window (default: the whole record). A case runs to the end of
 its last window. :func:`load` reads the file and the records and checks everything it can without
-the FMUs; :func:`resolve` checks the parameters and outputs against the cases' systems.
+the FMUs; :func:`~orchestrator.analyses.calibration_fit.resolve` checks the parameters and outputs
+against the cases' systems.
 """
 
 from __future__ import annotations
