@@ -35,22 +35,17 @@ def dask_batch(args, stack, setup):
 
     client = stack.enter_context(dask_client(args.workers, args.scheduler))
     tasks = client.scatter(tasks_of(setup, args.backend), broadcast=True)  # the systems sent once
-    workers = len(client.scheduler_info()["workers"])
 
-    def batch(runs):
-        chunks = [runs[k::workers] for k in range(min(workers, len(runs)))]  # a task per worker, not per run
-        done = client.gather(client.map(_apply, [tasks] * len(chunks), chunks, pure=False))
-        answers = [None] * len(runs)
-        for k, chunk in enumerate(done):
-            answers[k::workers] = chunk
-        return answers
+    def batch(runs):  # a task per run, which the scheduler gives to the next free worker (the cases' costs differ)
+        return client.gather(client.map(_apply, [tasks] * len(runs), runs, pure=False))
 
-    say(f"  the runs on {workers} Dask workers")
+    say(f"  the runs on {len(client.scheduler_info()['workers'])} Dask workers")
     return batch
 
 
-def _apply(tasks, runs):
-    return [tasks[case](values) for case, values in runs]
+def _apply(tasks, run):
+    case, values = run
+    return tasks[case](values)
 
 
 def run(args) -> int:
