@@ -102,7 +102,7 @@ class Volume(Model):
             If a parameter is not positive.
         """
         super().__init__(params)
-        self._stepped = self._ended = False
+        self._stepped = False
         self._ended_at = math.nan  # where a master's shorter last step ended (is_last_step), taken as its own
         self._discretise()
         self._why = "its time_step; Zc = beta*h/V depends on it"
@@ -168,7 +168,7 @@ class Volume(Model):
         """At the volume's own step with finite inputs: with entrained air, the stiffness at this
         communication point's pressure for the next step (the waves follow from the inputs,
         :meth:`_refresh`); anything else is :meth:`_after_kernel`'s."""
-        if h != self.h or self._ended or not isfinite(self.p_a + self.q_a + self.p_b + self.q_b):
+        if h != self.h or self._ended_at == self._ended_at or not isfinite(self.p_a + self.q_a + self.p_b + self.q_b):
             return KERNEL_PYTHON
         self._stepped = True
         if self._has_air:
@@ -195,7 +195,7 @@ class Volume(Model):
             raise non_finite_inputs(self, t)
         self._stepped = True
         if last:
-            self._ended, self._ended_at = True, t + h
+            self._ended_at = t + h  # not NaN: the kernel leaves every further step to _after_kernel
         if self._air is not None:  # the stiffness at this communication point's pressure, for the next step
             self.Zc_a = self.Zc_b = self._air(0.5 * (self.p_a + self.p_b)) * self._step_per_volume
 

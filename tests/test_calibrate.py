@@ -79,6 +79,12 @@ def test_the_shipped_rig_calibration_is_poor_and_says_why(tmp_path):
     assert [round(100 * o["nrmse"], 1) for o in data["outputs"]] == [12.7, 10.1]
     assert fitted["valve.spool_natural_frequency"]["value"] == pytest.approx(3.83, rel=0.01)
     assert fitted["cylinder.friction_coefficient"]["at_bound"]  # the smooth records have no Coulomb friction
+    # the rig scenarios carry this fit, to their 4 digits
+    for name in ("rig_position.yaml", "rig_position_vss.yaml"):
+        instances = runner.load(SCENARIOS / name, say=lambda m: None).instances
+        for target, p in fitted.items():
+            instance, _, parameter = target.partition(".")
+            assert instances[instance].parameters[parameter] == pytest.approx(p["value"], rel=5e-4), (name, target)
 
 
 def test_the_rig_calibration_with_the_lines_viscosity_reaches_the_goal(tmp_path):

@@ -85,11 +85,14 @@ def resolve(calibration: Calibration, fmu_dir=None, say=print) -> Setup:
     for case in calibration.cases:
         try:
             system = runner.load(case.scenario, (), fmu_dir, say=say).with_parameters(case.changes)
-            system = system.with_parameters({"stop_time": max(case.end, system.stop_time)})
+            if system.stop_time < case.end:
+                system = system.with_parameters({"stop_time": case.end})
         except ScenarioError as e:
             problems.extend(Problem(p.where, f"(case {case.label!r}) {p.message}") for p in e.problems)
             continue
-        systems[case.label] = system.recording(tuple(c.output.split(".", 1)) for c in case.compared)
+        # the runs record the compared outputs only (each recorded variable costs every step)
+        outputs = tuple(dict.fromkeys(tuple(c.output.split(".", 1)) for c in case.compared))
+        systems[case.label] = dataclasses.replace(system, record=outputs)
         targets += _targets(case, system, problems)
     parameters = []
     for free in calibration.parameters:
@@ -206,6 +209,7 @@ class Evaluation:
     nrmse: dict
     errors: dict
     curves: dict = field(default_factory=dict, repr=False)
+    residuals: np.ndarray | None = field(default=None, repr=False)
 
 
 @dataclass
@@ -311,33 +315,34 @@ class _Search:
             if len(self._cache) > 8:
                 self._cache.clear()
             self._cache[key] = self._evaluation(x, self._run([x])[0])
-            self.history.append(dataclasses.replace(self._cache[key], curves={}))  # the figures, not the curves
+            self.history.append(dataclasses.replace(self._cache[key], curves={}, residuals=None))  # its figures
             self.progress("evaluation", self._cache[key])
         return self._cache[key]
 
     def _evaluation(self, x, curves: dict) -> Evaluation:
-        delay = self.values(x).get("delay", 0.0)
-        r = residuals(self.setup, curves, delay)
-        nrmse = {(t.case, t.output): _nrmse(t, curves[t.case], delay) for t in self.setup.targets}
+        parts = residuals(self.setup, curves, self.values(x).get("delay", 0.0))
+        r = np.concatenate(parts)
+        # each target's part is w (y - m)/(range sqrt(N)): its norm over w is the NRMSE
+        nrmse = {(t.case, t.output): math.inf if isinstance(curves[t.case], str) else
+                 float(np.linalg.norm(p)) / t.weight for t, p in zip(self.setup.targets, parts)}
         errors = {case: answer for case, answer in curves.items() if isinstance(answer, str)}
-        return Evaluation(self.values(x), 0.5 * float(r @ r), nrmse, errors, curves)
+        return Evaluation(self.values(x), 0.5 * float(r @ r), nrmse, errors, curves, r)
 
     def residuals(self, x) -> np.ndarray:
-        ev = self.evaluate(x)
-        return residuals(self.setup, ev.curves, ev.values.get("delay", 0.0))
+        return self.evaluate(x).residuals
 
     def jacobian(self, x) -> np.ndarray:
         ev = self.evaluate(x)
-        r0 = residuals(self.setup, ev.curves, ev.values.get("delay", 0.0))
+        r0 = ev.residuals
         steps = [DIFF if x[j] + DIFF <= 1.0 else -DIFF for j in range(len(x))]
         points = [np.where(np.arange(len(x)) == j, x[j] + steps[j], x) for j in range(self.n)]
         columns = []
         for j, curves in enumerate(self._run(points) if points else []):
             delay = self.values(points[j]).get("delay", 0.0)
-            columns.append((residuals(self.setup, curves, delay) - r0) / steps[j])
+            columns.append((np.concatenate(residuals(self.setup, curves, delay)) - r0) / steps[j])
         if len(x) > self.n:  # the delay: the same curves, shifted
             shifted = self.values(np.where(np.arange(len(x)) == self.n, x[self.n] + steps[self.n], x))["delay"]
-            columns.append((residuals(self.setup, ev.curves, shifted) - r0) / steps[self.n])
+            columns.append((np.concatenate(residuals(self.setup, ev.curves, shifted)) - r0) / steps[self.n])
         jac = np.column_stack(columns)
         self.last = (np.array(x, dtype=float), jac, ev)
         self.progress("iterate", ev)
@@ -349,8 +354,8 @@ class _Search:
         return Fit(self.setup, ev.values, errors, correlation, ev, self.history, self.runs, status, message)
 
 
-def residuals(setup: Setup, curves: dict, delay: float) -> np.ndarray:
-    """Every target's residuals (module docstring) from the cases' curves, with the delay."""
+def residuals(setup: Setup, curves: dict, delay: float) -> list[np.ndarray]:
+    """Each target's residuals (module docstring) from the cases' curves, with the delay."""
     parts = []
     for t in setup.targets:
         answer, k = curves[t.case], t.weight / (t.scale * math.sqrt(len(t.time)))
@@ -359,14 +364,7 @@ def residuals(setup: Setup, curves: dict, delay: float) -> np.ndarray:
         else:
             time, y = answer[t.output]
             parts.append(k * (np.interp(t.time - delay, time, y) - t.measured))
-    return np.concatenate(parts)
-
-
-def _nrmse(t: Target, answer, delay: float) -> float:
-    if isinstance(answer, str):
-        return math.inf
-    time, y = answer[t.output]
-    return float(np.sqrt(np.mean((np.interp(t.time - delay, time, y) - t.measured) ** 2)) / t.scale)
+    return parts
 
 
 def standard_errors(free: tuple[Free, ...], x: np.ndarray, jac: np.ndarray, cost: float):
@@ -374,7 +372,7 @@ def standard_errors(free: tuple[Free, ...], x: np.ndarray, jac: np.ndarray, cost
     ``inf`` and NaN for a value the records do not determine."""
     m, n = jac.shape
     variance = 2.0 * cost / max(m - n, 1)
-    u, s, vt = np.linalg.svd(jac, full_matrices=False)
+    _, s, vt = np.linalg.svd(jac, full_matrices=False)
     determined = s > 1e-8 * s[0] if s.size and s[0] > 0 else np.zeros(n, bool)
     vt_d = vt[determined] / s[determined][:, None]
     cov = variance * vt_d.T @ vt_d

@@ -84,6 +84,12 @@ def estimated_steps(system: System) -> float:
     return steps if math.isfinite(steps) else 0.0
 
 
+def step_count(system: System, step: float) -> int:
+    """The master's steps from the start to the stop time, the last one ending at or after it
+    (a stop time within 1e-9 of a step of a whole number of steps is that number)."""
+    return max(1, math.ceil((system.stop_time - system.start_time) / step - 1e-9))
+
+
 def check_work(system: System, step: float) -> int:
     """The number of steps, if the scenario allows that many (``max_steps``): refused before any
     component allocates its state or any record is allocated."""
@@ -105,7 +111,7 @@ def check_work(system: System, step: float) -> int:
                                      f"{TYPICAL_STEPS_PER_SECOND} steps/s); shorten the run, or run it on purpose "
                                      f"with 'max_steps: {ask}' in the scenario or --set max_steps={ask} "
                                      f"(with output_interval to record fewer rows)")])
-    return max(1, math.ceil(steps - 1e-9))
+    return step_count(system, step)
 
 
 def choose_step(system: System, travel: dict[str, float]) -> tuple[float, dict[str, LineSetup]]:

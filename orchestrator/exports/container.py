@@ -18,6 +18,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+from ..core.courant import step_count
 from ..core.master import initialisation_order
 from ..core.output import TOOL
 from ..core.system import System
@@ -98,8 +99,7 @@ class Plan:
 def experiment_steps(system: System, step: float) -> int:
     """The default experiment's whole number of steps: the scenario's duration at least, rounded up
     to a multiple of :data:`HOST_INTERVALS`."""
-    steps = max(1, math.ceil((system.stop_time - system.start_time) / step - 1e-9))
-    return math.ceil(steps / HOST_INTERVALS) * HOST_INTERVALS
+    return math.ceil(step_count(system, step) / HOST_INTERVALS) * HOST_INTERVALS
 
 
 def plan(system: System, step: float, parameters: dict[str, dict]) -> Plan:

@@ -28,13 +28,13 @@ delay on that path).
 from __future__ import annotations
 
 import json
-import math
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 from xml.etree import ElementTree as ET
 
+from ..core.courant import step_count
 from ..core.master import prepare
 from ..core.output import TOOL
 from ..core.system import System
@@ -129,16 +129,10 @@ def feedthrough_warnings(system: System, parameters: dict[str, dict]) -> list[st
             f"by one step, so its results will differ from orchestrate run"]
 
 
-def steps(system: System, step: float) -> int:
-    """The master's steps from the start to the stop time, the last one ending at or after it
-    (as ``orchestrate run`` takes them)."""
-    return max(1, math.ceil((system.stop_time - system.start_time) / step - 1e-9))
-
-
 def stop_time(system: System, step: float) -> float:
-    """The end of the last whole step [s]: the exported stop time, so that a master that steps
-    to it takes whole steps only (a fixed-step line refuses a shorter last one)."""
-    return system.start_time + steps(system, step) * step
+    """The end of the last whole step [s] (as ``orchestrate run`` takes them): the exported stop
+    time, so that a master that steps to it takes whole steps only."""
+    return system.start_time + step_count(system, step) * step
 
 
 def system_structure(system: System, step: float, parameters: dict[str, dict]) -> ET.Element:
@@ -244,7 +238,7 @@ def export_ssp(system: System, path: Path, say: Callable[[str], None] = print) -
     ET.indent(root)
     info = {"tool": TOOL, "scenario": str(system.scenario.path), "overrides": list(system.scenario.overrides),
             "start_time": system.start_time, "stop_time": system.stop_time, "step": step,
-            "steps": steps(system, step), "exported_stop_time": stop_time(system, step),
+            "steps": step_count(system, step), "exported_stop_time": stop_time(system, step),
             "parameters": parameters, "warnings": warnings}
 
     def write(target: Path) -> None:
@@ -259,4 +253,4 @@ def export_ssp(system: System, path: Path, say: Callable[[str], None] = print) -
     for warning in warnings:
         say(f"warning: {warning}")
     return Exported(path, step, stop_time(system, step), {n: i.type.name for n, i in system.instances.items()},
-                    len(system.links), tuple(warnings), steps(system, step))
+                    len(system.links), tuple(warnings), step_count(system, step))
